@@ -3,8 +3,9 @@
 # A = [[0, 0.3], [-0.15, 0]], X_s = [5, 5]; pursuer [2, 2] at 4 m/s, evader [4, 4] at 1 m/s.
 # The text reports capture at 0.93 (bearing pi/2) and 1.04 (pi/4), value of the game 1.08.
 # Not given there, chosen here: capture radius 0.1 m, dt = 0.05 s, domain [0, 10]^2; the
-# pursuer replans at every step (replan_period = dt) until it is within three grid cells,
-# then heads straight for the evader (pe_ros.core.reachability_planner, terminal phase).
+# pursuer replans at every step (replan_period = dt) until it is within three grid cells
+# or one step of capture, then intercepts in the locally frozen flow
+# (pe_ros.core.reachability_planner, end game).
 name: chapter4_flow107_bearing_pi2
 description: "Ch. 4 Fig. 31: level-set pursuer vs constant-bearing evader (pi2), flow (107)"
 dimension: 2

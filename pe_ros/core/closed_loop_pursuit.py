@@ -1,24 +1,20 @@
-"""Closed-loop play of the chapter 4 game: the pursuers replan by level sets every step.
+"""Closed-loop play of the chapter 4 game with point capture (section 4.5, Fig. 31).
 
-Section 4.5, Fig. 31: "the pursuer determines its control action at each instant of time
-using the reachability set analysis of section 4.3" while the evader plays a suboptimal
-strategy (e.g. a constant bearing ``u_E = v_bar [cos b, sin b]``). Against any evader the
-pursuers' reachability strategy guarantees capture no later than the value ``T`` of the
-game (Theorem 4.1); against a suboptimal one capture comes earlier (text: 0.93 s for
-``b = pi/2`` and 1.04 s for ``b = pi/4`` versus the value 1.08 s in flow (107)).
+"The pursuer determines its control action at each instant of time using the reachability
+set analysis of section 4.3" while the evader plays a suboptimal strategy (e.g. a constant
+bearing ``u_E = v_bar [cos b, sin b]``). Against any evader the pursuers' reachability
+strategy guarantees capture no later than the value ``T`` of the game (Theorem 4.1);
+against a suboptimal one capture comes earlier (text: 0.93 s for ``b = pi/2`` and 1.04 s
+for ``b = pi/4`` versus the value 1.08 s in flow (107)).
 
-Every ``replan_every`` steps of length ``dt`` the game is re-solved from the current
-positions and time (:func:`~.reachability_game.solve_capture_game`) and each pursuer takes
-``u* = u_bar grad phi / |grad phi|`` along its backtracked path (eqs. 100, 102; redundant
-pursuers stand still); between replans it follows the stored path's controls. Controls are
-held over a step; positions are integrated with RK4 in the flow.
-
-**End game.** Once capture is possible within the coming step, or the pair is closer than
-the grid resolves (3 cells, where the level-set solve refuses), the pursuer switches to
-interception in the locally frozen flow: with ``d = X_E - X_P`` and the evader's observed
-velocity relative to the flow at the pursuer, ``q = u_E + w(X_E) - w(X_P)``, the smallest
-``tau >= 0`` with ``|d + q tau| = r + u_bar tau`` is the time to go, and the pursuer heads
-at ``d + q tau``. Freezing the flow over the last step costs ``O(|dw/dX| |d| dt)``.
+The policy is the planner's (:class:`~.reachability_planner.ReachabilityPlanner`, the same
+object the planner node runs live) with a replan every ``replan_every`` steps; the vehicles
+are the simulated fleet (:class:`~.fleet.Fleet`). What this driver adds to the fleet loop of
+:func:`~.pursuit_simulation.simulate` is the capture instant: the fleet tests capture at
+step ends with a capture radius, which never fires for the dissertation's point capture;
+here, before each step, a pursuer that can reach the evader within the step in the frozen
+local flow (:func:`~.reachability_planner.time_to_intercept`, the planner's own end-game
+law, which it then follows) captures at ``t + tau``.
 """
 
 from __future__ import annotations
@@ -26,15 +22,21 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .level_set.grid import Grid
+from .fleet import Fleet
+from .flow_integrator import advance
 from .level_set.solver import LevelSetSettings
-from .reachability_game import (CAPTURED, ESCAPED, REDUNDANT, CaptureGameProblem, Cancel,
-                                Player, Progress, solve_capture_game)
+from .reachability_game import CAPTURED, ESCAPED, CaptureGameProblem, Cancel, Progress
+from .reachability_planner import (ReachabilityPlanner, ReachabilityPlannerSettings,
+                                   intercept, time_to_intercept)
+from .scenario import (EVADER, PURSUER, Behaviour, FlowSpec, Scenario, SimulationSettings,
+                       VehicleSpec)
+
+__all__ = ["ClosedLoopResult", "closed_loop_pursuit", "constant_bearing", "time_to_intercept"]
 
 Heading = Callable[[NDArray[np.float64], float], NDArray[np.float64]]
 """Evader strategy: (position (2,), time) -> heading, ``|heading| <= 1``."""
@@ -54,7 +56,8 @@ class ClosedLoopResult:
     domain) | ``"cancelled"``. ``times`` (n,) [s]; ``trajectories[id]`` (n, 2) [m], the last
     row at the capture time; ``controls[id]`` (n - 1, 2) [m/s] held over each step.
     ``predicted_capture_times``: the game value ``T`` found at each replan (absolute time;
-    ``None`` where the solve reported escape), ``capturer``: the pursuer that captured.
+    ``None`` where the solve reported escape), ``capturer``: the pursuer that captured;
+    ``endgame_steps``: pursuer-steps spent in the planner's end game (interception).
     """
 
     success: bool
@@ -77,71 +80,55 @@ class ClosedLoopResult:
         return self.status == CAPTURED
 
 
-def time_to_intercept(d: NDArray[np.float64], q: NDArray[np.float64], u_bar: float,
-                      r: float) -> float:
-    """Smallest ``tau >= 0`` with ``|d + q tau| = r + u_bar tau`` (``inf`` if none)."""
-    if float(d @ d) <= r * r:
-        return 0.0
-    a = float(q @ q) - u_bar * u_bar
-    b = 2.0 * (float(d @ q) - r * u_bar)
-    c = float(d @ d) - r * r
-    if abs(a) < 1e-14:
-        return c / -b if b < 0 else math.inf
-    disc = b * b - 4.0 * a * c
-    if disc < 0:
-        return math.inf
-    roots = sorted(((-b - math.sqrt(disc)) / (2 * a), (-b + math.sqrt(disc)) / (2 * a)))
-    pos = [x for x in roots if x >= 0.0]
-    return pos[0] if pos else math.inf
-
-
-def _rk4(problem: CaptureGameProblem, x: NDArray[np.float64], u: NDArray[np.float64],
-         t: float, h: float) -> NDArray[np.float64]:
-    w = problem.flow.velocity
-    k1 = u + w(x, t)
-    k2 = u + w(x + 0.5 * h * k1, t + 0.5 * h)
-    k3 = u + w(x + 0.5 * h * k2, t + 0.5 * h)
-    k4 = u + w(x + h * k3, t + h)
-    return x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
-def _path_control(path: object, t: float) -> NDArray[np.float64]:
-    ts, us = path.times, path.controls  # type: ignore[attr-defined]
-    return np.array([np.interp(t, ts, us[:, i]) for i in range(us.shape[1])])
+def _scenario(problem: CaptureGameProblem, dt: float, evader_behaviour: Behaviour
+              ) -> Scenario:
+    d = problem.domain.dimension
+    vehicles = tuple(VehicleSpec(p.id, PURSUER, tuple(p.position), p.max_speed)
+                     for p in problem.pursuers)
+    ev = problem.evader
+    vehicles += (VehicleSpec(ev.id, EVADER, tuple(ev.position), ev.max_speed,
+                             evader_behaviour),)
+    # with point capture the fleet's step-end test stays silent: capture is found below
+    sim = SimulationSettings(dt=dt, t_max=problem.horizon, capture_radius=problem.capture_radius,
+                             real_time_factor=0.0, command_timeout=math.inf)
+    return Scenario("closed_loop", d, problem.domain, FlowSpec("given"), vehicles, sim)
 
 
 def closed_loop_pursuit(problem: CaptureGameProblem, evader_heading: float | Heading, *,
                         dt: float, settings: LevelSetSettings | None = None,
                         replan_every: int = 1, progress: Progress | None = None,
                         cancel: Cancel | None = None) -> ClosedLoopResult:
-    """Play ``problem`` from ``problem.t0`` to ``t0 + horizon`` with replanning pursuers.
+    """Play ``problem`` from ``t0 = 0`` to the horizon with replanning pursuers.
 
     ``evader_heading``: a bearing [rad] (constant-bearing evader) or a :data:`Heading`
-    callable. ``dt`` [s]: control step; the game is re-solved every ``replan_every`` steps
+    callable. ``dt`` [s]: control step; the planner re-solves every ``replan_every`` steps
     with ``settings`` (default :meth:`LevelSetSettings.fast`).
     """
     if not dt > 0 or replan_every < 1:
         raise ValueError("closed loop: dt must be > 0 and replan_every >= 1")
+    if problem.t0 != 0.0:
+        raise ValueError("closed loop: the fleet clock starts at t0 = 0")
     settings = settings or LevelSetSettings.fast()
     if settings.history_interval is None:
         raise ValueError("closed loop: settings.history_interval must be set (paths)")
-    heading = constant_bearing(evader_heading) if isinstance(evader_heading, (int, float)) \
-        else evader_heading
+    bearing = isinstance(evader_heading, (int, float))
+    heading = constant_bearing(float(evader_heading)) if bearing else evader_heading
+    behaviour = Behaviour("constant_bearing", bearing=float(evader_heading)) if bearing \
+        else Behaviour("external")
     tic = _time.perf_counter()
-    grid = Grid.from_box(problem.domain, settings.grid_shape)
-    resolve = 3.0 * grid.min_spacing + 1e-9
-    r = problem.capture_radius
-    ev = problem.evader
-    pos = {p.id: np.array(p.position, float) for p in (*problem.pursuers, ev)}
-    traj = {k: [v.copy()] for k, v in pos.items()}
-    ctrl: dict[str, list[NDArray[np.float64]]] = {k: [] for k in pos}
-    times = [problem.t0]
-    t, t_end = problem.t0, problem.t0 + problem.horizon
-    plan = None
-    replans = endgame = 0
+    fleet = Fleet(_scenario(problem, dt, behaviour), problem.flow)
+    planner = ReachabilityPlanner(
+        problem.domain, problem.capture_radius,
+        ReachabilityPlannerSettings(replan_period=replan_every * dt * (1 - 1e-9),
+                                    horizon=problem.horizon, intercept_within=dt),
+        level_set=settings, obstacles=problem.obstacles)
+    ev = problem.evader.id
+    j = fleet.ids.index(ev)
+    times: list[float] = [0.0]
+    traj = {k: [fleet.positions[i].copy()] for i, k in enumerate(fleet.ids)}
+    ctrl: dict[str, list[NDArray[np.float64]]] = {k: [] for k in fleet.ids}
     predicted: list[float | None] = []
-    flow = problem.flow
-    step = 0
+    endgame = 0
 
     def finish(status: str, msg: str, T: float | None = None,
                xf: NDArray[np.float64] | None = None, who: str | None = None
@@ -149,64 +136,52 @@ def closed_loop_pursuit(problem: CaptureGameProblem, evader_heading: float | Hea
         return ClosedLoopResult(
             status == CAPTURED, status, msg, T, xf, who, np.array(times),
             {k: np.array(v) for k, v in traj.items()},
-            {k: np.array(v).reshape(-1, 2) for k, v in ctrl.items()}, dt, replans, endgame,
-            predicted, _time.perf_counter() - tic)
+            {k: np.array(v).reshape(-1, problem.domain.dimension) for k, v in ctrl.items()},
+            dt, planner.solves, endgame, predicted, _time.perf_counter() - tic)
 
-    while t < t_end - 1e-12:
+    while not fleet.done:
         if cancel is not None and cancel():
             return finish("cancelled", "cancelled")
-        h = min(dt, t_end - t)
-        xe = pos[ev.id]
-        u_e = ev.max_speed * np.asarray(heading(xe, t), float)
-        w_e = flow.velocity(xe, t)
-        go = {}
-        for p in problem.pursuers:
-            d = xe - pos[p.id]
-            go[p.id] = (time_to_intercept(d, u_e + w_e - flow.velocity(pos[p.id], t),
-                                          p.max_speed, r), d)
-        first = min(go, key=lambda k: go[k][0])
-        if go[first][0] <= h:
-            tau = go[first][0]
-            xf = _rk4(problem, xe, u_e, t, tau) if tau > 0 else xe.copy()
-            for k in pos:
-                traj[k].append(xf.copy() if k in (first, ev.id) else pos[k].copy())
+        t = fleet.time
+        if not bool(problem.domain.contains(fleet.positions[j])):
+            return finish(ESCAPED, f"the evader left the domain at t={t:.3f} s")
+        if not bearing:
+            fleet.set_command(ev, problem.evader.max_speed
+                              * np.asarray(heading(fleet.positions[j], t), float))
+        snap = fleet.snapshot()
+        solves = planner.solves
+        decision = planner(snap, problem.flow)
+        if planner.solves > solves:
+            predicted.append(planner.plan.result.capture_time)  # type: ignore[union-attr]
+        h = min(dt, problem.horizon - t)
+        go = {snap.ids[i]: intercept(snap, problem.flow, i, j) for i in snap.index(PURSUER)}
+        first = min(go, key=lambda k: go[k].time)
+        if go[first].time <= h:
+            tau = go[first].time
+            # the evader's own motion over tau, integrated as the fleet does
+            xf = advance(snap.positions[j][None], snap.controls[j][None], t, tau,
+                         problem.flow)[0] if tau > 0 else snap.positions[j].copy()
+            for k in traj:
+                traj[k].append(xf.copy() if k in (first, ev) else
+                               fleet.positions[fleet.ids.index(k)].copy())
             times.append(t + tau)
             return finish(CAPTURED, f"captured by {first} at t={t + tau:.3f} s at "
                           f"{np.round(xf, 3).tolist()}", t + tau, xf, first)
-        near = {k for k, (_, d) in go.items() if float(np.linalg.norm(d)) <= resolve + r}
-        if step % replan_every == 0 and not near:
-            sub = replace(problem, t0=t, horizon=t_end - t,
-                          pursuers=tuple(Player(p.id, tuple(pos[p.id]), p.max_speed)
-                                         for p in problem.pursuers),
-                          evader=Player(ev.id, tuple(xe), ev.max_speed))
-            plan = solve_capture_game(sub, settings, classify=len(problem.pursuers) > 1,
-                                      cancel=cancel)
-            replans += 1
-            predicted.append(plan.capture_time)
-        u = {ev.id: u_e}
-        for p in problem.pursuers:
-            tau, d = go[p.id]
-            if p.id in near or plan is None or (p.id not in plan.paths
-                                                and plan.roles.get(p.id) != REDUNDANT):
-                q = u_e + w_e - flow.velocity(pos[p.id], t)
-                aim = d + q * (tau if math.isfinite(tau) else 0.0)
-                u[p.id] = p.max_speed * aim / max(float(np.linalg.norm(aim)), 1e-12)
-                endgame += p.id in near
-            elif plan.roles.get(p.id) == REDUNDANT:
-                u[p.id] = np.zeros(2)
-            else:
-                c = _path_control(plan.paths[p.id], t)
-                n = float(np.linalg.norm(c))
-                u[p.id] = p.max_speed * c / n if n > 1e-12 else np.zeros(2)
-        for k in pos:
-            pos[k] = _rk4(problem, pos[k], u[k], t, h)
-            ctrl[k].append(u[k])
-            traj[k].append(pos[k].copy())
-        t += h
-        step += 1
-        times.append(t)
-        if not bool(problem.domain.contains(pos[ev.id])):
-            return finish(ESCAPED, f"the evader left the domain at t={t:.3f} s")
+        for pid, u in decision.controls.items():
+            fleet.set_command(pid, u)
+        endgame += len(planner.intercepting)
+        u_all = fleet.controls()
+        fleet.step()
+        times.append(fleet.time)
+        for i, k in enumerate(fleet.ids):
+            ctrl[k].append(u_all[i].copy())
+            traj[k].append(fleet.positions[i].copy())
         if progress is not None:
-            progress((t - problem.t0) / problem.horizon, f"t={t:.3f} s")
-    return finish(ESCAPED, f"no capture by the horizon t={t_end:.3f} s")
+            progress(fleet.time / problem.horizon, f"t={fleet.time:.3f} s")
+    if fleet.captures:        # the fleet's step-end test (capture radius > 0)
+        c = fleet.captures[0]
+        return finish(CAPTURED, f"captured by {c.pursuer_id} at t={c.time:.3f} s at "
+                      f"{np.round(c.position, 3).tolist()}", c.time, np.array(c.position),
+                      c.pursuer_id)
+    return finish(ESCAPED, f"no capture by the horizon t={fleet.time:.3f} s")
+

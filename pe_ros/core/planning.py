@@ -44,4 +44,5 @@ def reachability_settings(scenario: Scenario) -> ReachabilityPlannerSettings:
     p = scenario.planner
     return ReachabilityPlannerSettings(
         replan_period=p.replan_period, deviation_tolerance=p.deviation_tolerance,
-        guards_join=p.guards_join, preset=p.level_set_preset, horizon=p.horizon)
+        guards_join=p.guards_join, preset=p.level_set_preset, horizon=p.horizon,
+        intercept_within=scenario.simulation.dt)

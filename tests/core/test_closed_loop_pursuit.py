@@ -72,3 +72,32 @@ def test_closed_loop_constant_bearing(bearing: float) -> None:
 def test_bad_arguments() -> None:
     with pytest.raises(ValueError, match="dt"):
         closed_loop_pursuit(one_on_one_107(), 0.0, dt=0.0)
+
+
+def test_same_policy_as_the_live_planner() -> None:
+    """The closed loop and the planner node's offline twin (fleet + planner_for) are one
+    policy: with the live scenario's capture radius and grid they fly the same
+    trajectories step for step; only the capture instant differs (inside the step here,
+    at the step end in the fleet)."""
+    from pe_ros import scenario_file
+    from pe_ros.core.planning import planner_for
+    from pe_ros.core.pursuit_simulation import simulate
+    from pe_ros.core.reachability_game import CaptureGameProblem, Player
+
+    sc = scenario_file.load("chapter4_flow107_bearing_pi2")
+    flow = scenario_file.flow_of(sc)
+    live = simulate(sc, flow, planner=planner_for(sc, flow))
+    p, e = sc.pursuers[0], sc.evaders[0]
+    prob = CaptureGameProblem(flow, sc.domain, (Player(p.id, p.position, p.max_speed),),
+                              Player(e.id, e.position, e.max_speed),
+                              capture_radius=sc.simulation.capture_radius,
+                              horizon=sc.simulation.t_max)
+    res = closed_loop_pursuit(prob, e.behaviour.bearing, dt=sc.simulation.dt,
+                              settings=LevelSetSettings.fast())
+    assert res.captured and live.success
+    (c,) = live.captures
+    assert c.time - sc.simulation.dt <= res.capture_time <= c.time
+    k = len(res.times) - 1                  # steps flown before the capture step
+    assert k >= 10
+    for i, vid in enumerate(live.ids):
+        assert np.allclose(res.trajectories[vid][:k], live.positions[:k, i], atol=1e-9)

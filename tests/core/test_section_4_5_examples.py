@@ -14,10 +14,14 @@ Every example is solved with the default preset (WENO5 + TVD-RK3, re-initialisat
 The dissertation's printed value stands beside each case as ``paper_T`` and is never
 asserted (the two methods here disagree with several of them, docs/reachability.md).
 
+The full Fig. 25 game (u3 = 0.5 < v_bar: eq. 97) has no second method; it is checked under
+refinement and against its own sub-games (adding a pursuer cannot delay capture; the
+redundant P3 leaves T within the "equal times" tolerance, Definition 4.5).
+
 Not covered here (already asserted elsewhere, or too slow for this file's ~60 s budget):
-Rankine u3 = 2 against extremals and the flow (106) roles (test_reachability_game.py), the
-full three-pursuer u3 = 0.5 game and {P1, P3} (eq. 97 case: no second method, re-solved
-sub-games), the channel flow (Fig. 30) and the closed loop (test_closed_loop_pursuit.py).
+Rankine u3 = 2 against extremals and the flow (106) roles (test_reachability_game.py),
+{P1, P3} alone, the channel flow (Fig. 30) and the closed loop
+(test_closed_loop_pursuit.py).
 """
 
 from __future__ import annotations
@@ -61,6 +65,12 @@ class Case:
 
 
 CASES = [
+    # Fig. 25, all three pursuers, u3 = 0.5 (Prop. 4.1 fails: eq. 97). 81/121/161:
+    # 5.084 / 5.070 / 5.100. P1 active and P3 redundant at all three; P2 is a near tie
+    # (active at 81 and 161, redundant at 121 and 151: T{P1} - T sits at the tolerance),
+    # not asserted. The text's T = 4.25 with P2 and P3 guards does not reproduce.
+    Case("rankine_fig25", lambda: ex.rankine_three_pursuers(0.5, horizon=6.0),
+         paper_T=4.25, converged_T=5.100, roles={"P1": "active", "P3": "redundant"}),
     # Fig. 25 subset {P1} (u3 irrelevant). 81/121/161: 5.237 / 5.164 / 5.189.
     Case("rankine_P1", lambda: ex.rankine_three_pursuers(0.5, pursuers=(1,), horizon=6.0),
          paper_T=5.38, converged_T=5.189, roles={"P1": "active"}),
@@ -144,6 +154,22 @@ def test_rankine_long_horizon_agrees_with_extremals(pursuers, paper_T, solved) -
         t_p1 = solved["rankine_P1"][1].capture_time
         assert abs(fine.capture_time - t_p1) <= refinement_tolerance(t_p1, 25 / 120, 1.0)
         assert fine.roles["P2"] == "redundant"
+
+
+def test_fig25_consistent_with_its_sub_games(solved) -> None:
+    """No second method solves eq. (97); its sub-games check the structure. Removing a
+    pursuer can only delay capture (the union of the pursuers' sets shrinks and eq. 97
+    slows the evader in fewer places), and the redundant P3's removal moves T by less than
+    the solver's "equal times" tolerance (Definition 4.5). Paper: T = 4.25, T12 = 5.33."""
+    for res in solved["rankine_fig25"]:
+        T = res.capture_time
+        T12 = res.subgames[("P1", "P2")]
+        h = float(res.grid.min_spacing)
+        assert T12 is not None and T12 >= T - 0.25 * h            # monotone, to a quarter cell
+        assert T12 - T <= refinement_tolerance(T, h, 1.0)         # P3 redundant
+    # the re-solved sub-game {P1, P2} is the rankine_P1_P2 case at the same grid
+    for res, ref in zip(solved["rankine_fig25"], solved["rankine_P1_P2"]):
+        assert res.subgames[("P1", "P2")] == pytest.approx(ref.capture_time, abs=1e-9)
 
 
 def test_flow_107_agrees_with_chapter_3_value(solved) -> None:
