@@ -140,7 +140,8 @@ class ReachabilityPlanner:
     """Stateful receding-horizon planner; call it like a chapter 2 planner.
 
     ``level_set``: solver settings; default the preset named in ``settings``.
-    After each call ``intercepting`` holds the pursuers in their end game.
+    After each call ``intercepting`` holds the pursuers in their end game, and ``error``
+    the reason the last replan could not be solved (then every pursuer intercepts).
     """
 
     def __init__(self, domain: Box, capture_radius: float,
@@ -156,6 +157,7 @@ class ReachabilityPlanner:
         self.plan: Plan | None = None
         self.solves = 0
         self.intercepting: frozenset[str] = frozenset()
+        self.error: str | None = None    # why the last replan failed (None: it did not)
         shape = self.level_set.grid_shape
         n = shape if isinstance(shape, int) else min(shape)
         self.cell = max(hi - lo for lo, hi in zip(domain.lower, domain.upper)) / (n - 1)
@@ -213,7 +215,11 @@ class ReachabilityPlanner:
             if target is not None else {}
         end = frozenset(k for k, x in chase.items() if self.in_end_game(x))
         if target is not None and not end and self.needs_replan(snap, target):
-            self.plan = Plan(snap.time, target, self.solve(snap, flow, target))
+            try:
+                self.plan = Plan(snap.time, target, self.solve(snap, flow, target))
+                self.error = None
+            except ValueError as exc:     # e.g. the evader left the domain: chase, report
+                self.plan, self.error = None, str(exc)
         res = self.plan.result if (self.plan is not None and target is not None
                                    and self.plan.evader_id == target) else None
         captured = res is not None and res.capture_time is not None
