@@ -15,6 +15,7 @@ from pe_ros_interfaces.msg import (
 )
 
 from .core.fleet import Capture, FleetSnapshot
+from .core.front_snapshots import FrontSnapshot
 from .core.relay_pursuit import ACTIVE, RelayDecision
 from .core.scenario import EVADER, PURSUER
 
@@ -113,6 +114,12 @@ def active_pursuers(msg: AssignmentArray) -> dict[str, str]:
             if a.role == Assignment.ROLE_ACTIVE and a.target_id}
 
 
+def standby_roles(msg: AssignmentArray) -> dict[str, str]:
+    """pursuer id -> ``"guard"`` | ``"redundant"`` (chapter 4, section 4.4.2)."""
+    names = {Assignment.ROLE_GUARD: "guard", Assignment.ROLE_REDUNDANT: "redundant"}
+    return {a.pursuer_id: names[a.role] for a in msg.assignments if a.role in names}
+
+
 def flow_grid_msg(t: float, model: str, origin: NDArray[np.float64],
                   spacing: NDArray[np.float64], values: NDArray[np.float64],
                   speed_bound: float) -> FlowGrid:
@@ -142,9 +149,16 @@ def flow_grid_arrays(msg: FlowGrid) -> tuple[NDArray[np.float64], NDArray[np.flo
     return pts, np.stack(comps, axis=-1)
 
 
-def reachability_plan_msg(result, evader_id: str, t_solve: float, fronts: dict,  # type: ignore[no-untyped-def]
-                          ) -> ReachabilityPlan:
-    """``fronts``: player id -> zero-level segments (k, 2, 2) at the capture time."""
+def _append_segments(points: list[Point], segs: NDArray[np.float64]) -> int:
+    points.extend(point(p) for p in np.asarray(segs, float).reshape(-1, 2))
+    return len(segs)
+
+
+def reachability_plan_msg(result, evader_id: str, t_solve: float,  # type: ignore[no-untyped-def]
+                          snapshots: tuple[FrontSnapshot, ...]) -> ReachabilityPlan:
+    """A chapter 4 plan: ``result`` (a ``CaptureGameResult``) solved at ``t_solve`` [s],
+    with the fronts and usable-set boundaries of ``snapshots``
+    (:func:`pe_ros.core.front_snapshots.front_snapshots`)."""
     msg = ReachabilityPlan(evader_id=evader_id, status=result.status)
     msg.header.stamp = stamp_from_seconds(t_solve)
     msg.header.frame_id = "world"
@@ -152,10 +166,18 @@ def reachability_plan_msg(result, evader_id: str, t_solve: float, fronts: dict, 
     msg.capture_time = float(result.capture_time) if captured else math.nan
     msg.capture_point = point(result.capture_point) if captured else Point(
         x=math.nan, y=math.nan, z=math.nan)
-    for pid, segs in fronts.items():
-        msg.front_ids.append(pid)
-        msg.front_segments.append(len(segs))
-        msg.front_points.extend(point(p) for p in segs.reshape(-1, 2))
+    ids, times, counts, pts = [], [], [], []
+    u_times, u_counts, u_pts = [], [], []
+    for snap in snapshots:
+        for pid, segs in snap.fronts.items():
+            ids.append(pid)
+            times.append(float(snap.time))
+            counts.append(_append_segments(pts, segs))
+        u_times.append(float(snap.time))
+        u_counts.append(_append_segments(u_pts, snap.usable))
+    msg.front_ids, msg.front_times, msg.front_segments, msg.front_points = (
+        ids, times, counts, pts)
+    msg.usable_times, msg.usable_segments, msg.usable_points = u_times, u_counts, u_pts
     for pid, path in result.paths.items():
         msg.path_ids.append(pid)
         msg.path_lengths.append(len(path.positions))
@@ -163,16 +185,30 @@ def reachability_plan_msg(result, evader_id: str, t_solve: float, fronts: dict, 
     return msg
 
 
-def reachability_plan_arrays(msg) -> tuple[dict, dict]:  # type: ignore[no-untyped-def]
-    """(fronts: id -> (k, 2, 2) segments, paths: id -> (n, 2) points) of a plan message."""
-    pts = np.array([[p.x, p.y] for p in msg.front_points]).reshape(-1, 2)
-    fronts, k = {}, 0
-    for pid, n in zip(msg.front_ids, msg.front_segments):
-        fronts[pid] = pts[2 * k: 2 * (k + n)].reshape(-1, 2, 2)
-        k += n
+def _segments(points, counts) -> list[NDArray[np.float64]]:  # type: ignore[no-untyped-def]
+    pts = np.array([[p.x, p.y] for p in points], dtype=float).reshape(-1, 2)
+    ends = 2 * np.cumsum([0, *[int(n) for n in counts]])
+    return [pts[a:b].reshape(-1, 2, 2) for a, b in zip(ends[:-1], ends[1:])]
+
+
+PlanArrays = tuple[tuple[FrontSnapshot, ...], dict[str, NDArray[np.float64]]]
+
+
+def reachability_plan_arrays(msg) -> PlanArrays:  # type: ignore[no-untyped-def]
+    """(snapshots, paths: id -> (n, 2) points) of a plan message; the inverse of
+    :func:`reachability_plan_msg`. Snapshots in increasing time."""
+    fronts: dict[float, dict[str, NDArray[np.float64]]] = {}
+    for pid, t, segs in zip(msg.front_ids, msg.front_times,
+                            _segments(msg.front_points, msg.front_segments)):
+        fronts.setdefault(float(t), {})[pid] = segs
+    usable = dict(zip((float(t) for t in msg.usable_times),
+                      _segments(msg.usable_points, msg.usable_segments)))
+    snapshots = tuple(FrontSnapshot(t, fronts.get(t, {}), usable.get(t, np.zeros((0, 2, 2))))
+                      for t in sorted({*fronts, *usable}))
     pts = np.array([[p.x, p.y] for p in msg.path_points]).reshape(-1, 2)
-    paths, k = {}, 0
+    paths: dict[str, NDArray[np.float64]] = {}
+    k = 0
     for pid, n in zip(msg.path_ids, msg.path_lengths):
         paths[pid] = pts[k: k + n]
         k += n
-    return fronts, paths
+    return snapshots, paths

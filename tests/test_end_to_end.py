@@ -59,7 +59,7 @@ def test_live_run_matches_offline(tmp_path: Path, name: str, mode: str) -> None:
         expected.append("/world/zvd")
     if sc.planner.mode == "reachability":
         expected += ["/world/fronts/p1", "/world/fronts/e1", "/world/capture_point",
-                     "/world/predicted_paths/p1"]
+                     "/world/predicted_paths/p1", "/world/usable_set"]
     for entity in expected:
         assert entity in contents.entity_paths, entity
     # one fleet state per step, from t = 0 to capture, all reached the viewer

@@ -73,9 +73,10 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
             [{a.target_id: a.predicted_capture_time for a in m.assignments if a.target_id}
              for m in assignments],
             [by_time.get(t, {}) for t in times])
-        for t, active in zip(times, actives):
+        for t, active, m in zip(times, actives, assignments):
             for time_, tgt, p in sink.log.update(float(t), active):
                 logger.log_assignment_change(time_, tgt, p)
+            logger.log_standby_roles(float(t), cv.standby_roles(m))
     rec.flush()
     rec.disconnect()
     sim = snaps[-1].time - snaps[0].time if snaps else 0.0

@@ -39,7 +39,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .contour import zero_contour
 from .fleet import FleetSnapshot
 from .flow_field import Box, FlowField
 from .level_set import LevelSetSettings
@@ -249,10 +248,3 @@ class ReachabilityPlanner:
         return RelayDecision(snap.time, tuple(assignments), controls,
                              np.zeros((len(assignments), len(targets))), targets)
 
-
-def fronts_at_capture(result: CaptureGameResult) -> dict[str, NDArray[np.float64]]:
-    """Zero level sets (eq. 93) of every player at the end of the solve, as segments."""
-    if result.grid is None or result.grid.dimension != 2:
-        return {}
-    x, y = result.grid.axes
-    return {pid: zero_contour(x, y, phi) for pid, phi in result.fields.items()}

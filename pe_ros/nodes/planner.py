@@ -15,6 +15,7 @@ judged every ``assess_period`` sim seconds on ``/pe/encounters``.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
@@ -30,9 +31,8 @@ from .. import conversions as cv
 from ..core.encounter_assessment import assess_pair, flow_jacobian_row_major
 from ..core.capture_guarantee import check_scenario
 from ..core.planning import planner_for, reachability_settings
-from ..core.reachability_planner import (
-    ReachabilityPlanner, ReachabilityPlannerSettings, fronts_at_capture,
-)
+from ..core.front_snapshots import front_snapshots
+from ..core.reachability_planner import ReachabilityPlanner
 from .capture_game_action import CaptureGameAction
 from ..core.scenario import PURSUER, Scenario
 from ..scenario_file import ScenarioError, flow_of
@@ -55,19 +55,25 @@ class Planner(CaptureGameAction, Node):
                 "sim seconds between Zermelo-Voronoi cell publications (zvd mode)")).value)
         p = self.declare_parameter
         d = reachability_settings(scenario)
-        self.reach_settings = ReachabilityPlannerSettings(
+        self.reach_settings = replace(
+            d,
             replan_period=float(p("replan_period", d.replan_period, common.describe(
                 "reachability: sim seconds between replans")).value),
             deviation_tolerance=float(p("deviation_tolerance", d.deviation_tolerance,
                                         common.describe("reachability: evader off its "
                                                         "predicted path [m] -> replan")).value),
             guards_join=bool(p("guards_join", d.guards_join, common.describe(
-                "reachability: guards chase along the line of sight")).value),
+                "reachability: guards intercept the evader too (else they hold)")).value),
             preset=str(p("level_set_preset", d.preset, common.describe(
                 "reachability: fast | default | accurate")).value),
             horizon=float(p("horizon", d.horizon, common.describe(
                 "reachability: solve horizon [s]")).value),
         )
+        self.front_count = int(p("front_snapshots", 5, common.describe(
+            "reachability: number of predicted times (>= 1, evenly from the fronts' start to "
+            "capture) at which the plan carries every front and the usable set")).value)
+        if self.front_count < 1:
+            raise ValueError(f"front_snapshots must be >= 1, got {self.front_count}")
         self.next_assessment = 0.0
         self.next_cells = 0.0
         self.last_snapshot = None
@@ -121,6 +127,10 @@ class Planner(CaptureGameAction, Node):
         self.last_step = msg.step
         snap = cv.snapshot_from_msg(msg)
         decision = self.plan(snap, self.flow)
+        error = getattr(self.plan, "error", None)
+        if error:
+            self.get_logger().warning(f"reachability replan failed, pursuers intercept: "
+                                      f"{error}", throttle_duration_sec=5.0)
         for vid, role in zip(snap.ids, snap.roles):
             if not self.scenario.planner.commands:
                 break                     # a controller node steers the pursuers
@@ -136,7 +146,9 @@ class Planner(CaptureGameAction, Node):
         if plan is not None and plan is not self.published_plan:
             self.published_plan = plan
             self.plan_pub.publish(cv.reachability_plan_msg(
-                plan.result, plan.evader_id, plan.time, fronts_at_capture(plan.result)))
+                plan.result, plan.evader_id, plan.time, front_snapshots(
+                    plan.result, self.front_count, self.plan.capture_radius,
+                    evader_id=plan.evader_id)))
         if decision.diagram is not None and snap.time >= self.next_cells - 1e-9:
             self.next_cells = snap.time + self.cells_period
             self._publish_cells(decision, msg.header)

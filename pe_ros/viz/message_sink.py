@@ -50,6 +50,7 @@ class MessageSink:
         predicted = {a.target_id: a.predicted_capture_time for a in msg.assignments
                      if a.target_id}
         self.logger.log_assignments(t, active, predicted)
+        self.logger.log_standby_roles(t, cv.standby_roles(msg))
         for time_, tgt, p in self.log.update(t, active):
             self.logger.log_assignment_change(time_, tgt, p)
 
@@ -69,7 +70,7 @@ class MessageSink:
                             cells, dict(zip(msg.target_ids, msg.target_cells)))
 
     def reachability_plan(self, msg) -> None:  # type: ignore[no-untyped-def]
-        fronts, paths = cv.reachability_plan_arrays(msg)
+        snapshots, paths = cv.reachability_plan_arrays(msg)
         xf = np.array([msg.capture_point.x, msg.capture_point.y])
-        self.logger.log_reachability_plan(cv.seconds_from_stamp(msg.header.stamp), fronts,
+        self.logger.log_reachability_plan(cv.seconds_from_stamp(msg.header.stamp), snapshots,
                                           paths, xf, evader_id=msg.evader_id)

@@ -7,10 +7,16 @@ Entity layout (2D scenarios use the 2D archetypes, 3D ones the 3D archetypes):
 * ``/world/trails``                    path so far of every vehicle (one strip each)
 * ``/world/assignments``               active pursuer -> target lines
 * ``/world/captures``                  capture points
-* ``/events``                          text log of assignment changes and captures
+* ``/events``                          text log of assignment changes, chapter 4 guard /
+                                       redundant roles (also on the pursuers' labels) and
+                                       captures
 * ``/metrics/distance/<target>``       distance target - active pursuer [m]
 * ``/metrics/predicted_capture_time/<target>``  planner's predicted capture time [s]
-* ``/world/fronts/<id>``               chapter 4 reachable fronts at the predicted capture
+* ``/world/fronts/<id>``               chapter 4 reachable front of each player at a few
+                                       predicted times up to capture, nested rings (older
+                                       lighter and thinner), logged at the solve time
+* ``/world/usable_set``                boundary of the evader's usable reachable set
+                                       (Definition 4.3) at the same times, green
 * ``/world/predicted_paths/<id>``      chapter 4 backtracked optimal paths
 * ``/world/capture_point``             X_f of the last solve
 * ``/world/zvd``                       Zermelo-Voronoi cells (closed polygons, by pursuer)
@@ -31,12 +37,14 @@ import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
 from ..core.fleet import Capture, FleetSnapshot
+from ..core.front_snapshots import FrontSnapshot
 from ..core.scenario import EVADER, PURSUER
 
 TIMELINE = "sim_time"
 PURSUER_COLOR = (40, 120, 255)
 EVADER_COLOR = (240, 60, 40)
 CAPTURED_COLOR = (150, 150, 150)
+USABLE_COLOR = (0, 160, 60)
 
 
 def default_blueprint() -> rrb.Blueprint:
@@ -65,6 +73,8 @@ class RerunLogger:
         self.capture_points: list[tuple[float, ...]] = []
         self.capture_labels: list[str] = []
         self.zones: dict[tuple[str, str], bool] = {}
+        self.plan_entities: set[str] = set()
+        self.standby: dict[str, str] = {}      # pursuer -> guard | redundant (chapter 4)
         self.dim = 2
 
     def _time(self, t: float) -> None:
@@ -92,7 +102,9 @@ class RerunLogger:
         for role, path in ((PURSUER, "/world/pursuers"), (EVADER, "/world/evaders")):
             idx = snap.index(role)
             if len(idx):
-                self._points(path, snap.positions[idx], labels=[snap.ids[i] for i in idx],
+                labels = [f"{snap.ids[i]} ({self.standby[snap.ids[i]]})"
+                          if snap.ids[i] in self.standby else snap.ids[i] for i in idx]
+                self._points(path, snap.positions[idx], labels=labels,
                              colors=colors[idx], radii=radius)
         grew = False
         for i, vid in enumerate(snap.ids):
@@ -220,6 +232,18 @@ class RerunLogger:
         self.rec.log("/events", rr.TextLog(f"t={t:.2f}s: {pursuer} now chases {target}",
                                            level=rr.TextLogLevel.INFO))
 
+    def log_standby_roles(self, t: float, roles: dict[str, str]) -> None:
+        """Chapter 4 guards and redundant pursuers (section 4.4.2): an event when a
+        pursuer's standby role changes; live, the pursuer's label shows it."""
+        self._time(t)
+        for pid in sorted(set(roles) | set(self.standby)):
+            new, old = roles.get(pid), self.standby.get(pid)
+            if new != old:
+                self.rec.log("/events", rr.TextLog(
+                    f"t={t:.2f}s: {pid} is {new or 'no longer ' + str(old)} (ch. 4)",
+                    level=rr.TextLogLevel.INFO))
+        self.standby = dict(roles)
+
     def log_encounters(self, t: float,
                        encounters: list[tuple[str, str, bool, float]]) -> None:
         """(pursuer, evader, in capture zone, time to capture) of each assessed pair."""
@@ -256,21 +280,51 @@ class RerunLogger:
         self.rec.log("/world/zvd", rr.LineStrips2D(strips, colors=colors, labels=ids,
                                                    radii=0.02))
 
-    def log_reachability_plan(self, t: float, fronts: dict, paths: dict,  # type: ignore[type-arg]
+    def log_reachability_plan(self, t: float, snapshots: tuple[FrontSnapshot, ...],
+                              paths: dict[str, NDArray[np.float64]],
                               capture_point: NDArray[np.float64] | None,
                               evader_id: str = "") -> None:
-        """Fronts at the predicted capture time, predicted paths and X_f, at solve time t."""
+        """A chapter 4 plan at its solve time ``t``: every player's fronts at all snapshot
+        times as nested rings (older ones lighter and thinner, as in Figs. 21-31), the
+        usable-set boundaries, the predicted paths and X_f. Entities of the previous plan
+        that this one lacks (another evader, a path that is no longer unique) are cleared."""
         self._time(t)
-        for pid, segs in fronts.items():
+        n = len(snapshots)
+        # newest (the capture time) full colour and width, the oldest faded to 35 %
+        fade = np.linspace(0.35, 1.0, n) if n > 1 else np.ones(n)
+        per_player: dict[str, tuple[list, list]] = defaultdict(lambda: ([], []))
+        usable: tuple[list, list] = ([], [])
+        for f, snap in zip(fade, snapshots):
+            for pid, segs in snap.fronts.items():
+                per_player[pid][0].extend(segs)
+                per_player[pid][1].extend([f] * len(segs))
+            usable[0].extend(snap.usable)
+            usable[1].extend([f] * len(snap.usable))
+        logged = set()
+        for pid, (strips, fs) in per_player.items():
             color = EVADER_COLOR if pid == evader_id else PURSUER_COLOR
-            self.rec.log(f"/world/fronts/{pid}", rr.LineStrips2D(
-                list(segs), colors=[color], radii=0.02))
+            logged.add(self._faded_strips(f"/world/fronts/{pid}", strips, fs, color))
+        logged.add(self._faded_strips("/world/usable_set", *usable, USABLE_COLOR))
         for pid, pts in paths.items():
-            self.rec.log(f"/world/predicted_paths/{pid}", rr.LineStrips2D(
-                [pts], colors=[(120, 0, 160)], radii=0.03, labels=[pid]))
+            path = f"/world/predicted_paths/{pid}"
+            self.rec.log(path, rr.LineStrips2D([pts], colors=[(120, 0, 160)], radii=0.03,
+                                               labels=[pid]))
+            logged.add(path)
         if capture_point is not None and np.all(np.isfinite(capture_point)):
             self.rec.log("/world/capture_point", rr.Points2D(
                 [capture_point[:2]], colors=[(0, 0, 0)], radii=0.12, labels=["X_f"]))
+            logged.add("/world/capture_point")
+        for path in sorted(self.plan_entities - logged):
+            self.rec.log(path, rr.Clear(recursive=False))
+        self.plan_entities = logged
+
+    def _faded_strips(self, path: str, strips: list, fade: list,  # type: ignore[type-arg]
+                      color: tuple[int, int, int]) -> str:
+        f = np.asarray(fade, float).reshape(-1, 1)
+        colors = np.round(255.0 - f * (255.0 - np.array(color, float))).astype(np.uint8)
+        self.rec.log(path, rr.LineStrips2D(list(strips), colors=colors.reshape(-1, 3),
+                                           radii=(0.01 + 0.015 * f).ravel()))
+        return path
 
     def log_capture(self, c: Capture) -> None:
         self._time(c.time)

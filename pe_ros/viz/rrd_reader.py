@@ -35,3 +35,17 @@ def read_rrd(path: str | Path) -> RrdContents:
         timelines=tuple(c.name for c in schema.index_columns()),
         blueprints=len(reader.blueprints()),
     )
+
+
+def read_column(path: str | Path, entity: str, column: str) -> list:  # type: ignore[type-arg]
+    """Every logged value of ``column`` (e.g. ``"TextLog:text"``, ``"Points2D:labels"``)
+    of ``entity``, in file order, one list entry per row."""
+    from rerun.chunk import RrdReader
+
+    out: list = []  # type: ignore[type-arg]
+    for chunk in RrdReader(str(path)).stream():
+        if chunk.entity_path == entity:
+            batch = chunk.to_record_batch()
+            if column in batch.schema.names:
+                out.extend(batch.column(column).to_pylist())
+    return out

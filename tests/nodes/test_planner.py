@@ -83,3 +83,51 @@ def test_assess_encounter_service_and_published_encounters(ros) -> None:
     assert list(res.flow_jacobian) == pytest.approx([1.4020, -1.0772, 1.4770, 0.7756])
     res = ros.call(client, AssessEncounter.Request(pursuer_id="p1", evader_id="nobody"))
     assert not res.success and "unknown" in res.message
+
+
+def test_reachability_plan_carries_fronts_over_time_and_the_usable_set(ros) -> None:
+    """The chapter 4 plan on /pe/reachability/plan: `front_snapshots` times from the fronts'
+    start to the predicted capture, the same as the core's snapshots of the same solve."""
+    from pe_ros.conversions import reachability_plan_arrays
+    from pe_ros.core.front_snapshots import front_snapshots
+    from pe_ros.core.planning import planner_for
+    from pe_ros_interfaces.msg import ReachabilityPlan
+
+    scenario = "chapter4_flow107_bearing_pi2"
+    ros.add(Planner(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario), Parameter("front_snapshots", value=3)]))
+    sc = scenario_file.load(scenario)
+    flow = scenario_file.flow_of(sc)
+    snap = Fleet(sc, flow).snapshot()
+    node = ros.node("plan_client")
+    plans: list[ReachabilityPlan] = []
+    node.create_subscription(ReachabilityPlan, common.REACHABILITY_PLAN, plans.append,
+                             common.LATCHED)
+    pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
+    ros.wait_for(lambda: pub.get_subscription_count() > 0, what="planner subscription")
+    ros.wait_for(lambda: node.count_publishers(common.REACHABILITY_PLAN) > 0)
+    pub.publish(fleet_state_msg(snap))
+    ros.wait_for(lambda: plans, timeout=60, what="reachability plan")
+
+    planner = planner_for(sc, flow)
+    ref = planner.solve(snap, flow, "e1")
+    expected = front_snapshots(ref, 3, planner.capture_radius, evader_id="e1")
+    snaps, paths = reachability_plan_arrays(plans[0])
+    assert plans[0].evader_id == "e1" and plans[0].capture_time == ref.capture_time
+    assert [s.time for s in snaps] == [s.time for s in expected]
+    assert snaps[0].time == ref.t_init and snaps[-1].time == ref.capture_time
+    assert sorted(plans[0].front_ids) == sorted(["p1", "e1"] * 3)
+    for got, want in zip(snaps, expected):
+        assert set(got.fronts) == {"p1", "e1"}
+        for pid in got.fronts:
+            np.testing.assert_allclose(got.fronts[pid], want.fronts[pid], atol=1e-12)
+        np.testing.assert_allclose(got.usable, want.usable, atol=1e-12)
+    assert len(snaps[0].usable) > 0 and snaps[-1].usable.shape == (0, 2, 2)
+    assert "p1" in paths
+
+
+def test_front_snapshots_parameter_must_be_positive(ros) -> None:
+    with pytest.raises(ValueError, match="front_snapshots"):
+        Planner(context=ros.context, parameter_overrides=[
+            Parameter("scenario", value="chapter4_flow107_bearing_pi2"),
+            Parameter("front_snapshots", value=0)])

@@ -1,25 +1,89 @@
 """rerun_bridge started for real: messages in, an .rrd out, read back with the Rerun SDK."""
 
+from dataclasses import replace
+
+import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
 from pe_ros import conversions as cv
 from pe_ros import scenario_file
+from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_grid import sample_on_grid
+from pe_ros.core.flow_models import UniformFlow
+from pe_ros.core.front_snapshots import front_snapshots
+from pe_ros.core.level_set.solver import LevelSetSettings
+from pe_ros.core.reachability_game import problem_from_arrays, solve_capture_game
 from pe_ros.core.pursuit_simulation import simulate
 from pe_ros.core.fleet import Fleet
 from pe_ros.core.relay_pursuit import relay_assignment
 from pe_ros.nodes import common
 from pe_ros.nodes.rerun_bridge import RerunBridge
+from pe_ros.viz.message_sink import MessageSink
+from pe_ros.viz.rerun_logger import RerunLogger
+from pe_ros.viz.rerun_sinks import SinkSettings, open_recording
 from pe_ros.viz.rrd_reader import read_rrd
 from pe_ros_interfaces.msg import (
     AssignmentArray, CaptureEvent, Encounter, EncounterArray, FleetState, FlowGrid,
+    ReachabilityPlan,
 )
 
 pytestmark = pytest.mark.ros
+PLAN_ENTITIES = ("/world/fronts/P1", "/world/fronts/E", "/world/usable_set",
+                 "/world/predicted_paths/P1", "/world/capture_point")
 
 
-def test_bridge_writes_expected_entities(ros, tmp_path) -> None:
+@pytest.fixture(scope="module")
+def game():  # type: ignore[no-untyped-def]
+    """A small one-on-one capture game in still water (chapter 4) and its 4 snapshots."""
+    prob = problem_from_arrays(UniformFlow([0.0, 0.0]), Box((0.0, 0.0), (14.0, 14.0)),
+                               [(4.0, 7.0)], 2.0, (7.0, 7.0), 1.0, horizon=5.0)
+    res = solve_capture_game(prob, LevelSetSettings.fast(grid_shape=61))
+    assert res.captured
+    return res, front_snapshots(res, count=4)
+
+
+def test_reachability_plan_message_round_trips(game) -> None:
+    res, snaps = game
+    msg = cv.reachability_plan_msg(res, "E", 0.5, snaps)
+    assert len(msg.front_ids) == len(msg.front_times) == len(msg.front_segments) == 8
+    assert list(msg.usable_times) == [s.time for s in snaps]
+    back, paths = cv.reachability_plan_arrays(msg)
+    assert [s.time for s in back] == [s.time for s in snaps]
+    for a, b in zip(snaps, back):
+        assert list(b.fronts) == list(a.fronts)
+        for pid in a.fronts:
+            np.testing.assert_array_equal(b.fronts[pid], a.fronts[pid])
+        np.testing.assert_array_equal(b.usable, a.usable)
+    assert back[-1].usable.shape == (0, 2, 2) and len(back[0].usable) > 0
+    assert set(paths) == set(res.paths)
+    for pid, path in res.paths.items():
+        np.testing.assert_array_equal(paths[pid], path.positions)
+    assert cv.seconds_from_stamp(msg.header.stamp) == 0.5
+    assert msg.capture_time == res.capture_time and msg.status == "captured"
+
+
+def test_a_new_plan_clears_the_entities_the_old_one_had(game, tmp_path) -> None:
+    res, snaps = game
+    rrd = tmp_path / "plans.rrd"
+    rec, _ = open_recording("pe_ros_test", "plans", SinkSettings(rrd_path=str(rrd)))
+    sink = MessageSink(RerunLogger(rec))
+    sink.handle(common.REACHABILITY_PLAN, cv.reachability_plan_msg(res, "E", 0.0, snaps))
+    # a replan whose evader path is no longer unique (eq. 103): its old path must go
+    assert "E" in res.paths
+    later = replace(res, paths={"P1": res.paths["P1"]})
+    sink.handle(common.REACHABILITY_PLAN, cv.reachability_plan_msg(later, "E", 0.5, snaps))
+    rec.flush()
+    rec.disconnect()
+    contents = read_rrd(rrd)
+    for entity in PLAN_ENTITIES:
+        assert contents.rows[entity] == 2, entity
+        assert "rerun.archetypes.Clear" not in contents.archetypes[entity], entity
+    assert "rerun.archetypes.LineStrips2D" in contents.archetypes["/world/usable_set"]
+    assert "rerun.archetypes.Clear" in contents.archetypes["/world/predicted_paths/E"]
+
+
+def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
     rrd = tmp_path / "bridge.rrd"
     bridge = ros.add(RerunBridge(context=ros.context,
                                  parameter_overrides=[Parameter("rrd_path", value=str(rrd))]))
@@ -32,6 +96,8 @@ def test_bridge_writes_expected_entities(ros, tmp_path) -> None:
         "cap": node.create_publisher(CaptureEvent, common.CAPTURES, common.LATCHED_LOG),
         "grid": node.create_publisher(FlowGrid, common.FLOW_GRID, common.LATCHED),
         "enc": node.create_publisher(EncounterArray, common.ENCOUNTERS, common.RELIABLE),
+        "plan": node.create_publisher(ReachabilityPlan, common.REACHABILITY_PLAN,
+                                      common.LATCHED),
     }
     ros.wait_for(lambda: all(p.get_subscription_count() for p in pubs.values()),
                  what="bridge subscriptions")
@@ -54,9 +120,11 @@ def test_bridge_writes_expected_entities(ros, tmp_path) -> None:
     pubs["enc"].publish(enc)
     result = simulate(sc, flow)
     pubs["cap"].publish(cv.capture_msg(result.captures[0]))
+    res, snaps = game
+    pubs["plan"].publish(cv.reachability_plan_msg(res, "E", fleet.time, snaps))
     ros.wait_for(lambda: len(bridge.logger.trails["e1"]) >= n_steps
-                 and bridge.logger.capture_points and bridge.logger.zones,
-                 what="bridge to log everything")
+                 and bridge.logger.capture_points and bridge.logger.zones
+                 and bridge.logger.plan_entities, what="bridge to log everything")
     ros.nodes.remove(bridge)
     ros.executor.remove_node(bridge)
     bridge.close()
@@ -66,11 +134,13 @@ def test_bridge_writes_expected_entities(ros, tmp_path) -> None:
     for entity in ("/world/pursuers", "/world/evaders", "/world/flow", "/world/assignments",
                    "/world/captures", "/world/trails", "/events",
                    "/metrics/distance/e1", "/metrics/predicted_capture_time/e1",
-                   "/world/encounters", "/metrics/linear_game_capture_time/e1"):
+                   "/world/encounters", "/metrics/linear_game_capture_time/e1",
+                   *PLAN_ENTITIES):
         assert entity in contents.entity_paths, entity
     assert contents.rows["/world/pursuers"] == n_steps
     assert "sim_time" in contents.timelines
     assert "rerun.archetypes.Arrows2D" in contents.archetypes["/world/flow"]
+    assert "rerun.archetypes.LineStrips2D" in contents.archetypes["/world/usable_set"]
     assert contents.blueprints == 1
 
 
@@ -112,3 +182,40 @@ def _http_ok(url: str) -> bool:
         return urllib.request.urlopen(url, timeout=1).status == 200
     except OSError:
         return False
+
+
+def test_guards_and_redundant_pursuers_are_labelled_and_logged(tmp_path) -> None:
+    """Chapter 4 roles from /pe/assignments: events on change, labels on the pursuers."""
+    import rerun as rr
+
+    from pe_ros.core.relay_pursuit import PursuerAssignment, RelayDecision
+    from pe_ros.viz.message_sink import MessageSink
+    from pe_ros.viz.rerun_logger import RerunLogger
+    from pe_ros.viz.rrd_reader import read_column
+
+    sc = scenario_file.load("chapter4_rankine_three")
+    fleet = Fleet(sc, scenario_file.flow_of(sc))
+    rec = rr.RecordingStream("roles_test")
+    rec.save(str(tmp_path / "roles.rrd"))
+    sink = MessageSink(RerunLogger(rec))
+    nan3 = (float("nan"),) * 2
+
+    def assign(t, roles):  # type: ignore[no-untyped-def]
+        dec = RelayDecision(t, tuple(PursuerAssignment(p, "E", r, 1.0, nan3)
+                                     for p, r in roles.items()), {}, np.zeros((3, 1)), ("E",))
+        sink.handle(common.ASSIGNMENTS, cv.assignment_array_msg(
+            dec, cv.stamp_from_seconds(t), "reachability"))
+
+    ids = [v.id for v in sc.pursuers]
+    assign(0.0, dict(zip(ids, ["active", "guard", "redundant"])))
+    sink.handle(common.FLEET_STATE, cv.fleet_state_msg(fleet.snapshot()))
+    assign(0.5, dict(zip(ids, ["active", "active", "redundant"])))
+    rec.flush()
+    rec.disconnect()
+    texts = [t for row in read_column(tmp_path / "roles.rrd", "/events", "TextLog:text")
+             for t in row if t.endswith("(ch. 4)")]
+    assert texts == [f"t=0.00s: {ids[1]} is guard (ch. 4)",
+                     f"t=0.00s: {ids[2]} is redundant (ch. 4)",
+                     f"t=0.50s: {ids[1]} is no longer guard (ch. 4)"]
+    (labels,) = read_column(tmp_path / "roles.rrd", "/world/pursuers", "Points2D:labels")
+    assert labels == [ids[0], f"{ids[1]} (guard)", f"{ids[2]} (redundant)"]
