@@ -2,22 +2,27 @@
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
 
+from ..core.front_snapshots import front_snapshots
 from ..core.reachability_game import CaptureGameProblem, CaptureGameResult
 
 COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:brown")
 
 
 def plot_capture_game(problem: CaptureGameProblem, result: CaptureGameResult,
-                      path: Path | str, *, arrows: int = 20) -> Path:
-    """Fronts at the final time, usable set (light blue), flow arrows, paths, X_f."""
+                      path: Path | str, *, arrows: int = 20, snapshots: int = 5) -> Path:
+    """Fronts at ``snapshots`` times up to the final one (earlier ones fainter), the
+    usable set's boundary at those times (dotted black) and at the end (light blue fill, empty
+    at capture), flow arrows, paths, X_f."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
     grid = result.grid
     assert grid is not None and grid.dimension == 2
@@ -34,6 +39,18 @@ def plot_capture_game(problem: CaptureGameProblem, result: CaptureGameResult,
         cover = np.minimum.reduce([f[k] for k in pids])
         usable = (f[problem.evader.id] <= 0) & (cover >= problem.capture_radius)
         ax.contourf(X, Y, usable.astype(float), levels=[0.5, 1.5], colors=["lightblue"])
+    snaps = front_snapshots(result, snapshots, problem.capture_radius,
+                            evader_id=problem.evader.id)
+    colour = {p.id: COLORS[k % len(COLORS)] for k, p in enumerate(problem.pursuers)}
+    colour[problem.evader.id] = "tab:blue"
+    for s in snaps[:-1]:                     # earlier fronts (the last one is drawn below)
+        for pid, segs in s.fronts.items():
+            if len(segs):
+                ax.add_collection(LineCollection(segs, colors=colour[pid], alpha=0.35,
+                                                 linewidths=0.8))
+        if len(s.usable):
+            ax.add_collection(LineCollection(s.usable, colors="k", linewidths=1.0,
+                                             linestyles="dotted"))
     for k, p in enumerate(problem.pursuers):
         c = COLORS[k % len(COLORS)]
         ax.contour(X, Y, f[p.id], levels=[0.0], colors=[c])
@@ -51,12 +68,23 @@ def plot_capture_game(problem: CaptureGameProblem, result: CaptureGameResult,
     if result.capture_point is not None:
         ax.plot(*result.capture_point, "k*", ms=12)
         ax.annotate("$X_f$", result.capture_point, fontsize=10)
+    # zoom to where the game is: the last fronts, the starts and the paths (+ 15 %)
+    pts = [np.array([p.position for p in (*problem.pursuers, problem.evader)], float)]
+    if snaps:
+        pts += [segs.reshape(-1, 2) for segs in snaps[-1].fronts.values() if len(segs)]
+    pts += [pth.positions for pth in result.paths.values()]
+    allp = np.vstack(pts)
+    a, b = allp.min(0), allp.max(0)
+    pad = 0.15 * float(np.max(b - a)) + 2 * float(grid.min_spacing)
+    ax.set_xlim(max(lo[0], a[0] - pad), min(hi[0], b[0] + pad))
+    ax.set_ylim(max(lo[1], a[1] - pad), min(hi[1], b[1] + pad))
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(result.message, fontsize=8)
+    ax.set_title(textwrap.fill(result.message + " - fronts at " + ", ".join(
+        f"{s.time:.2f}" for s in snaps) + " s; dotted black: usable set", 90), fontsize=8)
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return out
 
