@@ -20,8 +20,7 @@ redundant P3 leaves T within the "equal times" tolerance, Definition 4.5).
 
 Not covered here (already asserted elsewhere, or too slow for this file's ~60 s budget):
 Rankine u3 = 2 against extremals and the flow (106) roles (test_reachability_game.py),
-{P1, P3} alone, the channel flow (Fig. 30) and the closed loop
-(test_closed_loop_pursuit.py).
+the channel flow (Fig. 30) and the closed loop (test_closed_loop_pursuit.py).
 """
 
 from __future__ import annotations
@@ -71,6 +70,11 @@ CASES = [
     # not asserted. The text's T = 4.25 with P2 and P3 guards does not reproduce.
     Case("rankine_fig25", lambda: ex.rankine_three_pursuers(0.5, horizon=6.0),
          paper_T=4.25, converged_T=5.100, roles={"P1": "active", "P3": "redundant"}),
+    # Fig. 25 subset {P1, P3} (eq. 97: P3 slower than the evader). 81/121/161:
+    # 5.121 / 5.104 / 5.144; P3 redundant at all three (text: 5.04).
+    Case("rankine_P1_P3",
+         lambda: ex.rankine_three_pursuers(0.5, pursuers=(1, 3), horizon=6.0),
+         paper_T=5.04, converged_T=5.144, roles={"P1": "active", "P3": "redundant"}),
     # Fig. 25 subset {P1} (u3 irrelevant). 81/121/161: 5.237 / 5.164 / 5.189.
     Case("rankine_P1", lambda: ex.rankine_three_pursuers(0.5, pursuers=(1,), horizon=6.0),
          paper_T=5.38, converged_T=5.189, roles={"P1": "active"}),
