@@ -102,6 +102,9 @@ class Planner(CaptureGameAction, Node):
         self.last_step = -1
         self.flow = flow_of(scenario)
         self.mode = self.mode_override or scenario.planner.mode
+        # the end game looks one simulation step ahead of the scenario now running
+        self.reach_settings = replace(self.reach_settings,
+                                      intercept_within=scenario.simulation.dt)
         try:
             self.plan = planner_for(scenario, self.flow, mode=self.mode,
                                     reachability=self.reach_settings)
