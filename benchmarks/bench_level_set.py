@@ -4,7 +4,9 @@ Case 1: 201 x 201 grid on [0, 25]^2, Rankine flow (eqs. 104-105), one pursuer fr
 [13, 13] at 1.5 m/s to t = 4.25 s. Accuracy: front-radius error at t = 4.25 with w = 0
 (exact: circle of radius 6.375); a narrow-band run is also compared with the dense run of
 the same scheme (largest distance between their Rankine fronts, in cells). Case 2: a full
-replan (3 pursuers + 1 evader, Fig. 26 setting) at 201 x 201, dense and narrow band.
+replan (3 pursuers + 1 evader, Fig. 26 setting) at 201 x 201, dense and narrow band: the
+median of several warm runs (the machine is shared and noisy) and where its time goes
+(``CaptureGameResult.timings``). Case 3: the 3D numpy path (a ball, 41^3).
 Figures are printed as ratios against the baseline in the same run.
 
 Usage: ``python benchmarks/bench_level_set.py``
@@ -146,19 +148,53 @@ def main() -> None:
               f"{base[0]}), front error (w=0) {err:.4f} m ({base[2] / err:.1f}x smaller)"
               f"{gap}")
     prob = ex.rankine_three_pursuers(2.0)
-    for name, s in (("accurate", LevelSetSettings.accurate(reinit_every=0)),
-                    ("fast@201 dense", LevelSetSettings.fast(grid_shape=201, reinit_every=0,
-                                                             band_cells=float("inf"))),
-                    ("fast@201 (band 6)", LevelSetSettings.fast(grid_shape=201,
-                                                                reinit_every=0))):
-        solve_capture_game(prob, s)
-        tic = time.perf_counter()
-        res = solve_capture_game(prob, s)
-        el = time.perf_counter() - tic
-        print(f"full replan 3P+1E, 201x201, {name}: {el:.3f} s (T={res.capture_time:.3f} s, "
-              f"goal 0.3 s: {el / 0.3:.1f}x the goal; {base[1] / el:.1f}x faster than one "
-              f"{base[0]} front)")
+    for name, s, runs in (("accurate", LevelSetSettings.accurate(reinit_every=0), 1),
+                          ("fast@201 dense", LevelSetSettings.fast(
+                              grid_shape=201, reinit_every=0, band_cells=float("inf")), 3),
+                          ("fast@201 (band 6)", LevelSetSettings.fast(grid_shape=201,
+                                                                      reinit_every=0), 7)):
+        solve_capture_game(prob, s)     # warm-up (numba cache load)
+        els, results = [], []
+        for _ in range(runs):
+            tic = time.perf_counter()
+            results.append(solve_capture_game(prob, s))
+            els.append(time.perf_counter() - tic)
+        el = float(np.median(els))
+        res = results[int(np.argsort(els)[len(els) // 2])]
+        tm = res.timings
+        other = (tm["fronts_secs"] - tm["steps_secs"] - tm["capture_test_secs"]
+                 - tm["arrival_secs"])
+        print(f"full replan 3P+1E, 201x201, {name}: median {el:.3f} s of {runs} "
+              f"(min {min(els):.3f} s; T={res.capture_time:.4f} s, goal 0.3 s: "
+              f"{el / 0.3:.2f}x the goal; {base[1] / el:.1f}x faster than one {base[0]} "
+              f"front)\n    of which front steps {tm['steps_secs']:.3f} s, capture test "
+              f"{tm['capture_test_secs']:.3f} s, arrival times {tm['arrival_secs']:.3f} s, "
+              f"setup and loop {other:.3f} s, re-initialisation at T "
+              f"{tm['reinit_secs']:.3f} s, classification "
+              f"{tm.get('classification_secs', 0.0):.3f} s, paths "
+              f"{tm.get('paths_secs', 0.0):.3f} s")
+    # Case 3: the dimension-generic numpy path in 3D (the kernels are 2D): a ball in w = 0
+    g3 = Grid.from_box(Box((-2.0,) * 3, (2.0,) * 3), 41)
+    s3 = LevelSetSettings(grid_shape=41, scheme="eno2", rk_order=2, reinit_every=0)
+    tic = time.perf_counter()
+    phi3, steps3 = propagate(UniformFlow([0.0, 0.0, 0.0]), g3, np.zeros(3), 1.0, 1.2, s3)
+    el3 = time.perf_counter() - tic
+    print(f"3D numpy path, 41^3 ENO2+RK2 ball to t = 1.2 s: {el3:.2f} s ({steps3} steps, "
+          f"{el3 / steps3 * 1e3:.1f} ms per step), front error "
+          f"{sphere_error(g3, phi3, 1.2) / g3.min_spacing:.2f} cell")
 
+
+def sphere_error(grid: Grid, phi: np.ndarray, R: float) -> float:
+    """Largest |r - R| of the zero level of ``phi`` on 200 rays from the origin."""
+    k = np.arange(200) + 0.5
+    pol, az = np.arccos(1.0 - 2.0 * k / 200), np.pi * (1.0 + 5.0 ** 0.5) * k
+    d = np.stack([np.cos(az) * np.sin(pol), np.sin(az) * np.sin(pol), np.cos(pol)], -1)
+    s = np.linspace(R - 0.4, R + 0.4, 400)
+    errs = []
+    for row in grid.interpolate(phi, s[None, :, None] * d[:, None, :]):
+        i = np.nonzero(np.diff(np.sign(row)) > 0)[0][0]
+        errs.append(s[i] - row[i] * (s[i + 1] - s[i]) / (row[i + 1] - row[i]) - R)
+    return float(np.max(np.abs(errs)))
 
 if __name__ == "__main__":
     main()

@@ -16,6 +16,7 @@ evader and the result says so.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,13 +28,16 @@ from .level_set.grid import Grid
 
 @dataclass
 class FieldHistory:
-    """Snapshots ``fields[id][k]`` (float32, grid shape) at ``times[k]`` [s]."""
+    """Snapshots ``fields[id][k]`` (float32, grid shape) at ``times[k]`` [s].
+
+    Values and gradients between snapshots are linear in time. The gradient at a point is
+    the interpolated second-order finite-difference gradient of the snapshots
+    (:meth:`.Grid.sample_gradient`, evaluated at the point's cell only).
+    """
 
     grid: Grid
     times: list[float] = field(default_factory=list)
     fields: dict[str, list[NDArray[np.float32]]] = field(default_factory=dict)
-    _grad_cache: dict[tuple[str, int], NDArray[np.float64]] = field(default_factory=dict,
-                                                                    repr=False)
 
     def append(self, t: float, phis: dict[str, NDArray[np.float64]]) -> None:
         if self.times and t <= self.times[-1]:
@@ -42,17 +46,11 @@ class FieldHistory:
         for k, v in phis.items():
             self.fields.setdefault(k, []).append(v.astype(np.float32))
 
-    def _grad(self, agent: str, k: int) -> NDArray[np.float64]:
-        key = (agent, k)
-        if key not in self._grad_cache:
-            self._grad_cache[key] = self.grid.gradient(self.fields[agent][k].astype(float))
-        return self._grad_cache[key]
-
     def _bracket(self, t: float) -> tuple[int, float]:
         ts = self.times
-        k = int(np.clip(np.searchsorted(ts, t) - 1, 0, len(ts) - 2))
+        k = min(max(bisect.bisect_left(ts, t) - 1, 0), len(ts) - 2)
         a = (t - ts[k]) / (ts[k + 1] - ts[k])
-        return k, float(np.clip(a, 0.0, 1.0))
+        return k, min(max(a, 0.0), 1.0)
 
     def value(self, agent: str, t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
         k, a = self._bracket(t)
@@ -63,11 +61,9 @@ class FieldHistory:
     def gradient(self, agent: str, t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """grad phi at ``x`` (shape ``(d,)``) and time ``t``."""
         k, a = self._bracket(t)
-        return ((1 - a) * self.grid.interpolate(self._grad(agent, k), x)
-                + a * self.grid.interpolate(self._grad(agent, k + 1), x))
-
-    def release(self) -> None:
-        self._grad_cache.clear()
+        f = self.fields[agent]
+        return ((1 - a) * self.grid.sample_gradient(f[k], x)
+                + a * self.grid.sample_gradient(f[k + 1], x))
 
 
 @dataclass(frozen=True)

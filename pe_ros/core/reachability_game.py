@@ -24,16 +24,18 @@ disk would hold no node) from the exact small-time solution (disks of radius
 
 from __future__ import annotations
 
+import functools
 import time as _time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .flow_field import Box, FlowField
-from .level_set.grid import Grid
+from .level_set.grid import Grid, corner_weights, strides, weighted
 from .level_set.obstacles import Obstacle, obstacle_distance
 from .level_set.solver import FrontPropagator, LevelSetSettings, drift
 from .optimal_paths import AgentPath, FieldHistory, backtrack
@@ -42,7 +44,8 @@ Progress = Callable[[float, str], None]
 Cancel = Callable[[], bool]
 
 ACTIVE, GUARD, REDUNDANT = "active", "guard", "redundant"
-EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node in 2D
+EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node in 2D;
+#                                  scaled by sqrt(d / 2) in d dimensions (0.92 > sqrt(3) / 2)
 CAPTURED, ESCAPED, CANCELLED = "captured", "escaped", "cancelled"
 
 
@@ -127,7 +130,11 @@ class CaptureGameResult:
     ``capture_time`` is then ``None``) | ``"cancelled"``. ``roles``: pursuer id ->
     ``"active"`` | ``"guard"`` | ``"redundant"``. ``paths``: id -> :class:`AgentPath` for
     active pursuers, guards and (if unique) the evader. ``subgames``: capture times of the
-    reduced pursuer sets tried by the redundancy test (``None`` = escape).
+    reduced pursuer sets tried by the redundancy test (``None`` = escape). ``timings``
+    [s]: ``fronts_secs`` (the main solve, of which ``steps_secs`` front steps,
+    ``capture_test_secs`` the usable-set test after every step, ``arrival_secs``
+    arrival-time bookkeeping), ``reinit_secs``, ``classification_secs``, ``paths_secs``,
+    ``total_secs``.
     """
 
     success: bool
@@ -160,20 +167,34 @@ def usable_margin(grid: Grid, phi_e: NDArray[np.float64], phi_ps: list[NDArray[n
     """``min_X max(phi_E, r - min_i phi_P^i)`` and where it is attained.
 
     Negative: the usable set ``{phi_E <= 0, min_i phi_P^i >= r}`` is non-empty (eq. after
-    97). The node minimum is refined by bilinear interpolation of each field on a 9x9
-    sub-lattice of the cells around the best nodes, so the value is accurate to O(h^2)
-    for smooth fields even when the usable set is thinner than a cell.
+    97). The minimum over the nodes is refined by multilinear interpolation of each field
+    on a 9^d sub-lattice (spacing h / 4) of the cells around the five best nodes, so the
+    value is accurate to O(h^2) for smooth fields even when the usable set is thinner than
+    a cell. Compiled (:func:`_usable_field`, :func:`_refine_margin`); the numpy
+    formulation it reproduces bit for bit is :func:`usable_margin_reference`.
     """
+    fe, fps = _flat(phi_e), tuple(_flat(p) for p in phi_ps)
+    psi = np.empty(fe.size)
+    _usable_field(fe, fps, float(r), psi)
+    cand = np.argpartition(psi, 4)[:5]
+    shape, lower, spacing = grid.kernel_args
+    x = np.empty(grid.dimension)
+    val = _refine_margin(fe, fps, float(r), psi, cand, shape, lower,
+                         np.array(grid.upper, float), spacing, grid.axes_array,
+                         _sub_lattice(tuple(grid.spacing)), x)
+    return float(val), x
+
+
+def usable_margin_reference(grid: Grid, phi_e: NDArray[np.float64],
+                            phi_ps: list[NDArray[np.float64]], r: float
+                            ) -> tuple[float, NDArray[np.float64]]:
+    """Numpy formulation of :func:`usable_margin` (the reference the tests compare with)."""
     cover = np.minimum.reduce(phi_ps) if len(phi_ps) > 1 else phi_ps[0]
     psi = np.maximum(phi_e, r - cover)
     flat = np.argpartition(psi.ravel(), 4)[:5]
     best_val = float(psi.ravel()[flat].min())
     best_x = grid.points.reshape(-1, grid.dimension)[flat[np.argmin(psi.ravel()[flat])]]
-    h = grid.spacing
-    sub = np.linspace(-1.0, 1.0, 9)
-    offs = np.stack(np.meshgrid(*([sub] * grid.dimension), indexing="ij"), -1).reshape(
-        -1, grid.dimension) * h
-    # all candidates' sub-lattices at once: one interpolation per field (same points, order)
+    offs = _sub_lattice(tuple(grid.spacing))
     x = (grid.points.reshape(-1, grid.dimension)[flat][:, None, :] + offs[None]).reshape(
         -1, grid.dimension)
     x = x[grid.contains(x)]
@@ -184,6 +205,118 @@ def usable_margin(grid: Grid, phi_e: NDArray[np.float64], phi_ps: list[NDArray[n
     if v[j] < best_val:
         best_val, best_x = float(v[j]), x[j]
     return best_val, np.asarray(best_x, float)
+
+
+@functools.lru_cache(maxsize=8)
+def _sub_lattice(spacing: tuple[float, ...]) -> NDArray[np.float64]:
+    """Offsets of the 9^d sub-lattice of :func:`usable_margin`, shape ``(9^d, d)`` [m]."""
+    d = len(spacing)
+    sub = np.linspace(-1.0, 1.0, 9)
+    offs = np.stack(np.meshgrid(*([sub] * d), indexing="ij"), -1).reshape(-1, d) * np.array(
+        spacing)
+    offs.flags.writeable = False
+    return offs
+
+
+def _flat(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.ascontiguousarray(phi, dtype=float).reshape(-1)
+
+
+@nb.njit(cache=True)
+def _usable_field(phi_e, phi_ps, r, out):  # pragma: no cover - compiled
+    """``out = max(phi_E, r - min_i phi_P^i)`` on flat arrays (``phi_ps``: a tuple)."""
+    first = phi_ps[0]
+    for i in range(out.size):
+        out[i] = first[i]
+    for k in range(1, len(phi_ps)):
+        p = phi_ps[k]
+        for i in range(out.size):
+            out[i] = min(out[i], p[i])
+    for i in range(out.size):
+        out[i] = max(phi_e[i], r - out[i])
+
+
+@nb.njit(cache=True)
+def _refine_margin(phi_e, phi_ps, r, psi, cand, shape, lower, upper, spacing, axes, offs,
+                   x_out):  # pragma: no cover - compiled
+    """Best candidate node, then the first sub-lattice point (candidates in order, points
+    inside the box) of least interpolated ``max(phi_E, r - min_i phi_P^i)`` if it is
+    strictly lower; writes the point to ``x_out`` and returns the value."""
+    d = len(shape)
+    stride = strides(shape)
+    i0 = np.empty(d, np.int64)
+    f = np.empty(d)
+    w = np.empty(1 << d)
+    idx = np.empty(1 << d, np.int64)
+    best = cand[0]
+    for c in cand[1:]:
+        if psi[c] < psi[best]:
+            best = c
+    best_val = psi[best]
+    rem = best
+    for k in range(d - 1, -1, -1):
+        x_out[k] = axes[k, rem % shape[k]]
+        rem //= shape[k]
+    node = np.empty(d)
+    x = np.empty((len(cand) * offs.shape[0], d))
+    n = 0
+    for c in cand:
+        rem = c
+        for k in range(d - 1, -1, -1):
+            node[k] = axes[k, rem % shape[k]]
+            rem //= shape[k]
+        for q in range(offs.shape[0]):
+            inside = True
+            for k in range(d):
+                x[n, k] = node[k] + offs[q, k]
+                if not (x[n, k] >= lower[k] - 1e-12 and x[n, k] <= upper[k] + 1e-12):
+                    inside = False
+            if inside:
+                n += 1
+    v_min = np.inf
+    j = -1
+    for q in range(n):
+        # one cell and weight computation serves every field
+        corner_weights(x[q], shape, lower, spacing, stride, i0, f, w, idx)
+        cover = weighted(phi_ps[0], w, idx)
+        for m in range(1, len(phi_ps)):
+            cover = min(cover, weighted(phi_ps[m], w, idx))
+        v = max(weighted(phi_e, w, idx), r - cover)
+        if j < 0 or v < v_min:
+            v_min = v
+            j = q
+    if j >= 0 and v_min < best_val:
+        for k in range(d):
+            x_out[k] = x[j, k]
+        return v_min
+    return best_val
+
+
+@nb.njit(cache=True)
+def _update_arrival(arrival, prev, cur, t, dt):  # pragma: no cover - compiled
+    """First time ``cur <= 0``, linear in time between ``prev`` and ``cur`` (2D arrays,
+    possibly views of a box of the grid)."""
+    for i in range(arrival.shape[0]):
+        for j in range(arrival.shape[1]):
+            if arrival[i, j] == np.inf and cur[i, j] <= 0.0:
+                a = prev[i, j] / max(prev[i, j] - cur[i, j], 1e-300)
+                arrival[i, j] = t + dt * min(max(a, 0.0), 1.0)
+
+
+def _arrival_step(arrival: NDArray[np.float64], prev: NDArray[np.float64],
+                  cur: NDArray[np.float64], t: float, dt: float,
+                  box: tuple[slice, ...] | None) -> None:
+    """Record first-arrival times ``arrival`` (inf: not reached yet) of the step from
+    ``(t, prev)`` to ``(t + dt, cur)``. Only nodes with ``cur <= 0`` and no arrival yet
+    change, i.e. nodes that were outside before; those lie in ``box``
+    (:meth:`.FrontPropagator.sign_change_box`) - elsewhere ``phi <= 0`` already held."""
+    if box is not None:
+        arrival, prev, cur = arrival[box], prev[box], cur[box]
+    if arrival.size == 0:
+        return
+    n0 = arrival.shape[0]
+    _update_arrival(arrival.reshape(n0, -1), prev.reshape(n0, -1), cur.reshape(n0, -1),
+                    t, dt)
 
 
 @dataclass
@@ -198,6 +331,7 @@ class _Run:
     history: FieldHistory | None
     arrival: dict[str, NDArray[np.float64]]
     grid: Grid
+    prop: FrontPropagator
 
 
 def _validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> None:
@@ -213,11 +347,11 @@ def _validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) ->
     if np.all(dists > r) and np.min(dists) < 3 * h:
         raise ValueError(f"grid too coarse: the closest pursuer is {np.min(dists):.3g} m "
                          f"from the evader, less than 3 cells ({3 * h:.3g} m)")
-    w = prop.flow_on_grid(problem.t0)
-    wmax = float(np.max(np.linalg.norm(w, axis=-1)))
+    w_norm = np.linalg.norm(prop.flow_on_grid(problem.t0), axis=-1)
+    wmax = float(np.max(w_norm))
     slow = [p.id for p in (*problem.pursuers, problem.evader) if p.max_speed <= wmax]
     if slow:
-        frac = {p.id: float(np.mean(np.linalg.norm(w, axis=-1) >= p.max_speed))
+        frac = {p.id: float(np.mean(w_norm >= p.max_speed))
                 for p in (*problem.pursuers, problem.evader) if p.id in slow}
         everywhere = [k for k, f in frac.items() if f >= 0.999]
         if everywhere:
@@ -228,7 +362,14 @@ def _validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) ->
 
 def _run(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_stop: float,
          store_history: bool, progress: Progress | None, cancel: Cancel | None,
-         progress_span: tuple[float, float] = (0.0, 1.0)) -> _Run:
+         progress_span: tuple[float, float] = (0.0, 1.0),
+         clock: dict[str, float] | None = None) -> _Run:
+    """Advance all fronts until capture, escape or cancel. ``clock`` accumulates the wall
+    time of the front steps, the capture test and the arrival-time bookkeeping."""
+    clock = {} if clock is None else clock
+    for key in ("steps_secs", "capture_test_secs", "arrival_secs"):
+        clock.setdefault(key, 0.0)
+    tick = _time.perf_counter
     grid = Grid.from_box(problem.domain, settings.grid_shape)
     od = obstacle_distance(problem.obstacles, grid.points)
     prop = FrontPropagator(grid, problem.flow, settings, od)
@@ -238,10 +379,11 @@ def _run(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_stop: flo
     agents = (*pursuers, ev)
     t0 = problem.t0
     u_max = max(a.max_speed for a in agents)
-    # the evader's disk must hold a node (radius > h sqrt(2) / 2): a smaller one can fall
+    # the evader's disk must hold a node (radius > h sqrt(d) / 2): a smaller one can fall
     # between the nodes, and the capture test would then see an empty usable set
+    ev_cells = EVADER_MIN_RADIUS_CELLS * float(np.sqrt(grid.dimension / 2.0))
     t_init = t0 + max(settings.initial_radius_cells / u_max,
-                      EVADER_MIN_RADIUS_CELLS / ev.max_speed) * grid.min_spacing
+                      ev_cells / ev.max_speed) * grid.min_spacing
     if t_init >= t_stop:
         t_init = t0 + 0.5 * (t_stop - t0)
     phis = {}
@@ -266,36 +408,43 @@ def _run(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_stop: flo
                              axis=-1)
     if np.min(start_d) <= r:
         return _Run(CAPTURED, t0, np.array(ev.position, float), t_init, t0, 0, phis,
-                    history, arrival, grid)
+                    history, arrival, grid, prop)
     m_prev, x_prev = margin(phis)
     t = t_init
     if m_prev >= 0.0:
-        return _Run(CAPTURED, t_init, x_prev, t_init, t_init, 0, phis, history, arrival, grid)
+        return _Run(CAPTURED, t_init, x_prev, t_init, t_init, 0, phis, history, arrival, grid,
+                    prop)
     prev = phis
     last_report = -1.0
     while t < t_stop - 1e-12:
         if cancel is not None and cancel():
             return _Run(CANCELLED, None, None, t_init, t, prop.steps, phis, history, arrival,
-                        grid)
+                        grid, prop)
         if history is not None and t >= next_snap - 1e-12:
             history.append(t, phis)
             next_snap = t + (settings.history_interval or np.inf)
         if modified:
-            cover = np.minimum.reduce([phis[i] for i in pids])
-            v_speed = np.where(cover < 0.0, v_inside, v_field)    # eq. (97)
+            inside = phis[pids[0]] < 0.0
+            for i in pids[1:]:
+                inside |= phis[i] < 0.0
+            v_speed = np.where(inside, v_inside, v_field)    # eq. (97)
         else:
             v_speed = v_field
         order = [*pids, ev.id]
+        c0 = tick()
         new, dt = prop.step([phis[k] for k in order], [*[speeds[i] for i in pids], v_speed],
                             t, t_stop)
+        c1 = tick()
         prev, phis = phis, dict(zip(order, new))
         t_new = t + dt
-        for k in order:
-            hit = (arrival[k] == np.inf) & (phis[k] <= 0)
-            if np.any(hit):
-                a = prev[k][hit] / np.maximum(prev[k][hit] - phis[k][hit], 1e-300)
-                arrival[k][hit] = t + dt * np.clip(a, 0.0, 1.0)
+        for idx, k in enumerate(order):
+            _arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(idx))
+        c2 = tick()
         m, x = margin(phis)
+        c3 = tick()
+        clock["steps_secs"] += c1 - c0
+        clock["arrival_secs"] += c2 - c1
+        clock["capture_test_secs"] += c3 - c2
         if m >= 0.0:
             a = -m_prev / (m - m_prev) if m > m_prev else 1.0
             T = t + a * dt
@@ -303,14 +452,14 @@ def _run(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_stop: flo
             if history is not None:
                 history.append(T, fields_T)
             return _Run(CAPTURED, T, x_prev, t_init, t_new, prop.steps, fields_T, history,
-                        arrival, grid)
+                        arrival, grid, prop)
         m_prev, x_prev, t = m, x, t_new
         if progress is not None and (t - t0) / (t_stop - t0) - last_report >= 0.05:
             last_report = (t - t0) / (t_stop - t0)
             progress(lo + (hi - lo) * last_report, f"fronts at t={t:.3f} s")
     if history is not None:
         history.append(t, phis)
-    return _Run(ESCAPED, None, None, t_init, t, prop.steps, phis, history, arrival, grid)
+    return _Run(ESCAPED, None, None, t_init, t, prop.steps, phis, history, arrival, grid, prop)
 
 
 def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings | None = None,
@@ -330,10 +479,11 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
     settings = settings or LevelSetSettings()
     tic = _time.perf_counter()
     t_stop = problem.t0 + problem.horizon
+    clock: dict[str, float] = {}
     run = _run(problem, settings, t_stop=t_stop, store_history=paths and
                settings.history_interval is not None, progress=progress, cancel=cancel,
-               progress_span=(0.0, 0.6 if classify else 0.9))
-    timings = {"fronts_secs": _time.perf_counter() - tic}
+               progress_span=(0.0, 0.6 if classify else 0.9), clock=clock)
+    timings = {"fronts_secs": _time.perf_counter() - tic, **clock}
     grid = run.grid
     base = dict(t_init=run.t_init, t_end=run.t_end, steps=run.steps, grid=grid,
                 fields=run.fields_T, arrival_times=run.arrival, history=run.history)
@@ -350,8 +500,9 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
     pids = [p.id for p in problem.pursuers]
     # the HJ solution is flat inside a set (not a distance); the magnitude-based tests
     # below (redundancy margin, fronts through X_f) need signed distances (eq. 93)
-    prop = FrontPropagator(grid, problem.flow, settings)
-    run.fields_T = {k: prop.reinitialize(v.copy(), 30) for k, v in run.fields_T.items()}
+    tic1 = _time.perf_counter()
+    run.fields_T = {k: run.prop.reinitialize(v.copy(), 30) for k, v in run.fields_T.items()}
+    timings["reinit_secs"] = _time.perf_counter() - tic1
     front = {i: float(grid.interpolate(run.fields_T[i], X_f)) - r for i in pids}
     front[problem.evader.id] = float(grid.interpolate(run.fields_T[problem.evader.id], X_f))
     roles: dict[str, str] = {}
@@ -407,7 +558,6 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
             ev = problem.evader
             path_dict[ev.id] = backtrack(hist, problem.flow, ev.id, ev.max_speed, X_f, T,
                                          run.t_init, np.array(ev.position), problem.t0)
-        hist.release()
         timings["paths_secs"] = _time.perf_counter() - tic3
     timings["total_secs"] = _time.perf_counter() - tic
     act = sorted(k for k, v in roles.items() if v == ACTIVE)

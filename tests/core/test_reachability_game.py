@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -10,8 +12,8 @@ from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_models import UniformFlow
 from pe_ros.core.level_set.obstacles import DiskObstacle
 from pe_ros.core.level_set.solver import LevelSetSettings
-from pe_ros.core.reachability_game import (FlowFasterThanVehicleWarning, problem_from_arrays,
-                                           solve_capture_game)
+from pe_ros.core.reachability_game import (FlowFasterThanVehicleWarning, optimal_control,
+                                           problem_from_arrays, solve_capture_game)
 from pe_ros.core.zermelo_extremals import extremal_capture_time
 
 FAST = LevelSetSettings(grid_shape=101, reinit_every=0)
@@ -90,3 +92,87 @@ def test_bad_input_gives_clear_errors() -> None:
                                  horizon=0.2)
     with pytest.warns(FlowFasterThanVehicleWarning):
         solve_capture_game(strong, LevelSetSettings.fast(), classify=False, paths=False)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_usable_margin_is_bit_identical_to_the_numpy_reference(d) -> None:
+    """The compiled capture test reproduces the numpy formulation exactly (value and
+    point), also with flat (clamped, tied) fields as the narrow band makes them."""
+    from pe_ros.core.level_set.grid import Grid
+    from pe_ros.core.reachability_game import usable_margin, usable_margin_reference
+
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        shape = tuple(int(n) for n in rng.integers(8, 16, size=d))
+        g = Grid((0.0,) * d, tuple(rng.uniform(1.0, 4.0, size=d)), shape)
+        pe = rng.normal(size=shape)
+        pps = [rng.normal(size=shape) for _ in range(1 + trial % 3)]
+        if trial % 4 == 0:
+            pe, pps = np.clip(pe, -0.4, 0.4), [np.clip(p, -0.4, 0.4) for p in pps]
+        r = 0.1 * (trial % 2)
+        m, x = usable_margin(g, pe, pps, r)
+        m_ref, x_ref = usable_margin_reference(g, pe, pps, r)
+        assert m == m_ref
+        np.testing.assert_array_equal(x, x_ref)
+
+
+BOX3 = Box((0.0, 0.0, 0.0), (4.0, 3.0, 3.0))
+S3 = LevelSetSettings(grid_shape=(41, 31, 31), scheme="eno2", rk_order=2, cfl=0.6,
+                      reinit_every=0, history_interval=0.1)
+
+
+@pytest.mark.parametrize("w,r", [((0.0, 0.0, 0.0), 0.0), ((0.2, -0.1, 0.1), 0.25)])
+def test_3d_one_on_one_capture_time_is_distance_minus_radius_over_speed_difference(w, r):
+    """1 pursuer (2 m/s) vs 1 evader (1 m/s) 1 m apart in 3D: T = (|d| - r) / (u - v) for
+    any constant flow; the 3D solve equals the 2D solve of the same game in the plane
+    z = 1.5 (a dimension invariance), and the paths are the straight line."""
+    from pe_ros.core.flow_models import build_flow
+
+    flow = build_flow("uniform", {"velocity": list(w)})
+    prob = problem_from_arrays(flow, BOX3, [(0.8, 1.5, 1.5)], 2.0, (1.8, 1.5, 1.5), 1.0,
+                               horizon=3.0, capture_radius=r)
+    res = solve_capture_game(prob, S3)
+    T_exact = (1.0 - r) / (2.0 - 1.0)
+    # first order in h (docs/reachability.md): within one cell of relative motion
+    assert res.captured and abs(res.capture_time - T_exact) < 0.1 / (2.0 - 1.0)
+    x_exact = 1.8 + T_exact + w[0] * T_exact
+    assert abs(res.capture_point[0] - x_exact) < 0.25
+    assert res.roles == {"P1": "active"}
+    flat = problem_from_arrays(UniformFlow(w[:2]), Box((0.0, 0.0), (4.0, 3.0)), [(0.8, 1.5)],
+                               2.0, (1.8, 1.5), 1.0, horizon=3.0, capture_radius=r)
+    res2 = solve_capture_game(flat, replace(S3, grid_shape=(41, 31)), paths=False)
+    assert abs(res.capture_time - res2.capture_time) < 0.01
+    for pid, start in (("P1", [0.8, 1.5, 1.5]), ("E", [1.8, 1.5, 1.5])):
+        path = res.paths[pid]
+        np.testing.assert_allclose(path.positions[0], start, atol=1e-12)
+        drift = np.array(w) * (path.times - path.times[0])[:, None]
+        off = path.positions - drift - np.array(start)
+        assert np.max(np.abs(off[:, 1:])) < 0.25          # along the x axis
+    u = optimal_control(res, "P1")
+    assert u is not None and u.shape == (3,) and u[0] > 1.9
+
+
+def test_3d_evader_between_nodes_is_not_captured_at_the_start() -> None:
+    """In 3D a node can be h sqrt(3) / 2 away: the evader's initial ball is sized for
+    that (in 2D, 0.75 h covered h sqrt(2) / 2 only), else the usable set started empty."""
+    prob = problem_from_arrays(UniformFlow([0.0, 0.0, 0.0]), BOX3, [(0.8, 1.5, 1.5)], 2.0,
+                               (1.85, 1.55, 1.55), 1.0, horizon=3.0)   # a cell centre
+    res = solve_capture_game(prob, S3, paths=False)
+    T_exact = float(np.linalg.norm([1.05, 0.05, 0.05]))
+    assert res.captured and abs(res.capture_time - T_exact) < 0.1
+    assert res.capture_time > 5 * res.t_init
+
+
+def test_3d_twin_pursuers_one_redundant_and_capture_on_the_circle() -> None:
+    """Fig. 23 in miniature, in 3D: the geometry is symmetric about the x axis, so T is the
+    2D value sqrt(3) and X_f lies on the circle |(y, z)| = sqrt(3) in the plane x = 0."""
+    prob = problem_from_arrays(UniformFlow([0.0, 0.0, 0.0]), Box((-4.0,) * 3, (4.0,) * 3),
+                               [(3, 0, 0), (-3, 0, 0), (-3, 0, 0)], 2.0, (0, 0, 0), 1.0,
+                               horizon=3.0)
+    res = solve_capture_game(prob, replace(S3, grid_shape=33), paths=False)
+    h = 8.0 / 32
+    assert abs(res.capture_time - np.sqrt(3.0)) < h / (2.0 - 1.0)
+    assert sorted(res.roles.values()) == ["active", "active", "redundant"]
+    assert res.roles["P1"] == "active"
+    assert abs(res.capture_point[0]) < h
+    assert abs(np.linalg.norm(res.capture_point[1:]) - np.sqrt(3.0)) < 2 * h

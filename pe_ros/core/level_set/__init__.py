@@ -13,12 +13,14 @@ One numerical stage per module, in the order of the pipeline (after hj_reachabil
 * :mod:`.narrow_band` - the band of nodes near the zero level and its fused RK stage.
 * :mod:`.solver` - :class:`LevelSetSettings` and :class:`FrontPropagator`.
 
-Array code is dimension-generic wherever that is cheap (numpy reference path); the fast
-numba kernels exist for 2D (dense and narrow band), so a 3D kernel can be added next to
-the 2D ones without touching the solver.
+Array code is dimension-generic wherever that is cheap (numpy reference path, tested on
+3D balls); the fast numba kernels exist for 2D (dense and narrow band), so a 3D kernel can
+be added next to the 2D ones without touching the solver. In 3D the solver runs the numpy
+path (:attr:`FrontPropagator.backend`) and a requested narrow band falls back to dense
+with a :class:`LevelSetFallbackWarning`.
 """
 
 from .grid import Grid
-from .solver import FrontPropagator, LevelSetSettings
+from .solver import FrontPropagator, LevelSetFallbackWarning, LevelSetSettings
 
-__all__ = ["FrontPropagator", "Grid", "LevelSetSettings"]
+__all__ = ["FrontPropagator", "Grid", "LevelSetFallbackWarning", "LevelSetSettings"]

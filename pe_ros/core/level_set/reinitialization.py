@@ -63,17 +63,28 @@ def reinitialize(phi: NDArray[np.float64], spacing: NDArray[np.float64],
 
 @nb.njit(cache=True)
 def reinit_2d(phi, hx, hy, iterations, band):  # pragma: no cover - compiled
-    """In-place numba version of :func:`reinitialize` for 2D arrays."""
+    """In-place numba version of :func:`reinitialize` for 2D arrays.
+
+    Only the bounding box of the nodes with ``|phi| < band`` is visited (the others are
+    left alone, as in the reference), so a narrow band costs only its own box."""
     nx, ny = phi.shape
     phi0 = phi.copy()
     h = min(hx, hy)
     dtau = 0.45 / (1.0 / hx + 1.0 / hy)
+    i0, i1, j0, j1 = nx, 0, ny, 0
+    for i in range(nx):
+        for j in range(ny):
+            if abs(phi0[i, j]) < band:
+                i0, i1 = min(i0, i), max(i1, i + 1)
+                j0, j1 = min(j0, j), max(j1, j + 1)
+    if i1 <= i0:
+        return phi
     near = np.zeros((nx, ny), np.bool_)
     dist = np.zeros((nx, ny))
     buf = np.empty((nx + 6, ny + 6))
     pad_2d(phi0, 0, buf)
-    for i in range(nx):
-        for j in range(ny):
+    for i in range(i0, i1):
+        for j in range(j0, j1):
             f = phi0[i, j]
             if abs(f) >= band:
                 continue
@@ -87,8 +98,8 @@ def reinit_2d(phi, hx, hy, iterations, band):  # pragma: no cover - compiled
     new = phi.copy()
     for _ in range(iterations):
         pad_2d(phi, 0, buf)
-        for i in range(nx):
-            for j in range(ny):
+        for i in range(i0, i1):
+            for j in range(j0, j1):
                 f0 = phi0[i, j]
                 if abs(f0) >= band:
                     continue
@@ -108,5 +119,5 @@ def reinit_2d(phi, hx, hy, iterations, band):  # pragma: no cover - compiled
                     g2 = max(min(a, 0.0) ** 2, max(b, 0.0) ** 2) + \
                         max(min(c, 0.0) ** 2, max(d, 0.0) ** 2)
                 new[i, j] = f - dtau * s * (np.sqrt(g2) - 1.0)
-        phi[:, :] = new
+        phi[i0:i1, j0:j1] = new[i0:i1, j0:j1]
     return phi

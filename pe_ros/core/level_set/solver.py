@@ -12,6 +12,7 @@ reference the tests compare the kernels against.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -41,13 +42,17 @@ class LevelSetSettings:
       finite band (2D numba path) updates only the nodes within that many cells of the
       zero level, clamps phi to ``+-band_cells h`` and takes the CFL step on the band
       (:mod:`.narrow_band`); the front agrees with the dense solver within a fraction
-      of a cell (tests, benchmark). The numpy path ignores it (always dense).
+      of a cell (tests, benchmark). The numpy path (3D, or ``use_numba=False``) has no
+      band: it runs dense and :class:`FrontPropagator` says so with a
+      :class:`LevelSetFallbackWarning`.
     * ``reinit_every`` / ``reinit_iterations``: re-initialisation cadence (0: never).
     * ``initial_radius_cells``: the fastest agent's initial disk radius in cells; fixes the
       start time ``t_init`` of the exact small-time solution (see the game module).
     * ``history_interval``: seconds between stored snapshots for path backtracking
       (eqs. 99-102); ``None`` stores none (no paths, lowest memory).
-    * ``use_numba``: 2D numba kernels (True) or the numpy reference path.
+    * ``use_numba``: 2D numba kernels (True) or the numpy reference path. The kernels
+      exist for 2D only; other dimensions always use the (dimension-generic) numpy path,
+      which computes the same scheme (:attr:`FrontPropagator.backend` names the path).
     """
 
     grid_shape: int | tuple[int, ...] = 151
@@ -98,6 +103,10 @@ class LevelSetSettings:
                        **kw)  # type: ignore[arg-type]
 
 
+class LevelSetFallbackWarning(UserWarning):
+    """A requested option is not available on this grid: the solve runs without it."""
+
+
 def disk_sdf(grid: Grid, center: NDArray[np.float64], radius: float) -> NDArray[np.float64]:
     """Signed distance of the disk ``|X - center| <= radius`` on the grid nodes."""
     return np.linalg.norm(grid.points - np.asarray(center, dtype=float), axis=-1) - radius
@@ -121,12 +130,28 @@ class FrontPropagator:
         self.band = settings.band_cells * grid.min_spacing
         self._numba = settings.use_numba and grid.dimension == 2
         self._narrow = self._numba and np.isfinite(settings.band_cells)
+        #: ``"numba-2d-band"`` | ``"numba-2d"`` | ``"numpy"``: the kernels in use
+        self.backend = ("numba-2d-band" if self._narrow else
+                        "numba-2d" if self._numba else "numpy")
+        if np.isfinite(settings.band_cells) and not self._narrow:
+            why = (f"a {grid.dimension}D grid" if grid.dimension != 2 else "use_numba=False")
+            warnings.warn(f"level set: the narrow band exists for the 2D numba kernels only; "
+                          f"with {why} the fronts are advanced dense on the numpy path "
+                          f"(band_cells={settings.band_cells:g} ignored; pass "
+                          "band_cells=float('inf') to silence)", LevelSetFallbackWarning,
+                          stacklevel=2)
         self._bands: list[Band] = []
         self._all_active = np.ones(grid.shape, bool)
         self._w_cache: tuple[float, NDArray[np.float64]] | None = None
-        self._buf = np.empty(tuple(n + 6 for n in grid.shape))
+        self._buf = np.empty(tuple(n + 6 for n in grid.shape)) if self._numba else None
+        self._h = tuple(float(v) for v in grid.spacing)
+        self._codes = (SCHEME_CODE[settings.scheme], HAMILTONIAN_CODE[settings.hamiltonian],
+                       BC_CODE[settings.boundary])
         self.steps = 0
         self.flow_evaluations = 0
+        #: per front of the last :meth:`step`: a box ``(slice, ...)`` outside which no node
+        #: changed sign, or ``None`` (anywhere); see :meth:`sign_change_box`
+        self._sign_boxes: list[tuple[slice, ...] | None] = []
 
     # --- flow on the grid -------------------------------------------------------------
     def flow_on_grid(self, t: float) -> NDArray[np.float64]:
@@ -166,6 +191,8 @@ class FrontPropagator:
             dp.append(b)
         ham = numerical_hamiltonian(dm, dp, speed, w, s.hamiltonian)
         rate_field = sum((speed + np.abs(w[..., i])) / h[i] for i in range(phi.ndim))
+        if active is self._all_active:     # the dense path: no masking needed
+            return -ham, float(np.max(rate_field))
         rate = float(np.max(np.where(active, rate_field, 0.0)))
         return np.where(active, -ham, 0.0), rate
 
@@ -198,6 +225,7 @@ class FrontPropagator:
             new = [p / 3.0 + 2.0 / 3.0 * (q + dt * self.rhs(q, u, wh, a)[0])
                    for p, q, u, a in zip(phis, p2, speeds, act)]
         self.steps += 1
+        self._sign_boxes = [None] * len(new)
         out = []
         do_reinit = s.reinit_every > 0 and self.steps % s.reinit_every == 0
         for p in new:
@@ -211,7 +239,7 @@ class FrontPropagator:
                    t: float, t_end: float) -> tuple[list[NDArray[np.float64]], float]:
         """:meth:`step` on the narrow band (:mod:`.narrow_band`); the same stages."""
         s = self.settings
-        hx, hy = (float(v) for v in self.grid.spacing)
+        hx, hy = self._h
         k = int(np.ceil(s.band_cells))
         beta = k * self.grid.min_spacing
         while len(self._bands) < len(phis):
@@ -232,27 +260,33 @@ class FrontPropagator:
         dt = s.cfl / max_rate if max_rate > 0 else t_end - t
         dt = float(min(dt, t_end - t))
         times = {1: (), 2: (t + dt,), 3: (t + dt, t + 0.5 * dt)}[s.rk_order]
-        ws = [w0] + [self.flow_on_grid(tt) for tt in times]
+        ws = [(w[..., 0], w[..., 1]) for w in [w0] + [self.flow_on_grid(tt) for tt in times]]
+        stage = self._band_stage
         out = []
         for u, b in zip(speeds, bands):
             p = b.last
             new = p.copy()
             if s.rk_order == 1:
-                self._band_stage(b, u, p, p, 0.0, ws[0], dt, beta, new)
+                stage(b, u, p, p, 0.0, ws[0], dt, beta, new)
             elif s.rk_order == 2:
-                self._band_stage(b, u, p, p, 0.0, ws[0], dt, beta, b.scratch)
-                self._band_stage(b, u, b.scratch, p, 0.5, ws[1], dt, beta, new)
+                stage(b, u, p, p, 0.0, ws[0], dt, beta, b.scratch)
+                stage(b, u, b.scratch, p, 0.5, ws[1], dt, beta, new)
                 copy_band(new, b.ii, b.jj, b.n, b.scratch)
             else:
-                self._band_stage(b, u, p, p, 0.0, ws[0], dt, beta, b.scratch)
-                self._band_stage(b, u, b.scratch, p, 0.75, ws[1], dt, beta, new)
-                self._band_stage(b, u, new, p, 1.0 / 3.0, ws[2], dt, beta, b.scratch)
+                stage(b, u, p, p, 0.0, ws[0], dt, beta, b.scratch)
+                stage(b, u, b.scratch, p, 0.75, ws[1], dt, beta, new)
+                stage(b, u, new, p, 1.0 / 3.0, ws[2], dt, beta, b.scratch)
                 new, b.scratch = b.scratch, new
                 copy_band(new, b.ii, b.jj, b.n, b.scratch)
             b.last = new
             out.append(new)
         self.steps += 1
         do_reinit = s.reinit_every > 0 and self.steps % s.reinit_every == 0
+        # off the band a step only clamps (sign kept) and the obstacle projection only
+        # raises phi; re-initialisation may touch any node
+        self._sign_boxes = [None if do_reinit else
+                            (slice(int(b.box[0]), int(b.box[1])),
+                             slice(int(b.box[2]), int(b.box[3]))) for b in bands]
         if self.obstacle is not None or do_reinit:
             for idx, b in enumerate(bands):
                 p = apply_obstacles(out[idx], self.obstacle)
@@ -260,13 +294,19 @@ class FrontPropagator:
                 b.last = None   # changed off the band too: resynchronise next step
         return out, dt
 
+    def sign_change_box(self, k: int) -> tuple[slice, ...] | None:
+        """Nodes of front ``k`` that can have become ``phi <= 0`` in the last :meth:`step`
+        lie in this box of index slices (``None``: anywhere). Lets a caller that tracks
+        first-arrival times scan only the band's bounding box."""
+        return self._sign_boxes[k] if k < len(self._sign_boxes) else None
+
     def _band_stage(self, b: Band, u: NDArray[np.float64], cur: NDArray[np.float64],
-                    base: NDArray[np.float64], a: float, w: NDArray[np.float64], dt: float,
+                    base: NDArray[np.float64], a: float,
+                    w: tuple[NDArray[np.float64], NDArray[np.float64]], dt: float,
                     beta: float, dst: NDArray[np.float64]) -> None:
-        s = self.settings
-        hx, hy = (float(v) for v in self.grid.spacing)
-        band_stage(cur, base, a, dt, u, w[..., 0], w[..., 1], hx, hy, SCHEME_CODE[s.scheme],
-                   HAMILTONIAN_CODE[s.hamiltonian], BC_CODE[s.boundary], beta, b.ii, b.jj,
+        hx, hy = self._h
+        scheme, ham, bc = self._codes
+        band_stage(cur, base, a, dt, u, w[0], w[1], hx, hy, scheme, ham, bc, beta, b.ii, b.jj,
                    b.n, dst)
 
     def reinitialize(self, phi: NDArray[np.float64], iterations: int | None = None
