@@ -72,7 +72,9 @@ def build_problem(sc: Any, args: argparse.Namespace
                   ) -> tuple[CaptureGameProblem, LevelSetSettings, dict[str, Any]]:
     """Scenario + options -> (problem, settings, notes for the output)."""
     if sc.dimension != 2:
-        raise ScenarioError(sc.source, "dimension", "the level-set solver is 2D")
+        raise ScenarioError(sc.source, "dimension",
+                            "solve reach is 2D (3D games run on the core's numpy path, "
+                            "without the fast kernels, band or plots)")
     flow = flow_of(sc)
     unknown = set(args.without) - {v.id for v in sc.pursuers}
     if unknown:
