@@ -22,6 +22,7 @@ import numpy as np
 from pe_ros.core import reachability_examples as ex
 from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_models import UniformFlow
+from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.solver import LevelSetSettings, propagate
 from pe_ros.core.reachability_game import solve_capture_game
@@ -32,15 +33,8 @@ U, T_END, N = 1.5, 4.25, 201
 
 
 def radius_error(grid: Grid, phi: np.ndarray, R: float) -> float:
-    th = np.linspace(0, 2 * np.pi, 72, endpoint=False)
-    s = np.linspace(R - 0.6, R + 0.6, 600)
-    d = np.stack([np.cos(th), np.sin(th)], -1)
-    v = grid.interpolate(phi, START + s[None, :, None] * d[:, None, :])
-    errs = []
-    for row in v:
-        i = np.nonzero(np.diff(np.sign(row)) > 0)[0][0]
-        errs.append(s[i] - row[i] * (s[i + 1] - s[i]) / (row[i + 1] - row[i]) - R)
-    return float(np.max(np.abs(errs)))
+    """Front-radius error [m] around START, window +-0.6 m (600 samples per ray)."""
+    return front_error(grid, phi, START, R, window_cells=0.6 / grid.min_spacing, samples=600)
 
 
 def front_gap(grid: Grid, a: np.ndarray, b: np.ndarray) -> float:

@@ -19,7 +19,7 @@ import numpy as np
 
 from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_models import UniformFlow
-from pe_ros.core.level_set.accuracy import circle_front_error
+from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.solver import LevelSetSettings, propagate
 
@@ -37,7 +37,7 @@ def study(scheme: str, rk: int, sizes: tuple[int, ...]) -> list[tuple[int, float
         g = Grid.from_box(BOX, n)
         s = LevelSetSettings(grid_shape=n, scheme=scheme, rk_order=rk, reinit_every=0)
         phi, _ = propagate(UniformFlow(W), g, C, U, T_END, s, t_init=T_INIT)
-        e = circle_front_error(g, phi, C + W * T_END, U * T_END)
+        e = front_error(g, phi, C + W * T_END, U * T_END)
         out.append((n, e, e / g.min_spacing))
     return out
 

@@ -7,6 +7,7 @@ import pytest
 
 from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_models import UniformFlow
+from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.boundary import pad, pad_2d
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.hamiltonian import numerical_hamiltonian, rhs_2d
@@ -19,25 +20,13 @@ BOX = Box((0.0, 0.0), (25.0, 25.0))
 C = np.array([12.5, 12.5])
 
 
-def front_radius_error(grid: Grid, phi: np.ndarray, center: np.ndarray, R: float) -> float:
-    th = np.linspace(0, 2 * np.pi, 72, endpoint=False)
-    s = np.linspace(R - 4 * grid.min_spacing, R + 4 * grid.min_spacing, 400)
-    d = np.stack([np.cos(th), np.sin(th)], -1)
-    v = grid.interpolate(phi, center + s[None, :, None] * d[:, None, :])
-    errs = []
-    for row in v:
-        i = np.nonzero(np.diff(np.sign(row)) > 0)[0][0]
-        errs.append(s[i] - row[i] * (s[i + 1] - s[i]) / (row[i + 1] - row[i]) - R)
-    return float(np.max(np.abs(errs)))
-
-
 @pytest.mark.parametrize("w", [(0.0, 0.0), (0.3, -0.2)])
 @pytest.mark.parametrize("scheme,order", [("eno2", 2), ("weno5", 3)])
 def test_front_is_translated_circle_within_one_cell(w, scheme, order) -> None:
     g = Grid.from_box(BOX, 101)
     s = LevelSetSettings(grid_shape=101, scheme=scheme, rk_order=order, reinit_every=0)
     phi, _ = propagate(UniformFlow(w), g, C, 1.5, 3.0, s)
-    err = front_radius_error(g, phi, C + np.array(w) * 3.0, 4.5)
+    err = front_error(g, phi, C + np.array(w) * 3.0, 4.5)
     assert err < g.min_spacing
 
 
@@ -48,7 +37,7 @@ def test_front_error_shrinks_under_refinement() -> None:
         s = LevelSetSettings(grid_shape=n, reinit_every=0)
         # the same exact initial disk (t_init fixed in seconds) on both grids
         phi, _ = propagate(UniformFlow([0.3, -0.2]), g, C, 1.5, 3.0, s, t_init=0.5)
-        errs.append(front_radius_error(g, phi, C + np.array([0.3, -0.2]) * 3.0, 4.5))
+        errs.append(front_error(g, phi, C + np.array([0.3, -0.2]) * 3.0, 4.5))
     assert errs[1] < errs[0] / 3.0, errs   # better than second order on a smooth front
 
 
@@ -91,7 +80,7 @@ def test_strong_flow_set_drifts_away_from_start() -> None:
     phi, _ = propagate(UniformFlow([1.0, 0.0]), g, start, 0.5, 4.0,
                        LevelSetSettings(grid_shape=101, reinit_every=0))
     assert g.interpolate(phi, start) > 1.0        # the start is no longer reachable
-    assert front_radius_error(g, phi, start + [4.0, 0.0], 2.0) < g.min_spacing
+    assert front_error(g, phi, start + [4.0, 0.0], 2.0) < g.min_spacing
 
 
 def test_obstacle_blocks_front_and_wall_invents_no_inflow() -> None:
@@ -135,21 +124,6 @@ def test_narrow_band_front_agrees_with_the_dense_solver_in_the_rankine_flow(sche
 BOX3 = Box((-2.0,) * 3, (2.0,) * 3)
 
 
-def sphere_front_error(grid: Grid, phi: np.ndarray, center: np.ndarray, R: float,
-                       rays: int = 200) -> float:
-    """Largest |r - R| of the zero level along ``rays`` Fibonacci-sphere directions."""
-    k = np.arange(rays) + 0.5
-    pol, az = np.arccos(1.0 - 2.0 * k / rays), np.pi * (1.0 + 5.0 ** 0.5) * k
-    d = np.stack([np.cos(az) * np.sin(pol), np.sin(az) * np.sin(pol), np.cos(pol)], -1)
-    s = np.linspace(R - 4 * grid.min_spacing, R + 4 * grid.min_spacing, 400)
-    v = grid.interpolate(phi, center + s[None, :, None] * d[:, None, :])
-    errs = []
-    for row in v:
-        i = np.nonzero(np.diff(np.sign(row)) > 0)[0][0]
-        errs.append(s[i] - row[i] * (s[i + 1] - s[i]) / (row[i + 1] - row[i]) - R)
-    return float(np.max(np.abs(errs)))
-
-
 @pytest.mark.parametrize("w", [(0.0, 0.0, 0.0), (0.3, -0.2, 0.1)])
 @pytest.mark.parametrize("scheme,order,n", [("eno2", 2, 41), ("weno5", 3, 33)])
 def test_3d_front_is_translated_sphere_within_one_cell(w, scheme, order, n) -> None:
@@ -158,7 +132,7 @@ def test_3d_front_is_translated_sphere_within_one_cell(w, scheme, order, n) -> N
     g = Grid.from_box(BOX3, n)
     s = LevelSetSettings(grid_shape=n, scheme=scheme, rk_order=order, reinit_every=0)
     phi, _ = propagate(UniformFlow(w), g, np.zeros(3), 1.0, 1.2, s)
-    assert sphere_front_error(g, phi, np.array(w) * 1.2, 1.2) < g.min_spacing
+    assert front_error(g, phi, np.array(w) * 1.2, 1.2) < g.min_spacing
 
 
 def test_3d_time_varying_uniform_flow_moves_the_ball_by_its_integral() -> None:
@@ -170,7 +144,7 @@ def test_3d_time_varying_uniform_flow_moves_the_ball_by_its_integral() -> None:
     g = Grid.from_box(BOX3, 41)
     phi, _ = propagate(flow, g, np.zeros(3), 1.0, 1.2, LevelSetSettings(
         grid_shape=41, scheme="eno2", rk_order=2, reinit_every=0))
-    assert sphere_front_error(g, phi, flow.displacement(0.0, 1.2), 1.2) < g.min_spacing
+    assert front_error(g, phi, flow.displacement(0.0, 1.2), 1.2) < g.min_spacing
 
 
 def test_3d_rigid_rotation_carries_the_ball_without_deforming_it() -> None:
@@ -186,7 +160,7 @@ def test_3d_rigid_rotation_carries_the_ball_without_deforming_it() -> None:
                                                               rk_order=2, reinit_every=0))
     c, s_ = np.cos(om * t), np.sin(om * t)
     center = np.array([c * x0[0] - s_ * x0[1], s_ * x0[0] + c * x0[1], x0[2]])
-    assert sphere_front_error(g, phi, center, t) < g.min_spacing
+    assert front_error(g, phi, center, t) < g.min_spacing
 
 
 def test_3d_numba_request_runs_the_numpy_path_and_the_band_falls_back_loudly() -> None:

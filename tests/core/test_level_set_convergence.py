@@ -16,7 +16,7 @@ import pytest
 
 from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_models import UniformFlow
-from pe_ros.core.level_set.accuracy import circle_front_error
+from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.solver import LevelSetSettings, propagate
 
@@ -31,7 +31,7 @@ def _errors(scheme: str, rk: int, sizes: tuple[int, ...]) -> list[float]:
         g = Grid.from_box(BOX, n)
         s = LevelSetSettings(grid_shape=n, scheme=scheme, rk_order=rk, reinit_every=0)
         phi, _ = propagate(UniformFlow(W), g, C, U, T_END, s, t_init=T_INIT)
-        out.append(circle_front_error(g, phi, C + W * T_END, U * T_END))
+        out.append(front_error(g, phi, C + W * T_END, U * T_END))
     return out
 
 
@@ -56,5 +56,5 @@ def test_error_measure_sees_a_shifted_circle() -> None:
     phi = np.linalg.norm(g.points - C, axis=-1) - 4.0
     # the exact distance, bilinearly interpolated: error ~ h^2 / (8 R) (0.002 m here)
     bound = g.min_spacing ** 2 / (4 * 4.0)
-    assert circle_front_error(g, phi, C, 4.0) < bound
-    assert circle_front_error(g, phi, C, 4.1) == pytest.approx(0.1, abs=bound)
+    assert front_error(g, phi, C, 4.0) < bound
+    assert front_error(g, phi, C, 4.1) == pytest.approx(0.1, abs=bound)

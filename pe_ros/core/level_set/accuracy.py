@@ -1,8 +1,8 @@
 """Front errors against the exact solution of eq. (94) for a constant flow.
 
 With ``w`` constant the reachable set at ``t`` is the disk (ball) of radius
-``u_bar (t - t0)`` around ``X0 + w (t - t0)``; these helpers measure how far a computed
-zero level lies from that circle. They are used by the tests and the benchmarks.
+``u_bar (t - t0)`` around ``X0 + w (t - t0)``; :func:`front_error` measures how far a
+computed zero level lies from that circle (sphere). Used by the tests and the benchmarks.
 """
 
 from __future__ import annotations
@@ -13,20 +13,30 @@ from numpy.typing import NDArray
 from .grid import Grid
 
 
-def circle_front_error(grid: Grid, phi: NDArray[np.float64], center: NDArray[np.float64],
-                       radius: float, *, rays: int = 72, window_cells: float = 4.0) -> float:
-    """Largest ``|r(theta) - radius|`` [m] of the zero level of ``phi`` (2D).
+def ray_directions(dimension: int, rays: int) -> NDArray[np.float64]:
+    """``rays`` unit vectors: evenly spaced angles in 2D, a Fibonacci sphere in 3D."""
+    if dimension == 2:
+        th = np.linspace(0, 2 * np.pi, rays, endpoint=False)
+        return np.stack([np.cos(th), np.sin(th)], -1)
+    if dimension == 3:
+        k = np.arange(rays) + 0.5
+        pol, az = np.arccos(1.0 - 2.0 * k / rays), np.pi * (1.0 + 5.0 ** 0.5) * k
+        return np.stack([np.cos(az) * np.sin(pol), np.sin(az) * np.sin(pol), np.cos(pol)], -1)
+    raise ValueError(f"front_error: dimension {dimension} not 2 or 3")
 
-    Along ``rays`` rays from ``center``, ``r(theta)`` is the first sign change from inside
-    to outside within ``window_cells`` cells of ``radius``, found by bilinear interpolation
-    of ``phi`` on a fine sampling of the ray (so the measurement itself is second order in
-    the grid spacing)."""
-    if grid.dimension != 2:
-        raise ValueError("circle_front_error is 2D")
-    th = np.linspace(0, 2 * np.pi, rays, endpoint=False)
+
+def front_error(grid: Grid, phi: NDArray[np.float64], center: NDArray[np.float64],
+                radius: float, *, rays: int | None = None, window_cells: float = 4.0,
+                samples: int = 400) -> float:
+    """Largest ``|r(direction) - radius|`` [m] of the zero level of ``phi``.
+
+    Along ``rays`` rays from ``center`` (default 72 in 2D, 200 in 3D), ``r`` is the first
+    sign change from inside to outside within ``window_cells`` cells of ``radius``, found
+    by multilinear interpolation of ``phi`` at ``samples`` points of the ray (so the
+    measurement itself is second order in the grid spacing); ``inf`` if a ray has none."""
+    d = ray_directions(grid.dimension, rays or (72 if grid.dimension == 2 else 200))
     w = window_cells * grid.min_spacing
-    s = np.linspace(radius - w, radius + w, 400)
-    d = np.stack([np.cos(th), np.sin(th)], -1)
+    s = np.linspace(radius - w, radius + w, samples)
     v = grid.interpolate(phi, np.asarray(center, float) + s[None, :, None] * d[:, None, :])
     errs = []
     for row in v:
