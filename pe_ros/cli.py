@@ -260,7 +260,8 @@ def _bag(args: argparse.Namespace) -> int:
         for t, i in sorted(reader.topics().items()):
             latched = any(q.durability.name == "TRANSIENT_LOCAL" for q in i.qos)
             print(f"  {t:32s} {i.msgtype:40s} {i.count:7d}"
-                  + ("  latched" if latched else "") + ("" if i.decodable else "  (unknown)"))
+                  + ("  latched" if latched else "") + ("" if i.decodable else "  (unknown)")
+                  + ("" if i.same_definition else "  (older definition: not replayable)"))
     return 0
 
 

@@ -198,11 +198,18 @@ def reachability_plan_arrays(msg) -> PlanArrays:  # type: ignore[no-untyped-def]
     """(snapshots, paths: id -> (n, 2) points) of a plan message; the inverse of
     :func:`reachability_plan_msg`. Snapshots in increasing time."""
     fronts: dict[float, dict[str, NDArray[np.float64]]] = {}
-    for pid, t, segs in zip(msg.front_ids, msg.front_times,
+    # plans recorded before front_times existed carry the fronts at the capture time only
+    times = getattr(msg, "front_times", None)
+    if times is None:
+        t_end = msg.capture_time if math.isfinite(msg.capture_time) else \
+            seconds_from_stamp(msg.header.stamp)
+        times = [t_end] * len(msg.front_ids)
+    for pid, t, segs in zip(msg.front_ids, times,
                             _segments(msg.front_points, msg.front_segments)):
         fronts.setdefault(float(t), {})[pid] = segs
-    usable = dict(zip((float(t) for t in msg.usable_times),
-                      _segments(msg.usable_points, msg.usable_segments)))
+    usable = dict(zip((float(t) for t in getattr(msg, "usable_times", ())),
+                      _segments(getattr(msg, "usable_points", ()),
+                                getattr(msg, "usable_segments", ()))))
     snapshots = tuple(FrontSnapshot(t, fronts.get(t, {}), usable.get(t, np.zeros((0, 2, 2))))
                       for t in sorted({*fronts, *usable}))
     pts = np.array([[p.x, p.y] for p in msg.path_points]).reshape(-1, 2)

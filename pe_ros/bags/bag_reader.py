@@ -4,6 +4,12 @@ The MCAP file is read with the ``mcap`` library through its summary (index), whi
 faster than parsing ``metadata.yaml``; QoS offers (YAML in each channel's metadata) are
 parsed only when asked for. ``metadata.yaml`` must exist all the same: a bag without it was
 not closed, and :mod:`pe_ros.bags.recover` repairs it.
+
+Message definitions: every bag embeds the definition of each type it holds. Where that
+differs from this build's (a bag recorded by an older pe_ros, say), messages are decoded
+with the bag's own definition, so old bags still convert and inspect; they cannot be
+replayed into the live system, whose subscribers expect this build's layout
+(``select(..., replay=True)`` leaves such topics out or refuses them by name).
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from rosbags.interfaces import Qos
 from rosbags.rosbag2.metadata import parse_qos
 
 from . import BagError
-from .typestore import known, typestore
+from .typestore import deserialize, known, same_as_build, typestore, typestore_with
 
 
 @dataclass(frozen=True)
@@ -30,6 +36,7 @@ class TopicInfo:
     count: int
     decodable: bool
     qos_text: str = field(default="", repr=False)
+    same_definition: bool = True      # the bag's embedded definition is this build's
 
     @cached_property
     def qos(self) -> tuple[Qos, ...]:
@@ -89,20 +96,43 @@ class BagReader:
             if self._summary.statistics else {}
         out: dict[str, TopicInfo] = {}
         for cid, ch in self._summary.channels.items():
-            msgtype = self._summary.schemas[ch.schema_id].name
+            schema = self._summary.schemas[ch.schema_id]
+            msgtype = schema.name
+            text = bytes(schema.data).decode("utf-8", "replace") if schema.data else ""
+            same = same_as_build(msgtype, text)
             out[ch.topic] = TopicInfo(ch.topic, msgtype, int(counts.get(cid, 0)),
                                       known(msgtype),
-                                      ch.metadata.get("offered_qos_profiles", ""))
+                                      ch.metadata.get("offered_qos_profiles", ""), same)
         return out
+
+    @cached_property
+    def _typestore(self):  # type: ignore[no-untyped-def]
+        """This build's typestore, with the bag's own definitions where they differ."""
+        differing = {}
+        for ch in self._summary.channels.values():
+            schema = self._summary.schemas[ch.schema_id]
+            if not self._topics[ch.topic].same_definition and schema.data:
+                differing[schema.name] = bytes(schema.data).decode("utf-8", "replace")
+        if not differing:
+            return typestore()
+        try:
+            return typestore_with(differing)
+        except Exception as exc:  # noqa: BLE001 - rosbags raises several parser errors
+            raise BagError(f"{self.path}: cannot use the bag's own definitions of "
+                           f"{', '.join(sorted(differing))} ({exc})") from None
 
     def topics(self) -> dict[str, TopicInfo]:
         return dict(self._topics)
 
-    def select(self, topics: Iterable[str] | None) -> list[str]:
-        """Validate a topic filter; ``None`` = every topic this build can decode."""
+    def select(self, topics: Iterable[str] | None, *, replay: bool = False) -> list[str]:
+        """Validate a topic filter; ``None`` = every topic this build can decode.
+
+        ``replay``: the topics go back onto DDS with this build's types, so topics recorded
+        with another definition are left out (``None``) or refused (named)."""
         info = self._topics
         if topics is None:
-            return sorted(t for t, i in info.items() if i.decodable)
+            return sorted(t for t, i in info.items() if i.decodable
+                          and (i.same_definition or not replay))
         wanted = list(topics)
         unknown = [t for t in wanted if t not in info]
         if unknown:
@@ -112,6 +142,13 @@ class BagReader:
         if undecodable:
             raise BagError(f"{self.path}: this build does not know the type of "
                            + ", ".join(f"{t} ({info[t].msgtype})" for t in undecodable))
+        if replay:
+            other = [t for t in wanted if not info[t].same_definition]
+            if other:
+                raise BagError(f"{self.path}: recorded with another definition of "
+                               + ", ".join(f"{t} ({info[t].msgtype})" for t in other)
+                               + " than this build's: cannot replay it (convert or inspect "
+                               "it instead)")
         return wanted
 
     def raw(self, topics: Iterable[str] | None = None, *, start_nanos: int | None = None
@@ -166,6 +203,6 @@ class BagReader:
 
     def decoded(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, int, object]]:
         """(topic, log time [ns], message object) decoded with the rosbags typestore."""
-        store = typestore()
+        store = self._typestore
         for topic, msgtype, stamp, data in self.raw(topics):
-            yield topic, stamp, store.deserialize_cdr(data, msgtype)
+            yield topic, stamp, deserialize(store, data, msgtype)

@@ -6,6 +6,7 @@ import functools
 import sys
 from pathlib import Path
 
+from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -33,3 +34,51 @@ def typestore() -> Typestore:
 
 def known(msgtype: str) -> bool:
     return msgtype in typestore().fielddefs
+
+
+def deserialize(store: Typestore, data: bytes, msgtype: str) -> object:
+    """``store.deserialize_cdr`` that also takes rmw's end padding.
+
+    The ROS 2 serializer (Fast CDR) pads a message's end to 8 bytes (with whatever was in
+    memory); rosbags accepts at most 3 bytes past the last field, so e.g. a
+    ReachabilityPlan with no paths (4 bytes of padding) failed with "size mismatch".
+    Here a message may end up to 7 bytes before the data does; more is still an error."""
+    try:
+        return store.deserialize_cdr(data, msgtype)
+    except SerdeError as exc:
+        if "size mismatch" not in str(exc) or bytes(data[:2]) != b"\x00\x01":
+            raise
+        msgdef = store.get_msgdef(msgtype)
+        message, pos = msgdef.deserialize_cdr_le(data[4:], 0, msgdef.cls, store)
+        if len(data) - (pos + 4) >= 8:
+            raise
+        return message
+
+
+def same_as_build(msgtype: str, definition: str) -> bool:
+    """Whether a bag's embedded ``definition`` of ``msgtype`` (with its dependencies)
+    declares the same fields as this build, compared parsed (formatting and comments do
+    not count). Unknown types, and text that does not parse, count as the same: this
+    build's definition is then the only one there is to decode with."""
+    fielddefs = typestore().fielddefs
+    if msgtype not in fielddefs or not definition.strip():
+        return True
+    try:
+        theirs = get_types_from_msg(definition, msgtype)
+    except Exception:  # noqa: BLE001 - rosbags raises several parser errors
+        return True
+    return all(fielddefs[k] == v for k, v in theirs.items() if k in fielddefs)
+
+
+def typestore_with(definitions: dict[str, str]) -> Typestore:
+    """A typestore with ``definitions`` (msgtype -> embedded definition text, as in a bag)
+    taking the place of this build's, and this build's types for everything else."""
+    store = get_typestore(Stores.ROS2_KILTED)
+    theirs: dict = {}  # type: ignore[type-arg]
+    for name, text in definitions.items():
+        theirs.update(get_types_from_msg(text, name))
+    ours = {}
+    for path in sorted(interface_msg_dir().glob("*.msg")):
+        ours.update(get_types_from_msg(path.read_text(), f"{INTERFACES}/msg/{path.stem}"))
+    store.register({**{k: v for k, v in ours.items() if k not in theirs}, **theirs})
+    return store

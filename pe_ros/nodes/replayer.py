@@ -45,8 +45,14 @@ class Replayer(Node):
         if self.rate <= 0:
             raise ValueError(f"rate must be > 0, got {self.rate}")
         self.reader = BagReader(self.bag_path)
-        self.topics = self.reader.select(topics or None)
+        self.topics = self.reader.select(topics or None, replay=True)
         info = self.reader.topics()
+        left_out = sorted(t for t, i in info.items() if not i.same_definition
+                          and t not in self.topics)
+        if left_out:
+            self.get_logger().warning(
+                f"not replaying {', '.join(left_out)}: recorded with another message "
+                "definition than this build's (pe-ros replay --to-rrd still converts them)")
         self.pubs = {t: self.create_publisher(_message_class(info[t].msgtype), t,
                                               for_replay(info[t].qos)) for t in self.topics}
         self.own_clock = common.CLOCK not in info
