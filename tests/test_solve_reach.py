@@ -90,3 +90,25 @@ def test_channel_island_paths_avoid_the_island() -> None:
     for path in res["paths"].values():
         d = np.linalg.norm(np.array(path["positions"]) - [4.5, 1.5], axis=-1)
         assert np.all(d > 0.5)
+
+
+def test_warnings_are_one_line_each_and_in_the_json(tmp_path: Path) -> None:
+    """A flow faster than both players: the solve warns (flow, capture on the wall) as
+    `warning: ...` lines, not Python's file:line form, and lists them in the JSON."""
+    f = tmp_path / "strong.yaml"
+    f.write_text("""name: strong
+dimension: 2
+domain: {lower: [0.0, 0.0], upper: [10.0, 10.0]}
+flow: {model: uniform, velocity: [2.0, 0.0]}
+simulation: {dt: 0.05, t_max: 4.0, capture_radius: 0.1}
+vehicles:
+  - {id: p1, role: pursuer, position: [2.0, 5.0], max_speed: 1.5}
+  - {id: e1, role: evader, position: [5.0, 5.0], max_speed: 1.0}
+""")
+    out = reach(str(f), "--json", "--preset", "fast", "--grid", "61", "--quiet")
+    assert out.returncode == 0, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert lines and all(line.startswith("warning: ") for line in lines), out.stderr
+    assert "Warning" not in out.stderr and ".py:" not in out.stderr
+    res = json.loads(out.stdout)
+    assert len(res["warnings"]) == 2 and any("domain boundary" in w for w in res["warnings"])

@@ -49,6 +49,10 @@ EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node
 CAPTURED, ESCAPED, CANCELLED = "captured", "escaped", "cancelled"
 
 
+class CaptureOnDomainBoundaryWarning(UserWarning):
+    """X_f lies on the domain's edge: the walls (state constraints) shape the answer."""
+
+
 class FlowFasterThanVehicleWarning(UserWarning):
     """The flow outruns a vehicle somewhere: its reachable set drifts (eq. 94 still holds)."""
 
@@ -565,6 +569,14 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
            f"{', '.join(act)}")
     if not unique:
         msg += "; evader's optimal control not unique (eq. 103): X_f inside its set"
+    lo, hi = np.asarray(grid.lower, float), np.asarray(grid.upper, float)
+    if float(np.min(np.minimum(X_f - lo, hi - X_f))) <= h:
+        # the sets were stopped by the domain's walls there: a capture the open water
+        # need not have (e.g. both players swept against the edge by a strong flow)
+        note = ("X_f is on the domain boundary: the game is cut by the walls there; "
+                "enlarge the domain unless the edge is a real wall")
+        msg += "; " + note
+        warnings.warn(note, CaptureOnDomainBoundaryWarning, stacklevel=2)
     if progress is not None:
         progress(1.0, msg)
     return CaptureGameResult(True, CAPTURED, msg, T, X_f, roles, path_dict, unique, subgames,

@@ -33,6 +33,7 @@ and ROS planner node drive it.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -140,7 +141,8 @@ class ReachabilityPlanner:
 
     ``level_set``: solver settings; default the preset named in ``settings``.
     After each call ``intercepting`` holds the pursuers in their end game, and ``error``
-    the reason the last replan could not be solved (then every pursuer intercepts).
+    the reason the last replan could not be solved (then every pursuer intercepts);
+    ``notes`` the last solve's warnings, for the caller to report.
     """
 
     def __init__(self, domain: Box, capture_radius: float,
@@ -157,6 +159,7 @@ class ReachabilityPlanner:
         self.solves = 0
         self.intercepting: frozenset[str] = frozenset()
         self.error: str | None = None    # why the last replan failed (None: it did not)
+        self.notes: list[str] = []       # the last solve's warnings (e.g. X_f on a wall)
         shape = self.level_set.grid_shape
         n = shape if isinstance(shape, int) else min(shape)
         self.cell = max(hi - lo for lo, hi in zip(domain.lower, domain.upper)) / (n - 1)
@@ -175,8 +178,13 @@ class ReachabilityPlanner:
     def solve(self, snap: FleetSnapshot, flow: FlowField, evader_id: str, *,
               cancel: Callable[[], bool] | None = None) -> CaptureGameResult:
         self.solves += 1
-        return solve_capture_game(self.problem(snap, flow, evader_id), self.level_set,
-                                  progress=self.progress, cancel=cancel)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", UserWarning)
+            res = solve_capture_game(self.problem(snap, flow, evader_id), self.level_set,
+                                     progress=self.progress, cancel=cancel)
+        self.notes = list(dict.fromkeys(str(w.message) for w in caught
+                                        if issubclass(w.category, UserWarning)))
+        return res
 
     def _target(self, snap: FleetSnapshot) -> str | None:
         free = [i for i in snap.index(EVADER) if not snap.captured[i]]

@@ -130,6 +130,8 @@ class Planner(CaptureGameAction, Node):
         self.last_step = msg.step
         snap = cv.snapshot_from_msg(msg)
         decision = self.plan(snap, self.flow)
+        for note in getattr(self.plan, "notes", ()):
+            self.get_logger().warning(f"reachability: {note}", throttle_duration_sec=10.0)
         error = getattr(self.plan, "error", None)
         if error:
             self.get_logger().warning(f"reachability replan failed, pursuers intercept: "

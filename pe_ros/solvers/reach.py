@@ -25,6 +25,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from dataclasses import replace
 from typing import Any
 
@@ -167,28 +168,15 @@ def run(args: argparse.Namespace) -> int:
                            "horizon": problem.horizon,
                            "pursuers": [p.id for p in problem.pursuers],
                            "evader": problem.evader.id, **notes}
-    if args.evader_bearing is not None:
-        if not math.isfinite(args.evader_bearing):
-            raise ValueError("--evader-bearing must be a finite angle in radians")
-        cb, close = _progress(args.quiet)
-        try:
-            cl = closed_loop_pursuit(problem, args.evader_bearing, dt=args.replan_dt,
-                                     settings=settings, progress=cb)
-        finally:
-            close()
-        out.update({"mode": "closed_loop", "evader_bearing": args.evader_bearing,
-                    "status": cl.status, "message": cl.message,
-                    "capture_time": cl.capture_time, "capture_point": None
-                    if cl.capture_point is None else np.round(cl.capture_point, 4).tolist(),
-                    "replans": cl.replans, "dt": cl.dt,
-                    "trajectories": {k: np.round(v, 4).tolist()
-                                     for k, v in cl.trajectories.items()},
-                    "times": np.round(cl.times, 4).tolist(), "wall_time_s": cl.wall_time})
-        success, res = cl.captured, None
-    else:
-        body, res = _open_loop(problem, settings, args)
-        out.update({"mode": "open_loop", **body})
-        success = res.captured
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        success, res, cl = _solve(problem, settings, args, out)
+    found = list(dict.fromkeys(str(w.message) for w in caught
+                               if issubclass(w.category, UserWarning)))
+    for text in found:              # one line each, not Python's file:line form
+        print(f"warning: {text}", file=sys.stderr)
+    if found:
+        out["warnings"] = found
     if args.plot is not None:
         if res is None:
             from ..plotting.reachability_plot import plot_closed_loop
@@ -209,3 +197,30 @@ def run(args: argparse.Namespace) -> int:
         for pid, role in out.get("roles", {}).items():
             print(f"  {pid}: {role}")
     return 0 if success else 1
+
+
+def _solve(problem: CaptureGameProblem, settings: LevelSetSettings, args: argparse.Namespace,
+           out: dict[str, Any]) -> tuple[bool, CaptureGameResult | None, Any]:
+    """Open or closed loop; fills ``out``; (success, open-loop result, closed-loop result)."""
+    cl = None
+    if args.evader_bearing is not None:
+        if not math.isfinite(args.evader_bearing):
+            raise ValueError("--evader-bearing must be a finite angle in radians")
+        cb, close = _progress(args.quiet)
+        try:
+            cl = closed_loop_pursuit(problem, args.evader_bearing, dt=args.replan_dt,
+                                     settings=settings, progress=cb)
+        finally:
+            close()
+        out.update({"mode": "closed_loop", "evader_bearing": args.evader_bearing,
+                    "status": cl.status, "message": cl.message,
+                    "capture_time": cl.capture_time, "capture_point": None
+                    if cl.capture_point is None else np.round(cl.capture_point, 4).tolist(),
+                    "replans": cl.replans, "dt": cl.dt,
+                    "trajectories": {k: np.round(v, 4).tolist()
+                                     for k, v in cl.trajectories.items()},
+                    "times": np.round(cl.times, 4).tolist(), "wall_time_s": cl.wall_time})
+        return cl.captured, None, cl
+    body, res = _open_loop(problem, settings, args)
+    out.update({"mode": "open_loop", **body})
+    return res.captured, res, cl

@@ -12,8 +12,9 @@ from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_models import UniformFlow
 from pe_ros.core.level_set.obstacles import DiskObstacle
 from pe_ros.core.level_set.solver import LevelSetSettings
-from pe_ros.core.reachability_game import (FlowFasterThanVehicleWarning, optimal_control,
-                                           problem_from_arrays, solve_capture_game)
+from pe_ros.core.reachability_game import (CaptureOnDomainBoundaryWarning,
+                                          FlowFasterThanVehicleWarning, optimal_control,
+                                          problem_from_arrays, solve_capture_game)
 from pe_ros.core.zermelo_extremals import extremal_capture_time
 
 FAST = LevelSetSettings(grid_shape=101, reinit_every=0)
@@ -176,3 +177,16 @@ def test_3d_twin_pursuers_one_redundant_and_capture_on_the_circle() -> None:
     assert res.roles["P1"] == "active"
     assert abs(res.capture_point[0]) < h
     assert abs(np.linalg.norm(res.capture_point[1:]) - np.sqrt(3.0)) < 2 * h
+
+
+def test_capture_on_the_domain_wall_is_flagged() -> None:
+    """A flow faster than both players sweeps them against the right wall, where the sets
+    pile up: the "capture" there is the domain's doing, and the solve says so."""
+    prob = problem_from_arrays(UniformFlow([2.0, 0.0]), Box((0.0, 0.0), (10.0, 10.0)),
+                               [(2.0, 5.0)], 1.5, (5.0, 5.0), 1.0, horizon=4.0)
+    with pytest.warns(UserWarning) as got:
+        res = solve_capture_game(prob, LevelSetSettings.fast(grid_shape=61), paths=False)
+    kinds = {type(w.message) for w in got}
+    assert kinds == {FlowFasterThanVehicleWarning, CaptureOnDomainBoundaryWarning}
+    assert res.captured and res.capture_point[0] == pytest.approx(10.0, abs=10 / 60)
+    assert "domain boundary" in res.message
