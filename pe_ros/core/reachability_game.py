@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .flow_field import Box, FlowField
-from .level_set.grid import Grid, corner_weights, strides, weighted
+from .level_set.grid import Grid, cell_scratch, corner_weights, strides, weighted
 from .level_set.obstacles import Obstacle, obstacle_distance
 from .level_set.solver import FrontPropagator, LevelSetSettings, drift
 from .optimal_paths import AgentPath, FieldHistory, backtrack
@@ -248,10 +248,7 @@ def _refine_margin(phi_e, phi_ps, r, psi, cand, shape, lower, upper, spacing, ax
     strictly lower; writes the point to ``x_out`` and returns the value."""
     d = len(shape)
     stride = strides(shape)
-    i0 = np.empty(d, np.int64)
-    f = np.empty(d)
-    w = np.empty(1 << d)
-    idx = np.empty(1 << d, np.int64)
+    i0, f, w, idx = cell_scratch(d)
     best = cand[0]
     for c in cand[1:]:
         if psi[c] < psi[best]:

@@ -161,6 +161,13 @@ def strides(shape):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
+def cell_scratch(d):  # pragma: no cover - compiled
+    """Work arrays of :func:`corner_weights` in ``d`` dimensions: cell index, fractions,
+    the 2^d corner weights and flat corner indices."""
+    return np.empty(d, np.int64), np.empty(d), np.empty(1 << d), np.empty(1 << d, np.int64)
+
+
+@nb.njit(cache=True, inline="always")
 def corner_weights(x, shape, lower, spacing, stride, i0, f, w, idx):  # pragma: no cover
     """Weights ``w`` and flat indices ``idx`` (length ``2^d``) of the multilinear
     interpolation at ``x``, computed as :meth:`Grid.interpolate` does (``i0``, ``f``:
@@ -196,10 +203,7 @@ def _interp_kernel(values, shape, lower, spacing, x, out):  # pragma: no cover -
     """Multilinear interpolation of flat C-order ``values`` at the rows of ``x``."""
     d = len(shape)
     stride = strides(shape)
-    i0 = np.empty(d, np.int64)
-    f = np.empty(d)
-    w = np.empty(1 << d)
-    idx = np.empty(1 << d, np.int64)
+    i0, f, w, idx = cell_scratch(d)
     for q in range(x.shape[0]):
         corner_weights(x[q], shape, lower, spacing, stride, i0, f, w, idx)
         out[q] = weighted(values, w, idx)
@@ -210,10 +214,7 @@ def _grad_interp_kernel(values, shape, lower, spacing, x, out):  # pragma: no co
     """``out[j]`` = interpolated d phi / d x_j at ``x``, gradient by numpy's formulas."""
     d = len(shape)
     stride = strides(shape)
-    i0 = np.empty(d, np.int64)
-    f = np.empty(d)
-    w = np.empty(1 << d)
-    idx = np.empty(1 << d, np.int64)
+    i0, f, w, idx = cell_scratch(d)
     corner_weights(x, shape, lower, spacing, stride, i0, f, w, idx)
     for j in range(d):
         out[j] = 0.0
