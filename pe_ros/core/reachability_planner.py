@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -80,8 +80,6 @@ class Plan:
     time: float
     evader_id: str
     result: CaptureGameResult
-    solves: int = 1
-    history: list[tuple[float, str, float | None]] = field(default_factory=list)
 
 
 def time_to_intercept(d: NDArray[np.float64], q: NDArray[np.float64], u_bar: float,
