@@ -4,9 +4,16 @@ Subscribes to the fleet state, the flow grid, assignments, captures and encounte
 hands them to :class:`pe_ros.viz.message_sink.MessageSink` (the same code converts bags
 offline). Writes an ``.rrd`` by default (``rrd_path``); ``spawn`` opens the native viewer,
 ``serve`` a headless web viewer on ``bind_address``:``web_port`` (gRPC on ``grpc_port``).
+
+The fleet-state subscription is made only once the (latched) flow grid has arrived, or
+after ``flow_wait`` wall seconds without one: fleet_sim does not step before its
+subscribers are there, so a short run cannot end before the bridge has matched the flow
+server (each topic is discovered on its own; under load the grid could come too late).
 """
 
 from __future__ import annotations
+
+import time
 
 from rclpy.node import Node
 
@@ -44,8 +51,13 @@ class RerunBridge(Node):
                                                default_blueprint())
         self.logger = RerunLogger(self.rec, trail_every=int(p("trail_every", 1).value))
         self.sink = MessageSink(self.logger, flow_arrow_scale=scale)
+        self.flow_wait = float(p("flow_wait", 5.0, common.describe(
+            "wall seconds to wait for the flow grid before taking fleet states "
+            "(0: do not wait)")).value)
+        self.state_sub = None
+        self.has_flow = False
+        self._started = time.monotonic()     # wall time: /clock may not tick yet
         for topic, msgtype, qos in (
-            (common.FLEET_STATE, FleetState, common.RELIABLE),
             (common.FLOW_GRID, FlowGrid, common.LATCHED),
             (common.ASSIGNMENTS, AssignmentArray, common.LATCHED_LOG),
             (common.CAPTURES, CaptureEvent, common.LATCHED_LOG),
@@ -54,8 +66,30 @@ class RerunBridge(Node):
             (common.REACHABILITY_PLAN, ReachabilityPlan, common.LATCHED),
         ):
             self.create_subscription(msgtype, topic,
-                                     lambda msg, topic=topic: self.sink.handle(topic, msg), qos)
+                                     lambda msg, topic=topic: self._handle(topic, msg), qos)
+        self._wait_timer = self.create_timer(0.05, self._maybe_take_states)
+        self._maybe_take_states()
         self.get_logger().info(f"logging to {self.settings}")
+
+    def _handle(self, topic: str, msg: object) -> None:
+        self.has_flow |= topic == common.FLOW_GRID
+        self.sink.handle(topic, msg)
+        if self.has_flow:
+            self._maybe_take_states()
+
+    def _maybe_take_states(self) -> None:
+        if self.state_sub is not None:
+            return
+        waited = time.monotonic() - self._started
+        if not (self.has_flow or waited >= self.flow_wait):
+            return
+        if not self.has_flow:
+            self.get_logger().warning(f"no flow grid after {self.flow_wait:g} s: taking "
+                                      "fleet states without it")
+        self.state_sub = self.create_subscription(
+            FleetState, common.FLEET_STATE,
+            lambda msg: self.sink.handle(common.FLEET_STATE, msg), common.RELIABLE)
+        self._wait_timer.cancel()
 
     def close(self) -> None:
         """Flush and close every sink (the .rrd gets its footer)."""

@@ -1,5 +1,6 @@
 """rerun_bridge started for real: messages in, an .rrd out, read back with the Rerun SDK."""
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -99,10 +100,11 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
         "plan": node.create_publisher(ReachabilityPlan, common.REACHABILITY_PLAN,
                                       common.LATCHED),
     }
-    ros.wait_for(lambda: all(p.get_subscription_count() for p in pubs.values()),
-                 what="bridge subscriptions")
+    # the bridge takes fleet states only once it has the (latched) flow grid
     origin, spacing, values = sample_on_grid(flow, sc.domain, (11, 11), 0.0)
     pubs["grid"].publish(cv.flow_grid_msg(0.0, flow.name, origin, spacing, values, 0.5))
+    ros.wait_for(lambda: all(p.get_subscription_count() for p in pubs.values()),
+                 what="bridge subscriptions")
     fleet = Fleet(sc, flow)
     n_steps = 20
     for _ in range(n_steps):
@@ -219,3 +221,22 @@ def test_guards_and_redundant_pursuers_are_labelled_and_logged(tmp_path) -> None
                      f"t=0.50s: {ids[1]} is no longer guard (ch. 4)"]
     (labels,) = read_column(tmp_path / "roles.rrd", "/world/pursuers", "Points2D:labels")
     assert labels == [ids[0], f"{ids[1]} (guard)", f"{ids[2]} (redundant)"]
+
+
+def test_bridge_takes_fleet_states_only_after_the_flow_grid(ros, tmp_path) -> None:
+    """So that fleet_sim (which waits for its subscribers) cannot run a short scenario to
+    its end before the bridge has matched the flow server: the grid would be missing."""
+    bridge = ros.add(RerunBridge(context=ros.context, parameter_overrides=[
+        Parameter("rrd_path", value=str(tmp_path / "wait.rrd")),
+        Parameter("flow_wait", value=60.0)]))
+    node = ros.node("grid_feeder")
+    grid = node.create_publisher(FlowGrid, common.FLOW_GRID, common.LATCHED)
+    states = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
+    ros.wait_for(lambda: grid.get_subscription_count() > 0, what="grid subscription")
+    time.sleep(0.5)                         # the executor spins meanwhile
+    assert states.get_subscription_count() == 0 and bridge.state_sub is None
+    flow = UniformFlow([0.3, 0.0])
+    origin, spacing, values = sample_on_grid(flow, Box((0.0, 0.0), (1.0, 1.0)), (3, 3), 0.0)
+    grid.publish(cv.flow_grid_msg(0.0, flow.name, origin, spacing, values, 0.3))
+    ros.wait_for(lambda: states.get_subscription_count() > 0, what="fleet-state subscription")
+    assert bridge.has_flow
