@@ -209,36 +209,38 @@ def _replay(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    from .nodes.common import init_ros, stop_on_signals
     from .nodes.replayer import Replayer
 
     extra = {"topics": args.topics} if args.topics else {}
-    rclpy.init(args=_ros_params(bag=str(args.bag), rate=float(args.rate), loop=args.loop,
-                                start_offset=float(args.start_offset),
-                                start_paused=args.start_paused, **extra))
-    node = Replayer()
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    if sys.stdin is not None and sys.stdin.isatty():
-        def keys() -> None:
-            for line in sys.stdin:
-                cmd = line.strip().lower()
-                if cmd == "p":
-                    node.paused = not node.paused
-                elif cmd in ("", "s") and node.paused and node.pending is not None:
-                    node._publish_pending()
-                elif cmd == "q":
-                    node.finished = True
-        threading.Thread(target=keys, daemon=True).start()
-    try:
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        published = node.published
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with stop_on_signals() as stop:
+        init_ros(_ros_params(bag=str(args.bag), rate=float(args.rate), loop=args.loop,
+                             start_offset=float(args.start_offset),
+                             start_paused=args.start_paused, **extra))
+        node = Replayer()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        if sys.stdin is not None and sys.stdin.isatty():
+            def keys() -> None:
+                for line in sys.stdin:
+                    cmd = line.strip().lower()
+                    if cmd == "p":
+                        node.paused = not node.paused
+                    elif cmd in ("", "s") and node.paused and node.pending is not None:
+                        node._publish_pending()
+                    elif cmd == "q":
+                        node.finished = True
+            threading.Thread(target=keys, daemon=True).start()
+        try:
+            while not stop and rclpy.ok() and not node.finished:
+                executor.spin_once(timeout_sec=0.05)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            published = node.published
+            node.close()
+            node.destroy_node()
+            rclpy.try_shutdown()
     print(f"replayed {published} messages from {args.bag}")
     return 0
 

@@ -95,9 +95,13 @@ def launch(scenario_name: str, opts: LaunchOptions) -> LaunchResult:
         nodes.insert(0, "recorder")
     if scenario.controller.kind == "gtddp":
         nodes.insert(nodes.index("fleet_sim"), "gtddp_controller")
-    if opts.in_process:
-        return _launch_in_process(scenario, nodes, params, opts)
-    return _launch_processes(scenario, nodes, params, opts)
+    from .nodes.common import stop_on_signals
+
+    # Ctrl-C / SIGTERM end the monitor loop; the nodes are then stopped in order
+    with stop_on_signals() as stop:
+        if opts.in_process:
+            return _launch_in_process(scenario, nodes, params, opts, stop)
+        return _launch_processes(scenario, nodes, params, opts, stop)
 
 
 def _progress(scenario: Scenario, enabled: bool):  # type: ignore[no-untyped-def]
@@ -110,13 +114,16 @@ def _progress(scenario: Scenario, enabled: bool):  # type: ignore[no-untyped-def
 
 
 def _monitor_and_wait(scenario: Scenario, opts: LaunchOptions, executor, monitor,
-                      alive) -> str:  # type: ignore[no-untyped-def]
-    """Spin the monitor until the run ends; returns why we stopped."""
+                      alive, stop) -> str:  # type: ignore[no-untyped-def]
+    """Spin the monitor until the run ends or ``stop`` (a signal) is set; returns why."""
     bar = _progress(scenario, opts.progress)
     deadline = time.monotonic() + opts.wall_timeout
     reason = "finished"
     try:
         while not monitor.finished:
+            if stop:
+                reason = "interrupted"
+                break
             executor.spin_once(timeout_sec=0.05)
             now_t = min(round(monitor.last_time, 3), bar.total)
             if now_t > bar.n:
@@ -152,23 +159,20 @@ def _make_monitor(scenario: Scenario, opts: LaunchOptions):  # type: ignore[no-u
     return node
 
 
-def _raise_interrupt(*_: object) -> None:
-    raise KeyboardInterrupt
-
-
 def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, dict[str, Any]],
-                      opts: LaunchOptions) -> LaunchResult:
+                      opts: LaunchOptions, stop) -> LaunchResult:  # type: ignore[no-untyped-def]
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+
+    from .nodes.common import init_ros
 
     log_dir = opts.output_dir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
     procs: dict[str, subprocess.Popen] = {}
-    rclpy.init(args=[])
+    init_ros([])
     executor = SingleThreadedExecutor()
     monitor = _make_monitor(scenario, opts)
     executor.add_node(monitor)
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         for name in nodes:
             cmd = [sys.executable, "-m", f"pe_ros.nodes.{name}",
@@ -183,7 +187,7 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
                     return n
             return None
 
-        reason = _monitor_and_wait(scenario, opts, executor, monitor, alive)
+        reason = _monitor_and_wait(scenario, opts, executor, monitor, alive, stop)
     finally:
         for p in procs.values():
             if p.poll() is None:
@@ -197,17 +201,18 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
                 p.wait()
         monitor.destroy_node()
         rclpy.try_shutdown()
-        signal.signal(signal.SIGTERM, previous)
     return _result(scenario, opts, monitor, reason)
 
 
 def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, dict[str, Any]],
-                       opts: LaunchOptions) -> LaunchResult:
+                       opts: LaunchOptions, stop) -> LaunchResult:  # type: ignore[no-untyped-def]
     import importlib
 
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
+
+    from .nodes.common import init_ros
 
     classes = {
         "flow_field_server": ("pe_ros.nodes.flow_field_server", "FlowFieldServer"),
@@ -217,7 +222,7 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
         "gtddp_controller": ("pe_ros.nodes.gtddp_controller", "GtddpController"),
         "recorder": ("pe_ros.nodes.recorder", "Recorder"),
     }
-    rclpy.init(args=[])
+    init_ros([])
     executor = SingleThreadedExecutor()
     monitor = _make_monitor(scenario, opts)
     executor.add_node(monitor)
@@ -230,7 +235,7 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
                 Parameter(k, value=v) for k, v in params.get(name, {}).items()])
             executor.add_node(node)
             created.append(node)
-        reason = _monitor_and_wait(scenario, opts, executor, monitor, lambda: None)
+        reason = _monitor_and_wait(scenario, opts, executor, monitor, lambda: None, stop)
     finally:
         for node in created:
             close = getattr(node, "close", None)

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import signal
 import sys
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -73,30 +77,74 @@ def serve_reset(node: Node, load: Callable[[Scenario], str]) -> None:
     node.create_service(ResetScenario, "~/reset", on_reset)
 
 
+class StopRequest:
+    """Set by SIGINT / SIGTERM; the spin loops poll it (see :func:`stop_on_signals`)."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+
+    def __bool__(self) -> bool:
+        return self.signal is not None
+
+
+@contextmanager
+def stop_on_signals() -> Iterator[StopRequest]:
+    """SIGINT and SIGTERM set a flag instead of tearing ROS down under a running loop.
+
+    rclpy's own handlers shut the context down from inside the signal, so a spin loop
+    that checked ``rclpy.ok()`` a moment earlier then fails in C with "the given context is
+    not valid" (seen in CI as a traceback at SIGTERM). Here the first signal only asks the
+    loop to stop - the context stays valid until the owner shuts it down after closing its
+    nodes - and a second one raises KeyboardInterrupt for a user who insists. Outside the
+    main thread (signals cannot be handled there) this is a no-op flag.
+    """
+    stop = StopRequest()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def handler(signum: int, _frame: object) -> None:
+        if stop:
+            raise KeyboardInterrupt
+        stop.signal = signum
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def init_ros(args: list[str] | None) -> None:
+    """``rclpy.init`` without rclpy's signal handlers (use :func:`stop_on_signals`)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Uniform main(): init, spin until Ctrl-C/SIGTERM or the node asks to stop, clean up."""
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = None
-    try:
+    with stop_on_signals() as stop:
+        init_ros(args if args is not None else sys.argv)
+        node = None
         try:
-            node = factory()
-        except (ScenarioError, BagError, ValueError) as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        # two threads: a node's own callbacks stay mutually exclusive (default group); a
-        # reentrant group (the planner's action server) can run beside them
-        executor = MultiThreadedExecutor(num_threads=2)
-        executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "finished", False):
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        if rclpy.ok():
+            try:
+                node = factory()
+            except (ScenarioError, BagError, ValueError) as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+            # two threads: a node's own callbacks stay mutually exclusive (default group); a
+            # reentrant group (the planner's action server) can run beside them
+            executor = MultiThreadedExecutor(num_threads=2)
+            executor.add_node(node)
+            while not stop and rclpy.ok() and not getattr(node, "finished", False):
+                executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            if node is not None:
+                close = getattr(node, "close", None)
+                if close is not None:
+                    close()
+                node.destroy_node()
             rclpy.try_shutdown()
     return 0

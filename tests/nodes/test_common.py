@@ -1,0 +1,62 @@
+"""run_node's signal handling: SIGINT / SIGTERM stop the spin loop, and the node closes while
+its ROS context is still valid (rclpy's own handlers shut the context down inside the signal,
+which raced the loop: CI saw "failed to create timer: the given context is not valid")."""
+
+import signal
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+# a node that signals its own process from a timer callback, i.e. while the executor is
+# spinning, and reports in close() whether the context is still usable
+_SCRIPT = textwrap.dedent("""
+    import os, signal, sys
+    import rclpy
+    from rclpy.node import Node
+    from pe_ros.nodes import common
+
+    SIG = int(sys.argv[1])
+    REPEAT = int(sys.argv[2])
+
+    class SelfSignalling(Node):
+        def __init__(self):
+            super().__init__("self_signalling")
+            self.ticks = 0
+            self.create_timer(0.01, self.tick)
+
+        def tick(self):
+            self.ticks += 1
+            if self.ticks == 3:
+                for _ in range(REPEAT):
+                    os.kill(os.getpid(), SIG)
+
+        def close(self):
+            # a timer can still be made: the context was not torn down under us
+            self.create_timer(1.0, lambda: None)
+            print(f"closed ok={rclpy.ok()} ticks>=3={self.ticks >= 3}", flush=True)
+
+    sys.exit(common.run_node(SelfSignalling, []))
+""")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_the_loop_and_close_sees_a_valid_context(sig) -> None:
+    proc = subprocess.run([sys.executable, "-c", _SCRIPT, str(int(sig)), "1"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "closed ok=True ticks>=3=True" in proc.stdout
+
+
+def test_a_second_signal_still_ends_the_node_cleanly() -> None:
+    # two SIGTERMs in a row: the second raises KeyboardInterrupt, which run_node absorbs;
+    # close() still runs with a valid context
+    proc = subprocess.run([sys.executable, "-c", _SCRIPT, str(int(signal.SIGTERM)), "2"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "closed ok=True" in proc.stdout
