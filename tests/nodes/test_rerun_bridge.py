@@ -103,8 +103,11 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
     # the bridge takes fleet states only once it has the (latched) flow grid
     origin, spacing, values = sample_on_grid(flow, sc.domain, (11, 11), 0.0)
     pubs["grid"].publish(cv.flow_grid_msg(0.0, flow.name, origin, spacing, values, 0.5))
-    ros.wait_for(lambda: all(p.get_subscription_count() for p in pubs.values()),
-                 what="bridge subscriptions")
+    # matched from both ends: a reader that has not yet discovered the writer drops what a
+    # volatile writer already sent to it
+    ros.wait_for(lambda: all(p.get_subscription_count() for p in pubs.values())
+                 and bridge.state_sub is not None
+                 and bridge.state_sub.get_publisher_count() > 0, what="bridge subscriptions")
     fleet = Fleet(sc, flow)
     n_steps = 20
     for _ in range(n_steps):
