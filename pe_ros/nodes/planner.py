@@ -18,7 +18,9 @@ import math
 from dataclasses import replace
 
 from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from geometry_msgs.msg import Point32, Polygon
 from pe_ros_interfaces.msg import (
@@ -38,6 +40,16 @@ from ..core.scenario import PURSUER, Scenario
 from ..scenario_file import ScenarioError, flow_of
 from . import common
 
+#: planner parameter -> (ReachabilityPlannerSettings field, description)
+REACH_PARAMETERS = {
+    "replan_period": ("replan_period", "sim seconds between replans"),
+    "deviation_tolerance": ("deviation_tolerance",
+                            "evader off its predicted path [m] -> replan"),
+    "guards_join": ("guards_join", "guards intercept the evader too (else they hold)"),
+    "level_set_preset": ("preset", "fast | default | accurate"),
+    "horizon": ("horizon", "solve horizon [s]"),
+}
+
 
 class Planner(CaptureGameAction, Node):
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
@@ -55,25 +67,23 @@ class Planner(CaptureGameAction, Node):
                 "sim seconds between Zermelo-Voronoi cell publications (zvd mode)")).value)
         p = self.declare_parameter
         d = reachability_settings(scenario)
-        self.reach_settings = replace(
-            d,
-            replan_period=float(p("replan_period", d.replan_period, common.describe(
-                "reachability: sim seconds between replans")).value),
-            deviation_tolerance=float(p("deviation_tolerance", d.deviation_tolerance,
-                                        common.describe("reachability: evader off its "
-                                                        "predicted path [m] -> replan")).value),
-            guards_join=bool(p("guards_join", d.guards_join, common.describe(
-                "reachability: guards intercept the evader too (else they hold)")).value),
-            preset=str(p("level_set_preset", d.preset, common.describe(
-                "reachability: fast | default | accurate")).value),
-            horizon=float(p("horizon", d.horizon, common.describe(
-                "reachability: solve horizon [s]")).value),
-        )
+        # reachability parameters: default = the scenario's value; one given another value
+        # (at start or by `ros2 param set`) is an override and survives ~/reset, the others
+        # follow the scenario loaded
+        for name, (field, text) in REACH_PARAMETERS.items():
+            p(name, getattr(d, field), common.describe(f"reachability: {text}"))
+        self.reach_overrides = {
+            field: self.get_parameter(name).value
+            for name, (field, _) in REACH_PARAMETERS.items()
+            if self.get_parameter(name).value != getattr(d, field)}
+        self.reach_settings = self._reach_settings_for(scenario, self.reach_overrides)
         self.front_count = int(p("front_snapshots", 5, common.describe(
             "reachability: number of predicted times (>= 1, evenly from the fronts' start to "
             "capture) at which the plan carries every front and the usable set")).value)
         if self.front_count < 1:
             raise ValueError(f"front_snapshots must be >= 1, got {self.front_count}")
+        self._syncing = False
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.next_assessment = 0.0
         self.next_cells = 0.0
         self.last_snapshot = None
@@ -85,7 +95,6 @@ class Planner(CaptureGameAction, Node):
                                                common.RELIABLE)
         self.plan_pub = self.create_publisher(ReachabilityPlan, common.REACHABILITY_PLAN,
                                               common.LATCHED)
-        self.published_plan = None
         self.create_service(AssessEncounter, "~/assess_encounter", self._on_assess)
         # latched history: a listener whose match with us completes a few steps late (the
         # monitor, the bridge) still gets every decision from t = 0
@@ -98,24 +107,79 @@ class Planner(CaptureGameAction, Node):
         self.start_capture_game_action()
 
     def _load(self, scenario: Scenario) -> None:
-        self.scenario = scenario
-        self.last_step = -1
-        self.flow = flow_of(scenario)
-        self.mode = self.mode_override or scenario.planner.mode
-        # the end game looks one simulation step ahead of the scenario now running
-        self.reach_settings = replace(self.reach_settings,
-                                      intercept_within=scenario.simulation.dt)
+        """Take ``scenario``; raises ScenarioError with nothing changed if it cannot be."""
+        flow = flow_of(scenario)
+        mode = self.mode_override or scenario.planner.mode
         try:
-            self.plan = planner_for(scenario, self.flow, mode=self.mode,
-                                    reachability=self.reach_settings)
+            settings = self._reach_settings_for(scenario, self.reach_overrides)
         except ValueError as exc:
-            raise ScenarioError(scenario.source, "planner.mode", str(exc)) from None
+            raise ScenarioError(scenario.source, "planner", str(exc)) from None
+        plan = self._plan_for(scenario, flow, mode, settings)
+        self.scenario, self.flow, self.mode = scenario, flow, mode
+        self.reach_settings, self.plan = settings, plan
+        self.published_plan = None
+        self.last_step = -1
+        self._sync_reach_parameters()
         self.next_cells = 0.0
         for v in scenario.pursuers:
             if v.id not in self.cmd_pubs:
                 self.cmd_pubs[v.id] = self.create_publisher(
                     Twist, common.cmd_vel_topic(v.id), common.RELIABLE)
         self._warn_guarantee()
+
+    @staticmethod
+    def _reach_settings_for(scenario: Scenario, overrides: dict[str, object]):  # type: ignore[no-untyped-def]
+        """The scenario's reachability settings with the overridden fields replaced; the end
+        game looks one simulation step ahead of the scenario now running."""
+        return replace(reachability_settings(scenario), **overrides)
+
+    @staticmethod
+    def _plan_for(scenario: Scenario, flow, mode: str, settings):  # type: ignore[no-untyped-def]
+        try:
+            return planner_for(scenario, flow, mode=mode, reachability=settings)
+        except ValueError as exc:
+            raise ScenarioError(scenario.source, "planner.mode", str(exc)) from None
+
+    def _sync_reach_parameters(self) -> None:
+        """Report the values in force (``ros2 param get``) after a scenario (re)load."""
+        self._syncing = True
+        try:
+            self.set_parameters([
+                Parameter(name, value=getattr(self.reach_settings, field))
+                for name, (field, _) in REACH_PARAMETERS.items()
+                if self.get_parameter(name).value != getattr(self.reach_settings, field)])
+        finally:
+            self._syncing = False
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """``ros2 param set``: reachability settings and ``front_snapshots`` apply from the
+        next fleet state (a new receding-horizon planner, so the next state replans);
+        invalid values are refused with the reason and change nothing."""
+        if self._syncing:
+            return SetParametersResult(successful=True)
+        overrides = dict(self.reach_overrides)
+        front_count = self.front_count
+        for prm in params:
+            if prm.name in REACH_PARAMETERS:
+                overrides[REACH_PARAMETERS[prm.name][0]] = prm.value
+            elif prm.name == "front_snapshots":
+                front_count = int(prm.value)
+        if front_count < 1:
+            return SetParametersResult(successful=False,
+                                       reason=f"front_snapshots must be >= 1, got {front_count}")
+        try:
+            settings = self._reach_settings_for(self.scenario, overrides)
+        except (ValueError, TypeError) as exc:
+            self.get_logger().error(f"parameter change refused: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        default = reachability_settings(self.scenario)
+        self.reach_overrides = {k: v for k, v in overrides.items() if v != getattr(default, k)}
+        self.front_count = front_count
+        if settings != self.reach_settings:
+            self.plan = self._plan_for(self.scenario, self.flow, self.mode, settings)
+            self.reach_settings = settings
+            self.published_plan = None
+        return SetParametersResult(successful=True)
 
     def _warn_guarantee(self) -> None:
         """Prop. 2.3 / Cor. 2.3: capture is guaranteed iff q_bar < u_bar - w_bar (eq. 32)."""

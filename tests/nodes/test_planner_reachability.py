@@ -77,3 +77,58 @@ def test_action_feedback_result_and_cancel(ros) -> None:
     ros.wait_for(result_future.done)
     res = result_future.result().result
     assert not res.success and "nobody" in res.message
+
+
+def _set(ros, client, **values):  # type: ignore[no-untyped-def]
+    from rcl_interfaces.srv import SetParameters
+
+    req = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                            for k, v in values.items()])
+    return ros.call(client, req).results
+
+
+def test_parameters_follow_the_scenario_unless_overridden_and_can_be_set(ros) -> None:
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from pe_ros_interfaces.srv import ResetScenario
+
+    planner = ros.add(Planner(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=SCENARIO), Parameter("horizon", value=4.0)]))
+    node = ros.node("param_client")
+    names = ["replan_period", "horizon", "guards_join", "level_set_preset"]
+
+    def remote() -> dict:
+        res = ros.call(node.create_client(GetParameters, "/planner/get_parameters"),
+                       GetParameters.Request(names=names))
+        return {n: Parameter.from_parameter_msg(ParameterMsg(name=n, value=v)).value
+                for n, v in zip(names, res.values)}
+
+    # start: the scenario's replan period (0.05), the override's horizon
+    assert remote() == {"replan_period": 0.05, "horizon": 4.0, "guards_join": False,
+                        "level_set_preset": "fast"}
+    assert planner.plan.settings.replan_period == 0.05 and planner.plan.settings.horizon == 4.0
+
+    # ~/reset to the same game with another replan period: that follows, the override stays
+    text = scenario_file.resolve(SCENARIO).read_text().replace(
+        "replan_period: 0.05", "replan_period: 0.2")
+    reply = ros.call(node.create_client(ResetScenario, "/planner/reset"),
+                     ResetScenario.Request(scenario_yaml=text))
+    assert reply.success, reply.message
+    assert remote()["replan_period"] == 0.2 and remote()["horizon"] == 4.0
+    assert planner.plan.settings.replan_period == 0.2 and planner.plan.settings.horizon == 4.0
+
+    # `ros2 param set`: bad values are refused with the reason and change nothing
+    setter = node.create_client(SetParameters, "/planner/set_parameters")
+    before = planner.plan
+    (r,) = _set(ros, setter, replan_period=-1.0)
+    assert not r.successful and "replan_period" in r.reason
+    (r,) = _set(ros, setter, level_set_preset="bogus")
+    assert not r.successful and "bogus" in r.reason
+    (r,) = _set(ros, setter, front_snapshots=0)
+    assert not r.successful and "front_snapshots" in r.reason
+    assert planner.plan is before and remote()["replan_period"] == 0.2
+    # a good one makes a new planner (the next state replans) with the new setting
+    (r,) = _set(ros, setter, guards_join=True)
+    assert r.successful
+    assert planner.plan is not before and planner.plan.settings.guards_join
+    assert remote()["guards_join"] is True
