@@ -20,12 +20,14 @@ from dataclasses import replace
 import numpy as np
 
 from pe_ros.core import reachability_examples as ex
+from pe_ros.core.channel_flow import ChannelFlow
 from pe_ros.core.flow_field import Box
 from pe_ros.core.flow_models import UniformFlow
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.solver import LevelSetSettings, propagate
-from pe_ros.core.reachability_game import solve_capture_game
+from pe_ros.core.reachability_game import problem_from_arrays, solve_capture_game
+from pe_ros.solvers.reach import grid_shape
 
 BOX = Box((0.0, 0.0), (25.0, 25.0))
 START = np.array([13.0, 13.0])
@@ -167,6 +169,26 @@ def main() -> None:
               f"{tm['reinit_secs']:.3f} s, classification "
               f"{tm.get('classification_secs', 0.0):.3f} s, paths "
               f"{tm.get('paths_secs', 0.0):.3f} s")
+    # Case 2b: a time-varying flow (section 4.5's channel, 201 x 61): w evaluated on the
+    # band only (flow_on_band, the default) against the whole grid at every RK stage
+    cf = ChannelFlow()
+    cprob = problem_from_arrays(cf, cf.domain, [(1, 2), (3, 1)], [4.5, 3.0], (6, 1), 1.0,
+                                horizon=4.0, obstacles=cf.obstacles)
+    cs = LevelSetSettings.fast(grid_shape=grid_shape((0, 0), (10, 3), 201))
+    timed = {}
+    for on_band in (False, True):
+        st = replace(cs, flow_on_band=on_band)
+        solve_capture_game(cprob, st)   # warm-up
+        els = []
+        for _ in range(3):
+            tic = time.perf_counter()
+            cres = solve_capture_game(cprob, st)
+            els.append(time.perf_counter() - tic)
+        timed[on_band] = (float(np.median(els)), cres.capture_time)
+    (t_whole, T_whole), (t_band, T_band) = timed[False], timed[True]
+    print(f"channel replan 2P+1E, 201x61, unsteady flow: w on the band {t_band:.3f} s, on "
+          f"the whole grid {t_whole:.3f} s ({t_whole / t_band:.1f}x; T {T_band:.6f} / "
+          f"{T_whole:.6f} s)")
     # Case 3: the dimension-generic numpy path in 3D (the kernels are 2D): a ball in w = 0
     g3 = Grid.from_box(Box((-2.0,) * 3, (2.0,) * 3), 41)
     s3 = LevelSetSettings(grid_shape=41, scheme="eno2", rk_order=2, reinit_every=0)

@@ -94,3 +94,34 @@ def test_obstacle_forces_a_detour() -> None:
     assert walled.captured and free.captured
     assert walled.capture_time > free.capture_time
     _paths_outside(walled)
+
+
+def test_unsteady_flow_on_the_band_only_gives_the_whole_grid_result() -> None:
+    """flow_on_band evaluates w only at the band's nodes; the band kernels read nothing
+    else, so the game (fronts, arrival, paths, roles) comes out as with w on the whole grid,
+    from fewer flow evaluations per point."""
+
+    class Counting(ChannelFlow):
+        points = 0
+
+        def velocity(self, x, t):  # type: ignore[no-untyped-def]
+            Counting.points += int(np.prod(np.shape(x)[:-1]))
+            return super().velocity(x, t)
+
+    f = Counting()
+    prob = problem_from_arrays(f, f.domain, [(1, 2), (3, 1)], [4.5, 3.0], (6, 1), 1.0,
+                               horizon=4.0, obstacles=f.obstacles)
+    settings = LevelSetSettings.fast(grid_shape=grid_shape((0, 0), (10, 3), 101))
+    results, points = [], []
+    for on_band in (True, False):
+        Counting.points = 0
+        results.append(solve_capture_game(prob, settings.__class__(
+            **{**settings.__dict__, "flow_on_band": on_band})))
+        points.append(Counting.points)
+    band, whole = results
+    assert band.captured and band.capture_time == whole.capture_time
+    np.testing.assert_array_equal(band.capture_point, whole.capture_point)
+    assert band.roles == whole.roles
+    for pid in whole.paths:
+        np.testing.assert_array_equal(band.paths[pid].positions, whole.paths[pid].positions)
+    assert points[0] < 0.8 * points[1], points

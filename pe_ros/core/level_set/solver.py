@@ -50,6 +50,9 @@ class LevelSetSettings:
       start time ``t_init`` of the exact small-time solution (see the game module).
     * ``history_interval``: seconds between stored snapshots for path backtracking
       (eqs. 99-102); ``None`` stores none (no paths, lowest memory).
+    * ``flow_on_band``: with a band and a time-varying flow, evaluate w only at the band's
+      nodes (the only ones the band kernels read) instead of the whole grid at every RK
+      stage; False evaluates on the whole grid (the reference; same result, tests).
     * ``use_numba``: 2D numba kernels (True) or the numpy reference path. The kernels
       exist for 2D only; other dimensions always use the (dimension-generic) numpy path,
       which computes the same scheme (:attr:`FrontPropagator.backend` names the path).
@@ -66,6 +69,7 @@ class LevelSetSettings:
     reinit_iterations: int = 3
     initial_radius_cells: float = 1.5
     history_interval: float | None = 0.05
+    flow_on_band: bool = True
     use_numba: bool = True
 
     def __post_init__(self) -> None:
@@ -143,6 +147,7 @@ class FrontPropagator:
         self._bands: list[Band] = []
         self._all_active = np.ones(grid.shape, bool)
         self._w_cache: tuple[float, NDArray[np.float64]] | None = None
+        self._w_pool: list[list] = []   # band-only flow (unsteady): [t, w, evaluated]
         self._buf = np.empty(tuple(n + 6 for n in grid.shape)) if self._numba else None
         self._h = tuple(float(v) for v in grid.spacing)
         self._codes = (SCHEME_CODE[settings.scheme], HAMILTONIAN_CODE[settings.hamiltonian],
@@ -164,6 +169,34 @@ class FrontPropagator:
         self.flow_evaluations += 1
         self._w_cache = (t, np.ascontiguousarray(w))
         return self._w_cache[1]
+
+    def _flow_on_nodes(self, nodes: NDArray[np.int64], t: float) -> NDArray[np.float64]:
+        """w at time ``t`` at the flat node indices ``nodes`` (zero in obstacles), in a
+        grid-shaped buffer kept per time: a later call for the same ``t`` (the next step's
+        first stage is this step's last) evaluates only the nodes not yet in it. Nodes
+        outside ``nodes`` hold stale values; the band kernels never read them."""
+        pool = self._w_pool
+        entry = next((e for e in pool if e[0] == t), None)
+        if entry is None:
+            entry = (pool.pop(0) if len(pool) >= 4 else
+                     [t, np.zeros((*self.grid.shape, 2)), np.zeros(self.grid.shape, bool)])
+            entry[0] = t
+            entry[2][...] = False
+        else:
+            pool.remove(entry)
+        pool.append(entry)               # least recently used first
+        _, buf, have = entry
+        have = have.reshape(-1)
+        need = nodes[~have[nodes]]
+        if need.size:
+            pts = self.grid.points.reshape(-1, 2)[need]
+            w = np.asarray(self.flow.velocity(pts, t), dtype=float)
+            if self.mask is not None:
+                w = np.where(self.mask.reshape(-1)[need, None], 0.0, w)
+            buf.reshape(-1, 2)[need] = w
+            have[need] = True
+            self.flow_evaluations += 1
+        return buf
 
     # --- right-hand side -------------------------------------------------------------
     def active(self, phi: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -245,9 +278,7 @@ class FrontPropagator:
         while len(self._bands) < len(phis):
             self._bands.append(Band(self.grid.shape, k))
         bands = self._bands[:len(phis)]
-        w0 = self.flow_on_grid(t)
-        max_rate = 0.0
-        for p, u, b in zip(phis, speeds, bands):
+        for p, b in zip(phis, bands):
             if p is not b.last:   # not the array returned last step: scratch is stale
                 q = np.empty(p.shape)
                 copy_clamp(p, beta, q)
@@ -255,12 +286,25 @@ class FrontPropagator:
                 p = q
             b.rebuild(p)
             b.last = p
+        if self.flow.is_steady or not s.flow_on_band:
+            flow_at = self.flow_on_grid
+        else:                     # unsteady: w only where the band kernels read it
+            union = np.zeros(self.grid.shape, bool)
+            for b in bands:
+                union[b.ii[:b.n], b.jj[:b.n]] = True
+            nodes = np.flatnonzero(union)
+
+            def flow_at(tt: float) -> NDArray[np.float64]:
+                return self._flow_on_nodes(nodes, tt)
+        w0 = flow_at(t)
+        max_rate = 0.0
+        for u, b in zip(speeds, bands):
             max_rate = max(max_rate, band_rate(u, w0[..., 0], w0[..., 1], hx, hy,
                                                b.ii, b.jj, b.n))
         dt = s.cfl / max_rate if max_rate > 0 else t_end - t
         dt = float(min(dt, t_end - t))
         times = {1: (), 2: (t + dt,), 3: (t + dt, t + 0.5 * dt)}[s.rk_order]
-        ws = [(w[..., 0], w[..., 1]) for w in [w0] + [self.flow_on_grid(tt) for tt in times]]
+        ws = [(w[..., 0], w[..., 1]) for w in [w0] + [flow_at(tt) for tt in times]]
         stage = self._band_stage
         out = []
         for u, b in zip(speeds, bands):
