@@ -56,15 +56,23 @@ def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
     common = {"scenario": str(scenario_file)}
     controlled = scenario.controller.kind != "none"
     rrd = opts.output_dir / f"{scenario.name}.rrd"
+    recorder = ["recorder"] if opts.record is not None else []
+    bridge = ["rerun_bridge"] if opts.rerun else []
+    state_listeners = ["flow_field_server", "planner", "run_monitor", *bridge, *recorder,
+                       *(["gtddp_controller"] if controlled else [])]
+    assignment_listeners = ["run_monitor", *bridge, *recorder]
     params: dict[str, dict[str, Any]] = {
         "flow_field_server": dict(common),
         "planner": dict(common),
         "gtddp_controller": dict(common),
         "recorder": {"output": str(opts.record)},
-        "fleet_sim": dict(common, wait_for_subscribers=3 + int(opts.rerun) + int(controlled)
-                          + int(opts.record is not None),
-                          wait_for_assignment_subscribers=1 + int(opts.rerun)
-                          + int(opts.record is not None)),
+        # fleet_sim starts when every node that listens has subscribed, named, so that an
+        # outside listener cannot stand in for one that is late (e.g. the bridge, which
+        # subscribes to the fleet state once it has the flow grid)
+        "fleet_sim": dict(common, wait_for_nodes=state_listeners,
+                          wait_for_subscribers=len(state_listeners),
+                          wait_for_assignment_nodes=assignment_listeners,
+                          wait_for_assignment_subscribers=len(assignment_listeners)),
         "rerun_bridge": {"rrd_path": str(rrd), "spawn": opts.spawn_viewer,
                          "serve": opts.serve_viewer, "bind_address": opts.bind_address,
                          "web_port": opts.web_port, "grpc_port": opts.grpc_port,

@@ -20,6 +20,7 @@ import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
@@ -51,6 +52,11 @@ class FleetSim(Node):
             "wait_for_assignment_subscribers", 0,
             common.describe("also wait for this many subscribers of /pe/assignments"),
         ).value)
+        # by name: an extra listener (a test's watcher, `ros2 topic echo`) must not stand in
+        # for a node that has not subscribed yet (the bridge subscribes late, on purpose)
+        self.wait_for_nodes = self._names("wait_for_nodes", common.FLEET_STATE)
+        self.wait_for_assignment_nodes = self._names("wait_for_assignment_nodes",
+                                                     common.ASSIGNMENTS)
         self.start_delay = float(self.declare_parameter(
             "start_delay", 0.5,
             common.describe("wall seconds between 'everyone is there' and step 0"),
@@ -150,11 +156,29 @@ class FleetSim(Node):
                 self.scenario.simulation.dt / self.real_time_factor
         self._publish(captures)
 
+    def _names(self, name: str, topic: str) -> tuple[str, ...]:
+        value = self.declare_parameter(name, Parameter.Type.STRING_ARRAY, common.describe(
+            f"start only when each of these nodes (name or /namespace/name) subscribes to "
+            f"{topic}")).value
+        return tuple(str(v).strip("/") for v in (value or ()) if str(v).strip("/"))
+
+    def _subscribed(self, topic: str, nodes: tuple[str, ...]) -> bool:
+        have = set()
+        for info in self.get_subscriptions_info_by_topic(topic):
+            ns = info.node_namespace.strip("/")
+            have.add(info.node_name)
+            have.add(f"{ns}/{info.node_name}" if ns else info.node_name)
+        return all(n in have for n in nodes)
+
     def _everyone_there(self) -> bool:
-        """Subscribers and, in lockstep, a publisher on every commanded cmd_vel topic."""
+        """Subscribers (so many, and the named nodes) and, in lockstep, a publisher on every
+        commanded cmd_vel topic."""
         if self.count_subscribers(common.FLEET_STATE) < self.wait_for_subscribers:
             return False
         if self.count_subscribers(common.ASSIGNMENTS) < self.wait_for_assignment_subscribers:
+            return False
+        if not (self._subscribed(common.FLEET_STATE, self.wait_for_nodes)
+                and self._subscribed(common.ASSIGNMENTS, self.wait_for_assignment_nodes)):
             return False
         return not self.lockstep or all(
             self.count_publishers(common.cmd_vel_topic(v)) > 0 for v in self.commanded)

@@ -71,3 +71,27 @@ def test_commands_rejection_and_capture(ros, tmp_path) -> None:
     assert max(speeds) == pytest.approx(1.0, abs=1e-9)
     assert clocks == sorted(clocks) and clocks[-1] >= t_cap
     assert states[-1].vehicles[1].captured
+
+
+def test_waits_for_the_named_listeners_not_just_for_enough_of_them(ros, tmp_path) -> None:
+    """An outside listener (here `watcher`) must not let the run start before a named node
+    has subscribed: that node would miss the first states (seen under load in CI: the
+    bridge, which subscribes late on purpose, lost the run's first 0.5 s)."""
+    import time
+
+    path = tmp_path / "fleet.yaml"
+    path.write_text(SCENARIO)
+    ros.add(FleetSim(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=str(path)), Parameter("real_time_factor", value=1.0),
+        Parameter("start_delay", value=0.1), Parameter("wait_for_subscribers", value=1),
+        Parameter("wait_for_nodes", value=["late_listener"])]))
+    early: list[FleetState] = []
+    ros.node("watcher").create_subscription(FleetState, common.FLEET_STATE, early.append,
+                                            common.RELIABLE)
+    time.sleep(1.5)                        # enough for the count of 1 to have started it
+    assert early == []
+    late: list[FleetState] = []
+    ros.node("late_listener").create_subscription(FleetState, common.FLEET_STATE,
+                                                  late.append, common.RELIABLE)
+    ros.wait_for(lambda: len(late) > 3, what="states once late_listener subscribed")
+    assert late[0].step == 0 and early[0].step == 0
