@@ -62,6 +62,27 @@ class RosHarness:
             time.sleep(0.02)
         raise AssertionError(f"timed out after {timeout} s waiting for {what or cond}")
 
+    @staticmethod
+    def endpoints(node, topic: str) -> list:  # type: ignore[type-arg,no-untyped-def]
+        """``node``'s publishers and subscriptions on ``topic``."""
+        return [e for e in (*node.publishers, *node.subscriptions) if e.topic_name == topic]
+
+    def wait_matched(self, *entities, timeout: float = 20.0) -> None:  # type: ignore[no-untyped-def]
+        """Every publisher matched to a subscription and every subscription to a publisher
+        at the DDS level. Pass both ends of a link before sending a single volatile message:
+        a reader that matches the writer after the writer matched it skips what was sent in
+        between (seen in CI-like runs under load: the one message lost, the test timing out).
+        """
+        def matched(e) -> bool:  # type: ignore[no-untyped-def]
+            if hasattr(e, "get_subscription_count"):
+                return e.get_subscription_count() > 0
+            return e.get_publisher_count() > 0
+
+        if not entities:
+            raise ValueError("wait_matched: nothing to wait for")
+        self.wait_for(lambda: all(matched(e) for e in entities), timeout,
+                      f"DDS matching of {sorted({e.topic_name for e in entities})}")
+
     def call(self, client, request, timeout: float = 10.0):  # type: ignore[no-untyped-def]
         self.wait_for(lambda: client.service_is_ready(), timeout, "service")
         future = client.call_async(request)

@@ -9,7 +9,9 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import (
+    ExternalShutdownException, MultiThreadedExecutor, ShutdownException, TimeoutException,
+)
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -116,6 +118,29 @@ def stop_on_signals() -> Iterator[StopRequest]:
             signal.signal(s, h)
 
 
+def drain(executor, node: Node, budget: float = 2.0) -> int:  # type: ignore[no-untyped-def]
+    """Run the callbacks of what has already arrived, then return (at most ``budget`` wall
+    seconds); the node's timers are cancelled first, so nothing new is started. Nodes whose
+    job is to keep what they receive (recorder, rerun_bridge: ``drain_on_stop = True``) do
+    this on SIGINT / SIGTERM, so a stop loses no message that was delivered but not yet
+    handled. Returns the number of callbacks run."""
+    import time
+
+    for timer in list(node.timers):
+        timer.cancel()
+    end, ran = time.monotonic() + budget, 0
+    while time.monotonic() < end:
+        try:
+            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.05)
+        except (TimeoutException, ShutdownException):
+            break
+        handler()
+        ran += 1
+        if handler.exception() is not None:
+            raise handler.exception()
+    return ran
+
+
 def init_ros(args: list[str] | None) -> None:
     """``rclpy.init`` without rclpy's signal handlers (use :func:`stop_on_signals`)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -138,6 +163,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
             executor.add_node(node)
             while not stop and rclpy.ok() and not getattr(node, "finished", False):
                 executor.spin_once(timeout_sec=0.1)
+            if stop and getattr(node, "drain_on_stop", False):
+                drain(executor, node)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:

@@ -23,6 +23,9 @@ IGNORED = ("/rosout", "/parameter_events")
 
 
 class Recorder(Node):
+    #: on SIGINT / SIGTERM, handle what has already arrived before closing (common.drain)
+    drain_on_stop = True
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("recorder", **kwargs)
         p = self.declare_parameter

@@ -29,6 +29,9 @@ from . import common
 
 
 class RerunBridge(Node):
+    #: on SIGINT / SIGTERM, handle what has already arrived before closing (common.drain)
+    drain_on_stop = True
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("rerun_bridge", **kwargs)
         p = self.declare_parameter

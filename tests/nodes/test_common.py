@@ -60,3 +60,60 @@ def test_a_second_signal_still_ends_the_node_cleanly() -> None:
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     assert "closed ok=True" in proc.stdout
+
+
+_SLOW_LISTENER = textwrap.dedent("""
+    import sys, time
+    from std_msgs.msg import Int32
+    from rclpy.node import Node
+    from pe_ros.nodes import common
+
+    class SlowListener(Node):
+        drain_on_stop = (sys.argv[1] == "1")
+
+        def __init__(self):
+            super().__init__("slow_listener")
+            self.got = []
+            self.create_subscription(Int32, "/pe_test/burst", self.on_msg, common.RELIABLE)
+            self.create_timer(0.01, lambda: None)     # a timer: drain must cancel it
+
+        def on_msg(self, msg):
+            time.sleep(0.03)
+            self.got.append(msg.data)
+
+        def close(self):
+            print(f"handled {len(self.got)}", flush=True)
+
+    sys.exit(common.run_node(SlowListener, []))
+""")
+
+
+@pytest.mark.parametrize("drain", [True, False])
+def test_a_draining_node_handles_what_had_arrived_before_it_stops(ros, drain) -> None:
+    """20 messages reach a listener that needs 30 ms for each; SIGTERM after 0.2 s. With
+    ``drain_on_stop`` (recorder, rerun_bridge) it still handles all 20; without, fewer (the
+    control case, which shows the test can fail)."""
+    import time
+
+    from std_msgs.msg import Int32
+
+    from pe_ros.nodes import common
+
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_LISTENER, "1" if drain else "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        pub = ros.node("burst").create_publisher(Int32, "/pe_test/burst", common.RELIABLE)
+        ros.wait_for(lambda: pub.get_subscription_count() > 0, timeout=30, what="listener")
+        time.sleep(0.5)                   # let the listener's side of the match settle too
+        for k in range(20):
+            pub.publish(Int32(data=k))
+        time.sleep(0.2)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0 and "Traceback" not in err, err
+    handled = int(out.split("handled ")[1].split()[0])
+    if drain:
+        assert handled == 20
+    else:
+        assert handled < 20

@@ -24,7 +24,7 @@ def start(ros, scenario: str) -> FlowFieldServer:
 
 
 def test_latched_grid_and_queries(ros) -> None:
-    start(ros, "chapter2_one_target")
+    server = start(ros, "chapter2_one_target")
     client_node = ros.node("flow_client")
     grids: list[FlowGrid] = []
     client_node.create_subscription(FlowGrid, common.FLOW_GRID, grids.append, common.LATCHED)
@@ -49,7 +49,7 @@ def test_latched_grid_and_queries(ros) -> None:
     assert res.status == QueryFlow.Response.STATUS_INVALID_INPUT
     # a time-varying field is re-published as simulation time passes (/clock)
     clock = client_node.create_publisher(Clock, common.CLOCK, common.SENSOR)
-    ros.wait_for(lambda: clock.get_subscription_count() > 0, what="clock subscriber")
+    ros.wait_matched(clock, *ros.endpoints(server, common.CLOCK))
     clock.publish(Clock(clock=stamp_from_seconds(1.0)))
     ros.wait_for(lambda: len(grids) >= 2, what="re-published grid")
     assert seconds_from_stamp(grids[-1].header.stamp) == 1.0

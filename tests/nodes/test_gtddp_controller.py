@@ -36,8 +36,8 @@ def _heading(t: Twist) -> float:
 
 
 def test_commands_paths_and_nan_state(ros) -> None:
-    ros.add(GtddpController(context=ros.context,
-                            parameter_overrides=[Parameter("scenario", value="gtddp_pursuit")]))
+    ctrl = ros.add(GtddpController(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value="gtddp_pursuit")]))
     sc = scenario_file.load("gtddp_pursuit")
     fleet = Fleet(sc, scenario_file.flow_of(sc))
     pursuers = [v.id for v in sc.pursuers]
@@ -51,10 +51,12 @@ def test_commands_paths_and_nan_state(ros) -> None:
     node.create_subscription(Path, path_topic("p1"), paths.append, common.SENSOR)
     state_pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
     assign_pub = node.create_publisher(AssignmentArray, common.ASSIGNMENTS, common.RELIABLE)
-    ros.wait_for(lambda: state_pub.get_subscription_count() > 0
-                 and assign_pub.get_subscription_count() > 0, what="controller subscriptions")
-    ros.wait_for(lambda: all(node.count_publishers(common.cmd_vel_topic(v)) for v in commanded)
-                 and node.count_publishers(path_topic("p1")), what="controller publishers")
+    ros.wait_matched(state_pub, assign_pub, *ros.endpoints(ctrl, common.FLEET_STATE),
+                     *ros.endpoints(ctrl, common.ASSIGNMENTS),
+                     *(e for v in commanded for n in (node, ctrl)
+                       for e in ros.endpoints(n, common.cmd_vel_topic(v))),
+                     *ros.endpoints(node, path_topic("p1")),
+                     *ros.endpoints(ctrl, path_topic("p1")))
 
     def exchange(state) -> None:
         n = len(cmds["p1"])

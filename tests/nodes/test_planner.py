@@ -17,8 +17,8 @@ pytestmark = pytest.mark.ros
 
 
 def test_relay_commands_and_assignments(ros) -> None:
-    ros.add(Planner(context=ros.context,
-                    parameter_overrides=[Parameter("scenario", value="chapter2_one_target")]))
+    planner = ros.add(Planner(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value="chapter2_one_target")]))
     sc = scenario_file.load("chapter2_one_target")
     flow = scenario_file.flow_of(sc)
     snap = Fleet(sc, flow).snapshot()
@@ -33,9 +33,10 @@ def test_relay_commands_and_assignments(ros) -> None:
     node.create_subscription(AssignmentArray, common.ASSIGNMENTS, assignments.append,
                              common.RELIABLE)
     pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
-    ros.wait_for(lambda: pub.get_subscription_count() > 0, what="planner subscription")
-    ros.wait_for(lambda: all(node.count_publishers(common.cmd_vel_topic(v.id))
-                             for v in sc.pursuers), what="planner publishers")
+    ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE),
+                     *(e for v in sc.pursuers for n in (node, planner)
+                       for e in ros.endpoints(n, common.cmd_vel_topic(v.id))),
+                     *ros.endpoints(node, common.ASSIGNMENTS))
     pub.publish(fleet_state_msg(snap))
     ros.wait_for(lambda: assignments and len(cmds) == len(sc.pursuers), what="planner reply")
 
@@ -53,7 +54,7 @@ def test_assess_encounter_service_and_published_encounters(ros) -> None:
     from pe_ros_interfaces.msg import EncounterArray
     from pe_ros_interfaces.srv import AssessEncounter
 
-    ros.add(Planner(context=ros.context, parameter_overrides=[
+    planner = ros.add(Planner(context=ros.context, parameter_overrides=[
         Parameter("scenario", value="chapter3_case2"), Parameter("assess_pairs", value=True)]))
     sc = scenario_file.load("chapter3_case2")
     flow = scenario_file.flow_of(sc)
@@ -67,8 +68,9 @@ def test_assess_encounter_service_and_published_encounters(ros) -> None:
     node.create_subscription(EncounterArray, common.ENCOUNTERS, encounters.append,
                              common.RELIABLE)
     pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
-    ros.wait_for(lambda: pub.get_subscription_count() > 0, what="planner subscription")
-    ros.wait_for(lambda: node.count_subscribers(common.ENCOUNTERS) > 0)
+    ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE),
+                     *ros.endpoints(node, common.ENCOUNTERS),
+                     *ros.endpoints(planner, common.ENCOUNTERS))
     pub.publish(fleet_state_msg(snap))
     ros.wait_for(lambda: encounters, what="encounter assessment")
     (enc,) = encounters[0].encounters
@@ -94,7 +96,7 @@ def test_reachability_plan_carries_fronts_over_time_and_the_usable_set(ros) -> N
     from pe_ros_interfaces.msg import ReachabilityPlan
 
     scenario = "chapter4_flow107_bearing_pi2"
-    ros.add(Planner(context=ros.context, parameter_overrides=[
+    planner = ros.add(Planner(context=ros.context, parameter_overrides=[
         Parameter("scenario", value=scenario), Parameter("front_snapshots", value=3)]))
     sc = scenario_file.load(scenario)
     flow = scenario_file.flow_of(sc)
@@ -104,8 +106,8 @@ def test_reachability_plan_carries_fronts_over_time_and_the_usable_set(ros) -> N
     node.create_subscription(ReachabilityPlan, common.REACHABILITY_PLAN, plans.append,
                              common.LATCHED)
     pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
-    ros.wait_for(lambda: pub.get_subscription_count() > 0, what="planner subscription")
-    ros.wait_for(lambda: node.count_publishers(common.REACHABILITY_PLAN) > 0)
+    ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE),
+                     *ros.endpoints(node, common.REACHABILITY_PLAN))
     pub.publish(fleet_state_msg(snap))
     ros.wait_for(lambda: plans, timeout=60, what="reachability plan")
 

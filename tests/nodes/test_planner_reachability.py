@@ -21,8 +21,8 @@ SCENARIO = "chapter4_flow107_bearing_pi2"
 
 
 def test_action_feedback_result_and_cancel(ros) -> None:
-    ros.add(Planner(context=ros.context,
-                    parameter_overrides=[Parameter("scenario", value=SCENARIO)]))
+    planner = ros.add(Planner(context=ros.context,
+                              parameter_overrides=[Parameter("scenario", value=SCENARIO)]))
     sc = scenario_file.load(SCENARIO)
     flow = scenario_file.flow_of(sc)
     snap = Fleet(sc, flow).snapshot()
@@ -30,8 +30,8 @@ def test_action_feedback_result_and_cancel(ros) -> None:
     got: list[AssignmentArray] = []
     node.create_subscription(AssignmentArray, common.ASSIGNMENTS, got.append, common.RELIABLE)
     pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
-    ros.wait_for(lambda: pub.get_subscription_count() > 0, what="planner subscription")
-    ros.wait_for(lambda: node.count_publishers(common.ASSIGNMENTS) > 0)
+    ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE),
+                     *ros.endpoints(node, common.ASSIGNMENTS))
     pub.publish(fleet_state_msg(snap))
     ros.wait_for(lambda: got, timeout=60, what="planner decision")
     (a,) = got[0].assignments

@@ -103,11 +103,14 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
     # the bridge takes fleet states only once it has the (latched) flow grid
     origin, spacing, values = sample_on_grid(flow, sc.domain, (11, 11), 0.0)
     pubs["grid"].publish(cv.flow_grid_msg(0.0, flow.name, origin, spacing, values, 0.5))
-    # matched from both ends: a reader that has not yet discovered the writer drops what a
-    # volatile writer already sent to it
+    fed = {p.topic_name for p in pubs.values()}
+    # matched from both ends: a volatile reader that matches a writer after the writer
+    # matched it skips what was sent meanwhile (seen: the one encounter message lost)
     ros.wait_for(lambda: all(p.get_subscription_count() for p in pubs.values())
                  and bridge.state_sub is not None
-                 and bridge.state_sub.get_publisher_count() > 0, what="bridge subscriptions")
+                 and all(s.get_publisher_count() > 0 for s in bridge.subscriptions
+                         if s.topic_name in fed),
+                 what="bridge subscriptions")
     fleet = Fleet(sc, flow)
     n_steps = 20
     for _ in range(n_steps):
