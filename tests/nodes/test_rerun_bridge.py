@@ -122,6 +122,9 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
         for pid, u in decision.controls.items():
             fleet.set_command(pid, u)
         fleet.step()
+    # an encounter is drawn at its evader's last position: only once the states are in
+    # (the bridge takes its topics in no fixed order)
+    ros.wait_for(lambda: len(bridge.logger.trails["e1"]) >= n_steps, what="all states")
     enc = EncounterArray(encounters=[Encounter(pursuer_id="p4", evader_id="e1", capture=True,
                                                capture_time=3.0, heading=0.0)])
     enc.header.stamp = cv.stamp_from_seconds(fleet.time)
@@ -130,8 +133,7 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
     pubs["cap"].publish(cv.capture_msg(result.captures[0]))
     res, snaps = game
     pubs["plan"].publish(cv.reachability_plan_msg(res, "E", fleet.time, snaps))
-    ros.wait_for(lambda: len(bridge.logger.trails["e1"]) >= n_steps
-                 and bridge.logger.capture_points and bridge.logger.zones
+    ros.wait_for(lambda: bridge.logger.capture_points and bridge.logger.zones
                  and bridge.logger.plan_entities, what="bridge to log everything")
     ros.nodes.remove(bridge)
     ros.executor.remove_node(bridge)
