@@ -220,7 +220,7 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from .nodes.common import init_ros
+    from .nodes.common import drain, init_ros
 
     classes = {
         "flow_field_server": ("pe_ros.nodes.flow_field_server", "FlowFieldServer"),
@@ -244,6 +244,8 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
             executor.add_node(node)
             created.append(node)
         reason = _monitor_and_wait(scenario, opts, executor, monitor, lambda: None, stop)
+        if stop and any(getattr(n, "drain_on_stop", False) for n in created):
+            drain(executor, monitor, *created)   # what the recorder / bridge had received
     finally:
         for node in created:
             close = getattr(node, "close", None)

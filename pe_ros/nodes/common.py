@@ -118,16 +118,18 @@ def stop_on_signals() -> Iterator[StopRequest]:
             signal.signal(s, h)
 
 
-def drain(executor, node: Node, budget: float = 2.0) -> int:  # type: ignore[no-untyped-def]
+def drain(executor, *nodes: Node, budget: float = 2.0) -> int:  # type: ignore[no-untyped-def]
     """Run the callbacks of what has already arrived, then return (at most ``budget`` wall
-    seconds); the node's timers are cancelled first, so nothing new is started. Nodes whose
+    seconds); the timers of ``nodes`` (every node of ``executor``) are cancelled first, so
+    nothing new is started. Nodes whose
     job is to keep what they receive (recorder, rerun_bridge: ``drain_on_stop = True``) do
     this on SIGINT / SIGTERM, so a stop loses no message that was delivered but not yet
     handled. Returns the number of callbacks run."""
     import time
 
-    for timer in list(node.timers):
-        timer.cancel()
+    for node in nodes:
+        for timer in list(node.timers):
+            timer.cancel()
     end, ran = time.monotonic() + budget, 0
     while time.monotonic() < end:
         try:
