@@ -154,7 +154,8 @@ class Planner(CaptureGameAction, Node):
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         """``ros2 param set``: reachability settings and ``front_snapshots`` apply from the
         next fleet state (a new receding-horizon planner, so the next state replans);
-        invalid values are refused with the reason and change nothing."""
+        invalid values, and the parameters read at start only, are refused with the reason
+        and change nothing."""
         if self._syncing:
             return SetParametersResult(successful=True)
         overrides = dict(self.reach_overrides)
@@ -164,6 +165,10 @@ class Planner(CaptureGameAction, Node):
                 overrides[REACH_PARAMETERS[prm.name][0]] = prm.value
             elif prm.name == "front_snapshots":
                 front_count = int(prm.value)
+            elif prm.name != "use_sim_time":
+                return SetParametersResult(successful=False, reason=(
+                    f"{prm.name} is read at start only (restart the node; ~/reset loads "
+                    "another scenario)"))
         if front_count < 1:
             return SetParametersResult(successful=False,
                                        reason=f"front_snapshots must be >= 1, got {front_count}")
