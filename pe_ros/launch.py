@@ -197,19 +197,35 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
 
         reason = _monitor_and_wait(scenario, opts, executor, monitor, alive, stop)
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        end = time.monotonic() + 10.0
-        for p in procs.values():
-            try:
-                p.wait(timeout=max(0.1, end - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        # the simulation first (no new state; it waits until its listeners have
+        # acknowledged what it sent), then the other publishers, the listeners that keep
+        # everything (they drain their queues) last
+        first = {n: p for n, p in procs.items() if n == "fleet_sim"}
+        last = {n: p for n, p in procs.items() if n in DRAINING_NODES}
+        _stop_processes(first)
+        _stop_processes({n: p for n, p in procs.items() if n not in first and n not in last})
+        _stop_processes(last)
         monitor.destroy_node()
         rclpy.try_shutdown()
     return _result(scenario, opts, monitor, reason)
+
+
+#: nodes that keep what they receive and drain their queues when stopped
+DRAINING_NODES = ("recorder", "rerun_bridge")
+
+
+def _stop_processes(procs: dict[str, subprocess.Popen]) -> None:
+    """SIGINT each, then wait (10 s in all) and kill what is still running."""
+    for p in procs.values():
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    end = time.monotonic() + 10.0
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.1, end - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 
 def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, dict[str, Any]],
@@ -244,8 +260,8 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
             executor.add_node(node)
             created.append(node)
         reason = _monitor_and_wait(scenario, opts, executor, monitor, lambda: None, stop)
-        if stop and any(getattr(n, "drain_on_stop", False) for n in created):
-            drain(executor, monitor, *created)   # what the recorder / bridge had received
+        if any(getattr(n, "drain_on_stop", False) for n in created):
+            drain(executor, monitor, *created)   # what the recorder / bridge still get
     finally:
         for node in created:
             close = getattr(node, "close", None)

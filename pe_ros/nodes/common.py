@@ -118,13 +118,13 @@ def stop_on_signals() -> Iterator[StopRequest]:
             signal.signal(s, h)
 
 
-def drain(executor, *nodes: Node, budget: float = 2.0) -> int:  # type: ignore[no-untyped-def]
-    """Run the callbacks of what has already arrived, then return (at most ``budget`` wall
-    seconds); the timers of ``nodes`` (every node of ``executor``) are cancelled first, so
-    nothing new is started. Nodes whose
-    job is to keep what they receive (recorder, rerun_bridge: ``drain_on_stop = True``) do
-    this on SIGINT / SIGTERM, so a stop loses no message that was delivered but not yet
-    handled. Returns the number of callbacks run."""
+def drain(executor, *nodes: Node, quiet: float = 0.5, budget: float = 5.0) -> int:  # type: ignore[no-untyped-def]
+    """Handle what is still arriving until nothing has for ``quiet`` wall seconds (at most
+    ``budget``); the timers of ``nodes`` (every node of ``executor``) are cancelled first,
+    so nothing new is started. Nodes whose job is to keep what they receive (recorder,
+    rerun_bridge: ``drain_on_stop = True``) do this on SIGINT / SIGTERM, so a stop loses
+    no message that was delivered, or still in flight from a live publisher (``pe-ros
+    launch`` stops these listeners before the publishers). Returns the callbacks run."""
     import time
 
     for node in nodes:
@@ -133,7 +133,8 @@ def drain(executor, *nodes: Node, budget: float = 2.0) -> int:  # type: ignore[n
     end, ran = time.monotonic() + budget, 0
     while time.monotonic() < end:
         try:
-            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.05)
+            handler, _, _ = executor.wait_for_ready_callbacks(
+                timeout_sec=min(quiet, max(0.0, end - time.monotonic())))
         except (TimeoutException, ShutdownException):
             break
         handler()
@@ -141,6 +142,21 @@ def drain(executor, *nodes: Node, budget: float = 2.0) -> int:  # type: ignore[n
         if handler.exception() is not None:
             raise handler.exception()
     return ran
+
+
+def flush_publishers(node: Node, budget: float = 2.0) -> bool:
+    """Wait (at most ``budget`` wall s in all) until every subscriber has acknowledged what
+    ``node`` published, so that stopping it loses nothing still in flight to a listener
+    that is slower than the run (the recorder, the bridge under load). True if all were."""
+    import time
+
+    from rclpy.duration import Duration
+
+    end, ok = time.monotonic() + budget, True
+    for pub in list(node.publishers):
+        left = max(0.0, end - time.monotonic())
+        ok &= bool(pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))))
+    return ok
 
 
 def init_ros(args: list[str] | None) -> None:
@@ -167,6 +183,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
                 executor.spin_once(timeout_sec=0.1)
             if stop and getattr(node, "drain_on_stop", False):
                 drain(executor, node)
+            if rclpy.ok():
+                flush_publishers(node)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
