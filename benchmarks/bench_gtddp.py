@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from pe_ros.core.game_problems import InvertedPendulumGame, pendulum_scenario
-from pe_ros.core.gtddp import GTDDPResult, solve_gtddp
+from pe_ros.core.gtddp.game_problems import InvertedPendulumGame, pendulum_scenario
+from pe_ros.core.gtddp.gtddp import GTDDPResult, solve_gtddp
 
 
 def _ms_per_iteration(solve, repeats: int) -> tuple[float, float, GTDDPResult]:

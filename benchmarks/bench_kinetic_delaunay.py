@@ -15,7 +15,7 @@ import time
 import numpy as np
 from scipy.spatial import Delaunay
 
-from pe_ros.core.kinetic_delaunay import KineticDelaunay, scipy_triangle_set, triangle_set
+from pe_ros.core.relay.kinetic_delaunay import KineticDelaunay, scipy_triangle_set, triangle_set
 
 
 def main() -> None:

@@ -19,14 +19,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from pe_ros.core import reachability_examples as ex
-from pe_ros.core.channel_flow import ChannelFlow
-from pe_ros.core.flow_field import Box
-from pe_ros.core.flow_models import UniformFlow
+from pe_ros.core.capture_game import reachability_examples as ex
+from pe_ros.core.flow.channel_flow import ChannelFlow
+from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.solver import LevelSetSettings, propagate
-from pe_ros.core.reachability_game import problem_from_arrays, solve_capture_game
+from pe_ros.core.capture_game.reachability_game import problem_from_arrays, solve_capture_game
 from pe_ros.solvers.reach import grid_shape
 
 BOX = Box((0.0, 0.0), (25.0, 25.0))

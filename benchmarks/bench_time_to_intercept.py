@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 
-from pe_ros.core.flow_models import UniformTimeVaryingFlow
-from pe_ros.core.multi_target_assignment import assign_targets
-from pe_ros.core.zermelo import time_to_intercept, time_to_intercept_batch
+from pe_ros.core.flow.flow_models import UniformTimeVaryingFlow
+from pe_ros.core.relay.multi_target_assignment import assign_targets
+from pe_ros.core.relay.zermelo import time_to_intercept, time_to_intercept_batch
 
 
 def best_of(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]

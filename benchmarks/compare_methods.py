@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from pe_ros import scenario_file
-from pe_ros.core.method_comparison import compare_methods
-from pe_ros.core.multi_target_assignment import run_sequential_pursuit
+from pe_ros.core.relay.method_comparison import compare_methods
+from pe_ros.core.relay.multi_target_assignment import run_sequential_pursuit
 
 
 def main() -> None:

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from pe_ros.core.flow_field import Box
-from pe_ros.core.flow_models import UniformFlow
+from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.solver import LevelSetSettings, propagate

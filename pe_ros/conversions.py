@@ -14,10 +14,10 @@ from pe_ros_interfaces.msg import (
     VehicleState,
 )
 
-from .core.fleet import Capture, FleetSnapshot
-from .core.front_snapshots import FrontSnapshot
-from .core.relay_pursuit import ACTIVE, RelayDecision
-from .core.scenario import EVADER, PURSUER
+from .core.sim.fleet import Capture, FleetSnapshot
+from .core.capture_game.front_snapshots import FrontSnapshot
+from .core.relay.relay_pursuit import ACTIVE, RelayDecision
+from .core.sim.scenario import EVADER, PURSUER
 
 _ASSIGNMENT_ROLE = {ACTIVE: Assignment.ROLE_ACTIVE, "idle": Assignment.ROLE_IDLE,
                     "guard": Assignment.ROLE_GUARD, "redundant": Assignment.ROLE_REDUNDANT}
@@ -158,7 +158,7 @@ def reachability_plan_msg(result, evader_id: str, t_solve: float,  # type: ignor
                           snapshots: tuple[FrontSnapshot, ...]) -> ReachabilityPlan:
     """A chapter 4 plan: ``result`` (a ``CaptureGameResult``) solved at ``t_solve`` [s],
     with the fronts and usable-set boundaries of ``snapshots``
-    (:func:`pe_ros.core.front_snapshots.front_snapshots`)."""
+    (:func:`pe_ros.core.capture_game.front_snapshots.front_snapshots`)."""
     msg = ReachabilityPlan(evader_id=evader_id, status=result.status)
     msg.header.stamp = stamp_from_seconds(t_solve)
     msg.header.frame_id = "world"

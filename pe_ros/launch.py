@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .core.scenario import Scenario
+from .core.sim.scenario import Scenario
 from .scenario_file import load, resolve
 
 #: node name -> parameters it takes from the launcher

@@ -1,4 +1,4 @@
-"""Read and validate scenario files (YAML) into :class:`pe_ros.core.scenario.Scenario`.
+"""Read and validate scenario files (YAML) into :class:`pe_ros.core.sim.scenario.Scenario`.
 
 Every problem is reported as ``ScenarioError`` naming the file and the dotted field path,
 e.g. ``scenario.yaml: vehicles[2].max_speed: must be a positive number``; the command line
@@ -13,10 +13,10 @@ from typing import Any
 
 import yaml
 
-from .core.expression import ExpressionError
-from .core.flow_field import Box, FlowField
-from .core.flow_models import FLOW_MODELS, build_flow
-from .core.scenario import (
+from .core.flow.expression import ExpressionError
+from .core.flow.flow_field import Box, FlowField
+from .core.flow.flow_models import FLOW_MODELS, build_flow
+from .core.sim.scenario import (
     BEHAVIOURS, EVADER, PURSUER, Behaviour, ControllerSettings, FlowSpec, GridSettings,
     LinearGameSettings, PlannerSettings, Scenario, SimulationSettings, VehicleSpec,
 )

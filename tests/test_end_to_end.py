@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from pe_ros import scenario_file
-from pe_ros.core.planning import planner_for
-from pe_ros.core.pursuit_simulation import simulate
+from pe_ros.core.planners import planner_for
+from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.viz.rrd_reader import read_rrd
 
 pytestmark = pytest.mark.ros

@@ -14,8 +14,8 @@ from pe_ros_interfaces.action import SolveCaptureGame
 from pe_ros_interfaces.msg import Assignment
 
 from .. import conversions as cv
-from ..core.reachability_planner import PRESETS, ReachabilityPlanner
-from ..core.scenario import EVADER
+from ..core.capture_game.reachability_planner import PRESETS, ReachabilityPlanner
+from ..core.sim.scenario import EVADER
 
 _ROLES = {"active": Assignment.ROLE_ACTIVE, "guard": Assignment.ROLE_GUARD,
           "redundant": Assignment.ROLE_REDUNDANT}
@@ -88,7 +88,7 @@ class CaptureGameAction:
 def _restrict(snap, keep):  # type: ignore[no-untyped-def]
     import numpy as np
 
-    from ..core.fleet import FleetSnapshot
+    from ..core.sim.fleet import FleetSnapshot
 
     m = np.array([vid in keep for vid in snap.ids])
     return FleetSnapshot(

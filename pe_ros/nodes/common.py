@@ -18,7 +18,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rcl_interfaces.msg import ParameterDescriptor
 
 from ..bags import BagError
-from ..core.scenario import Scenario
+from ..core.sim.scenario import Scenario
 from ..scenario_file import ScenarioError, load, parse
 
 from ..topics import (  # noqa: F401 - re-exported for the nodes

@@ -1,6 +1,6 @@
 """fleet_sim: the simulated fleet and the owner of simulation time.
 
-Steps :class:`pe_ros.core.fleet.Fleet` with a fixed dt, publishes ``/clock``, the fleet
+Steps :class:`pe_ros.core.sim.fleet.Fleet` with a fixed dt, publishes ``/clock``, the fleet
 state (``/pe/fleet/state``), per-vehicle ``/<id>/odom`` and capture events, and takes
 ``/<id>/cmd_vel`` (geometry_msgs/Twist, velocity relative to the flow) for pursuers and
 ``external`` evaders.
@@ -26,8 +26,8 @@ from rosgraph_msgs.msg import Clock
 from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
 
 from .. import conversions as cv
-from ..core.fleet import Fleet
-from ..core.scenario import Scenario
+from ..core.sim.fleet import Fleet
+from ..core.sim.scenario import Scenario
 from ..scenario_file import flow_of
 from . import common
 

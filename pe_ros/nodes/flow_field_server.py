@@ -17,9 +17,9 @@ from pe_ros_interfaces.msg import FleetState, FlowGrid
 from pe_ros_interfaces.srv import QueryFlow
 
 from .. import conversions as cv
-from ..core.flow_field import FlowField
-from ..core.flow_grid import sample_on_grid
-from ..core.scenario import Scenario
+from ..core.flow.flow_field import FlowField
+from ..core.flow.flow_grid import sample_on_grid
+from ..core.sim.scenario import Scenario
 from ..scenario_file import flow_of
 from . import common
 

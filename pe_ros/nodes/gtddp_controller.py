@@ -3,7 +3,7 @@
 For every fleet state it takes the planner's assignments of that state (or, if they do not
 come within ``assignment_wait`` wall seconds, the latest ones), updates the receding-
 horizon game of every assigned pursuer-evader pair (section 7.4.3 in the scenario's flow,
-:mod:`pe_ros.core.flow_pursuit_game`) and publishes ``/<id>/cmd_vel`` for every pursuer
+:mod:`pe_ros.core.gtddp.flow_pursuit_game`) and publishes ``/<id>/cmd_vel`` for every pursuer
 (u = 0 when unassigned) and every evader of ``controller.optimal_evaders`` (the maximising
 heading; an unchased one flees its nearest pursuer), so a lockstep fleet always gets an
 answer. Predicted trajectories go to ``/pe/gtddp/<pursuer>/path`` (``nav_msgs/Path``) after
@@ -23,10 +23,10 @@ from rclpy.node import Node
 from pe_ros_interfaces.msg import AssignmentArray, FleetState
 
 from .. import conversions as cv
-from ..core.flow_pursuit_game import (
+from ..core.gtddp.flow_pursuit_game import (
     FlowFieldPursuitGame, RecedingHorizonPursuit, RecedingHorizonSettings, flee_heading,
 )
-from ..core.gtddp import GTDDPResult, GTDDPSettings, solve_gtddp
+from ..core.gtddp.gtddp import GTDDPResult, GTDDPSettings, solve_gtddp
 from ..scenario_file import flow_of
 from . import common
 

@@ -24,19 +24,18 @@ from rclpy.parameter import Parameter
 
 from geometry_msgs.msg import Point32, Polygon
 from pe_ros_interfaces.msg import (
-    AssignmentArray, Encounter, EncounterArray, FleetState, ReachabilityPlan,
-    ZermeloVoronoiCells,
+    AssignmentArray, Encounter, EncounterArray, FleetState, ReachabilityPlan, ZermeloVoronoiCells,
 )
 from pe_ros_interfaces.srv import AssessEncounter
 
 from .. import conversions as cv
-from ..core.encounter_assessment import assess_pair, flow_jacobian_row_major
-from ..core.capture_guarantee import check_scenario
-from ..core.planning import planner_for, reachability_settings
-from ..core.front_snapshots import front_snapshots
-from ..core.reachability_planner import ReachabilityPlanner
+from ..core.linear_game.encounter_assessment import assess_pair, flow_jacobian_row_major
+from ..core.relay.capture_guarantee import check_scenario
+from ..core.planners import planner_for, reachability_settings
+from ..core.capture_game.front_snapshots import front_snapshots
+from ..core.capture_game.reachability_planner import ReachabilityPlanner
 from .capture_game_action import CaptureGameAction
-from ..core.scenario import PURSUER, Scenario
+from ..core.sim.scenario import PURSUER, Scenario
 from ..scenario_file import ScenarioError, flow_of
 from . import common
 

@@ -15,7 +15,7 @@ from rclpy.node import Node
 from pe_ros_interfaces.msg import AssignmentArray, CaptureEvent, FleetState, RunStatus
 
 from .. import conversions as cv
-from ..core.relay_pursuit import AssignmentLog
+from ..core.relay.relay_pursuit import AssignmentLog
 from . import common
 
 

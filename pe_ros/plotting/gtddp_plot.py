@@ -1,7 +1,7 @@
 """Matplotlib figures for GT-DDP / SGT-DDP results (Figs. 41-45, 47-50 of the dissertation).
 
-Sinks only: every function takes result objects from :mod:`pe_ros.core.gtddp` or
-:mod:`pe_ros.core.monte_carlo` and returns the figure; nothing is computed here.
+Sinks only: every function takes result objects from :mod:`pe_ros.core.gtddp.gtddp` or
+:mod:`pe_ros.core.gtddp.monte_carlo` and returns the figure; nothing is computed here.
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from pe_ros.core.gtddp import GTDDPResult
-from pe_ros.core.monte_carlo import MonteCarloResult
+from pe_ros.core.gtddp.gtddp import GTDDPResult
+from pe_ros.core.gtddp.monte_carlo import MonteCarloResult
 
 
 def plot_cost_history(result: GTDDPResult, *, title: str = "Cost per iteration") -> Figure:

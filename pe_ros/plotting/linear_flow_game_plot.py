@@ -9,9 +9,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from pe_ros.core.linear_flow_barrier import BarrierSet, CaptureZones, CharacteristicFan
-from pe_ros.core.linear_flow_game import LinearGameProblem, RetrogressivePaths, UsablePart
-from pe_ros.core.linear_flow_value import GameTrajectory
+from pe_ros.core.linear_game.linear_flow_barrier import BarrierSet, CaptureZones, CharacteristicFan
+from pe_ros.core.linear_game.linear_flow_game import (
+    LinearGameProblem, RetrogressivePaths, UsablePart,
+)
+from pe_ros.core.linear_game.linear_flow_value import GameTrajectory
 
 BARRIER_COLOURS = ("tab:red", "tab:green", "tab:orange", "tab:blue")
 

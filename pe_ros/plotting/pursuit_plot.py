@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.pursuit_simulation import PursuitResult
-from ..core.scenario import PURSUER, Scenario
+from ..core.sim.closed_loop import PursuitResult
+from ..core.sim.scenario import PURSUER, Scenario
 
 
 def plot_pursuit(scenario: Scenario, result: PursuitResult, path: Path | str) -> Path:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.front_snapshots import front_snapshots
-from ..core.reachability_game import CaptureGameProblem, CaptureGameResult
+from ..core.capture_game.front_snapshots import front_snapshots
+from ..core.capture_game.reachability_game import CaptureGameProblem, CaptureGameResult
 
 COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:brown")
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.flow_field import FlowField
-from ..core.multi_target_assignment import SequentialPursuitReport
-from ..core.scenario import PURSUER, Scenario
-from ..core.zermelo_voronoi import ZermeloVoronoiDiagram
+from ..core.flow.flow_field import FlowField
+from ..core.relay.multi_target_assignment import SequentialPursuitReport
+from ..core.sim.scenario import PURSUER, Scenario
+from ..core.relay.zermelo_voronoi import ZermeloVoronoiDiagram
 
 
 def draw_zermelo_voronoi(ax, diagram: ZermeloVoronoiDiagram, *, color: str = "red",

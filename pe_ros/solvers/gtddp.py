@@ -1,6 +1,6 @@
 """GT-DDP / SGT-DDP games of chapters 7-8 offline: pe-ros solve gtddp <problem>.
 
-Problems (data of the dissertation, :mod:`pe_ros.core.game_problems`): ``pendulum``
+Problems (data of the dissertation, :mod:`pe_ros.core.gtddp.game_problems`): ``pendulum``
 (7.4.1), ``pendulum-stochastic`` (7.4.2, sigma = 4), ``sgtddp-pendulum`` (eqs. 208-210),
 ``scalar`` (eq. 207), ``cartpole`` (eqs. 212-215), ``pursuit-evasion`` (7.4.3 without flow)
 and ``pursuit-evasion-flow`` (7.4.3 in its flow).
@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core import game_problems as gp
-from ..core.gtddp import GTDDPResult
+from ..core.gtddp import game_problems as gp
+from ..core.gtddp.gtddp import GTDDPResult
 
 SETTLED = 1e-3
 

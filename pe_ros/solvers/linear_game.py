@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.flow_models import AffineFlow
-from ..core.linear_flow_barrier import capture_zones, compute_barriers
-from ..core.linear_flow_game import LinearGameProblem, usable_part
-from ..core.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
+from ..core.flow.flow_models import AffineFlow
+from ..core.linear_game.linear_flow_barrier import capture_zones, compute_barriers
+from ..core.linear_game.linear_flow_game import LinearGameProblem, usable_part
+from ..core.linear_game.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
 from ..scenario_file import ScenarioError, flow_of, load
 
 

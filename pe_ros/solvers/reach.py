@@ -1,6 +1,7 @@
 """Chapter 4 capture game by level-set reachable sets: pe-ros solve reach <scenario>.
 
-Builds a :class:`~pe_ros.core.reachability_game.CaptureGameProblem` from the scenario (its
+Builds a :class:`~pe_ros.core.capture_game.reachability_game.CaptureGameProblem` from the scenario
+(its
 flow, domain, pursuers, first evader and capture radius; obstacles from the flow model if
 it has any, e.g. the channel's island) and reports the capture time ``T`` (Theorem 4.1),
 the capture point ``X_f`` (eq. 87), the pursuers' roles (active / guard / redundant,
@@ -10,7 +11,7 @@ empty at the horizon) is status ``"escaped"`` with ``capture_time`` null and exi
 With ``--evader-bearing B`` the game is played in closed loop instead (section 4.5,
 Fig. 31): the evader holds the constant bearing ``B`` [rad] while the pursuers replan by a
 level-set solve every ``--replan-dt`` seconds
-(:func:`~pe_ros.core.closed_loop_pursuit.closed_loop_pursuit`).
+(:func:`~pe_ros.core.capture_game.closed_loop_pursuit.closed_loop_pursuit`).
 
 Solver settings are command-line options, not scenario fields: ``--preset`` picks
 :class:`~pe_ros.core.level_set.LevelSetSettings` ``fast`` / ``default`` / ``accurate``,
@@ -31,10 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from ..core.closed_loop_pursuit import closed_loop_pursuit
+from ..core.capture_game.closed_loop_pursuit import closed_loop_pursuit
 from ..core.level_set import LevelSetSettings
-from ..core.reachability_game import CaptureGameProblem, CaptureGameResult, Player
-from ..core.reachability_game import solve_capture_game
+from ..core.capture_game.reachability_game import CaptureGameProblem, CaptureGameResult, Player
+from ..core.capture_game.reachability_game import solve_capture_game
 from ..scenario_file import ScenarioError, flow_of, load
 
 PRESETS = {"fast": LevelSetSettings.fast, "default": LevelSetSettings.default,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..core.pursuit_simulation import simulate
+from ..core.sim.closed_loop import simulate
 from ..scenario_file import flow_of, load
 
 

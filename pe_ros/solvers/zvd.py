@@ -14,8 +14,8 @@ import json
 import math
 from dataclasses import replace
 
-from ..core.method_comparison import compare_methods
-from ..core.multi_target_assignment import run_sequential_pursuit
+from ..core.relay.method_comparison import compare_methods
+from ..core.relay.multi_target_assignment import run_sequential_pursuit
 from ..scenario_file import flow_of, load
 
 

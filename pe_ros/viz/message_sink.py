@@ -7,8 +7,8 @@ the live bridge, rosbags-decoded messages when a bag is converted offline.
 from __future__ import annotations
 
 from .. import conversions as cv
-from ..core.fleet import Capture
-from ..core.relay_pursuit import AssignmentLog
+from ..core.sim.fleet import Capture
+from ..core.relay.relay_pursuit import AssignmentLog
 import numpy as np
 
 from ..topics import (

@@ -36,9 +36,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
-from ..core.fleet import Capture, FleetSnapshot
-from ..core.front_snapshots import FrontSnapshot
-from ..core.scenario import EVADER, PURSUER
+from ..core.sim.fleet import Capture, FleetSnapshot
+from ..core.capture_game.front_snapshots import FrontSnapshot
+from ..core.sim.scenario import EVADER, PURSUER
 
 TIMELINE = "sim_time"
 PURSUER_COLOR = (40, 120, 255)

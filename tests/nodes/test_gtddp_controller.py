@@ -12,7 +12,7 @@ from rclpy.parameter import Parameter
 
 from pe_ros import conversions as cv
 from pe_ros import scenario_file
-from pe_ros.core.fleet import Fleet
+from pe_ros.core.sim.fleet import Fleet
 from pe_ros.nodes import common
 from pe_ros.nodes.gtddp_controller import GtddpController, path_topic
 from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState

@@ -9,8 +9,8 @@ from rclpy.parameter import Parameter
 
 from pe_ros import scenario_file
 from pe_ros.conversions import fleet_state_msg
-from pe_ros.core.fleet import Fleet
-from pe_ros.core.planning import planner_for
+from pe_ros.core.sim.fleet import Fleet
+from pe_ros.core.planners import planner_for
 from pe_ros.nodes import common
 from pe_ros.nodes.planner import Planner
 from pe_ros_interfaces.action import SolveCaptureGame

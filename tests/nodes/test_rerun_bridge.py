@@ -9,15 +9,15 @@ from rclpy.parameter import Parameter
 
 from pe_ros import conversions as cv
 from pe_ros import scenario_file
-from pe_ros.core.flow_field import Box
-from pe_ros.core.flow_grid import sample_on_grid
-from pe_ros.core.flow_models import UniformFlow
-from pe_ros.core.front_snapshots import front_snapshots
+from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.flow.flow_grid import sample_on_grid
+from pe_ros.core.flow.flow_models import UniformFlow
+from pe_ros.core.capture_game.front_snapshots import front_snapshots
 from pe_ros.core.level_set.solver import LevelSetSettings
-from pe_ros.core.reachability_game import problem_from_arrays, solve_capture_game
-from pe_ros.core.pursuit_simulation import simulate
-from pe_ros.core.fleet import Fleet
-from pe_ros.core.relay_pursuit import relay_assignment
+from pe_ros.core.capture_game.reachability_game import problem_from_arrays, solve_capture_game
+from pe_ros.core.sim.closed_loop import simulate
+from pe_ros.core.sim.fleet import Fleet
+from pe_ros.core.relay.relay_pursuit import relay_assignment
 from pe_ros.nodes import common
 from pe_ros.nodes.rerun_bridge import RerunBridge
 from pe_ros.viz.message_sink import MessageSink
@@ -198,7 +198,7 @@ def test_guards_and_redundant_pursuers_are_labelled_and_logged(tmp_path) -> None
     """Chapter 4 roles from /pe/assignments: events on change, labels on the pursuers."""
     import rerun as rr
 
-    from pe_ros.core.relay_pursuit import PursuerAssignment, RelayDecision
+    from pe_ros.core.relay.relay_pursuit import PursuerAssignment, RelayDecision
     from pe_ros.viz.message_sink import MessageSink
     from pe_ros.viz.rerun_logger import RerunLogger
     from pe_ros.viz.rrd_reader import read_column

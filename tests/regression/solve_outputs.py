@@ -85,7 +85,7 @@ ROOT = Path(__file__).resolve().parents[2]
 # line here changes, never the numbers it must reproduce.
 
 def _core_relay(scenario: str) -> dict[str, Any]:
-    from pe_ros.core.pursuit_simulation import simulate
+    from pe_ros.core.sim.closed_loop import simulate
     from pe_ros.scenario_file import flow_of, load
 
     sc = load(scenario)
@@ -95,8 +95,8 @@ def _core_relay(scenario: str) -> dict[str, Any]:
 
 
 def _core_zvd(scenario: str, method: str) -> dict[str, Any]:
-    from pe_ros.core.multi_target_assignment import make_planner
-    from pe_ros.core.pursuit_simulation import simulate
+    from pe_ros.core.relay.multi_target_assignment import make_planner
+    from pe_ros.core.sim.closed_loop import simulate
     from pe_ros.scenario_file import flow_of, load
 
     sc = load(scenario)
@@ -112,7 +112,7 @@ def _core_reach(scenario: str) -> dict[str, Any]:
     args = argparse.Namespace(without=[], preset="fast", grid=None, capture_radius=None,
                               horizon=None)
     problem, settings, _ = reach.build_problem(sc, args)
-    from pe_ros.core.reachability_game import solve_capture_game
+    from pe_ros.core.capture_game.reachability_game import solve_capture_game
 
     res = solve_capture_game(problem, settings)
     return {"capture_time": res.capture_time,
@@ -123,8 +123,8 @@ def _core_reach(scenario: str) -> dict[str, Any]:
 
 
 def _core_receding(scenario: str) -> dict[str, Any]:
-    from pe_ros.core.planning import planner_for
-    from pe_ros.core.pursuit_simulation import simulate
+    from pe_ros.core.planners import planner_for
+    from pe_ros.core.sim.closed_loop import simulate
     from pe_ros.scenario_file import flow_of, load
 
     sc = load(scenario)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..flow_field import FlowField
+from ..flow.flow_field import FlowField
 from .boundary import BC_CODE, BOUNDARY_CONDITIONS, pad, pad_2d
 from .grid import Grid
 from .hamiltonian import HAMILTONIAN_CODE, HAMILTONIANS, numerical_hamiltonian, rhs_2d

@@ -1,0 +1,128 @@
+"""Time-optimal paths by backtracking the reachable sets (section 4.4.3, eqs. 99-103).
+
+Active pursuer ``i`` and (when unique) the evader follow
+
+    dX/dt = u_bar grad phi / |grad phi| + w(X, t)          (eqs. 99, 101)
+
+with control ``u* = u_bar grad phi / |grad phi|`` (eqs. 100, 102). Integrating this
+backwards in time from the capture point ``X_f`` at ``T`` to the start time recovers the
+path. The level-set functions at intermediate times come from snapshots stored while the
+fronts advance (:class:`FieldHistory`, linear in time between snapshots).
+
+If ``X_f`` lies in the interior of the evader's (modified) reachable set, the evader's
+optimal control is not unique (eq. 103); :func:`backtrack` is then not called for the
+evader and the result says so.
+"""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..flow.flow_field import FlowField
+from ..level_set.grid import Grid
+
+
+@dataclass
+class FieldHistory:
+    """Snapshots ``fields[id][k]`` (float32, grid shape) at ``times[k]`` [s].
+
+    Values and gradients between snapshots are linear in time. The gradient at a point is
+    the interpolated second-order finite-difference gradient of the snapshots
+    (:meth:`.Grid.sample_gradient`, evaluated at the point's cell only).
+    """
+
+    grid: Grid
+    times: list[float] = field(default_factory=list)
+    fields: dict[str, list[NDArray[np.float32]]] = field(default_factory=dict)
+
+    def append(self, t: float, phis: dict[str, NDArray[np.float64]]) -> None:
+        if self.times and t <= self.times[-1]:
+            return
+        self.times.append(float(t))
+        for k, v in phis.items():
+            self.fields.setdefault(k, []).append(v.astype(np.float32))
+
+    def _bracket(self, t: float) -> tuple[int, float]:
+        ts = self.times
+        k = min(max(bisect.bisect_left(ts, t) - 1, 0), len(ts) - 2)
+        a = (t - ts[k]) / (ts[k + 1] - ts[k])
+        return k, min(max(a, 0.0), 1.0)
+
+    def value(self, agent: str, t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        k, a = self._bracket(t)
+        f = self.fields[agent]
+        return ((1 - a) * self.grid.interpolate(f[k].astype(float), x)
+                + a * self.grid.interpolate(f[k + 1].astype(float), x))
+
+    def gradient(self, agent: str, t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """grad phi at ``x`` (shape ``(d,)``) and time ``t``."""
+        k, a = self._bracket(t)
+        f = self.fields[agent]
+        return ((1 - a) * self.grid.sample_gradient(f[k], x)
+                + a * self.grid.sample_gradient(f[k + 1], x))
+
+
+@dataclass(frozen=True)
+class AgentPath:
+    """A time-optimal path: ``times`` (n,), ``positions`` (n, d), ``controls`` (n, d)."""
+
+    agent_id: str
+    times: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    controls: NDArray[np.float64]
+
+    @property
+    def initial_control(self) -> NDArray[np.float64]:
+        """u*(t0): the control to apply now in a receding-horizon loop."""
+        return self.controls[0]
+
+
+def backtrack(history: FieldHistory, flow: FlowField, agent: str, u_bar: float,
+              x_final: NDArray[np.float64], t_final: float, t_init: float,
+              start: NDArray[np.float64], t0: float, *, max_step: float | None = None
+              ) -> AgentPath:
+    """Integrate eq. (99)/(101) backwards (Heun) from ``(x_final, t_final)`` to ``t_init``.
+
+    The level set is only defined from ``t_init`` (the exact small-time disk); the segment
+    ``[t0, t_init]`` is closed by a straight line to ``start``.
+    """
+    grid = history.grid
+    h = grid.min_spacing
+    w_bar = max(flow.speed_bound(None) if flow.is_uniform else 0.0, 1e-9)
+
+    def rate(x: NDArray[np.float64], t: float) -> tuple[NDArray[np.float64],
+                                                        NDArray[np.float64]]:
+        g = history.gradient(agent, t, x)
+        n = np.linalg.norm(g)
+        u = u_bar * g / n if n > 1e-12 else np.zeros_like(g)
+        return u + np.asarray(flow.velocity(x, t), float), u
+
+    ts, xs, us = [t_final], [np.asarray(x_final, float)], []
+    x, t = xs[0].copy(), float(t_final)
+    while t > t_init + 1e-12:
+        v, u = rate(x, t)
+        speed = np.linalg.norm(v) + 1e-9
+        dt = min(0.5 * h / max(speed, w_bar, u_bar), t - t_init)
+        if max_step is not None:
+            dt = min(dt, max_step)
+        xp = x - dt * v
+        v2, _ = rate(xp, t - dt)
+        x = x - 0.5 * dt * (v + v2)
+        t -= dt
+        us.append(u)
+        ts.append(t)
+        xs.append(x.copy())
+    _, u_last = rate(x, t)
+    us.append(u_last)
+    if t_init > t0:
+        ts.append(t0)
+        xs.append(np.asarray(start, float))
+        us.append(u_last)
+    times = np.array(ts[::-1])
+    positions = np.array(xs[::-1])
+    controls = np.array(us[::-1])
+    return AgentPath(agent, times, positions, controls)

@@ -1,0 +1,148 @@
+"""A flow given by expressions in position and time, w(X, t) = [f_1(x, y, t), f_2(x, y, t)].
+
+Section 7.4.3 uses such a field: w_1 = 0.1 sin(t) x - 0.2 y, w_2 = -0.1 x + 0.4 cos(t) y.
+The text of each component is parsed by :class:`pe_ros.core.flow.expression.Expression` (a
+whitelist, never ``eval``'d) with the variables ``x, y, t`` (2D) or ``x, y, z, t`` (3D).
+
+Each expression is turned once into a tree of closures over the whitelisted operations
+(no ``eval``), which is several times faster than walking the syntax tree per call; the
+relay planner evaluates the field at single points thousands of times per step.
+
+The Jacobian is exact to rounding by the complex step ``Im w(X + i h e_j) / h`` when every
+function used is complex-safe; expressions with ``abs``, ``sign``, ``min``, ``max``,
+``arctan2`` or ``%`` (not complex-safe) fall back to central differences.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import integrate
+
+from .expression import _BINARY, _CONSTANTS, _FUNCTIONS, _UNARY, Expression
+from .flow_field import Box, FlowField
+
+_NOT_COMPLEX_SAFE = {"abs", "sign", "min", "max", "arctan2", "atan2"}
+_COMPLEX_STEP = 1e-30
+_AXES = ("x", "y", "z")
+
+_Compiled = Callable[[dict[str, Any]], Any]
+
+
+def _compile(node: ast.AST) -> _Compiled:
+    """Closures for a tree already validated by :class:`Expression` (same semantics)."""
+    if isinstance(node, ast.Constant):
+        c = float(node.value)
+        return lambda env: c
+    if isinstance(node, ast.Name):
+        if node.id in _CONSTANTS:
+            c = _CONSTANTS[node.id]
+            return lambda env: c
+        key = node.id
+        return lambda env: env[key]
+    if isinstance(node, ast.BinOp):
+        op, a, b = _BINARY[type(node.op)], _compile(node.left), _compile(node.right)
+        return lambda env: op(a(env), b(env))
+    if isinstance(node, ast.UnaryOp):
+        uop, a = _UNARY[type(node.op)], _compile(node.operand)
+        return lambda env: uop(a(env))
+    assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+    fn, args = _FUNCTIONS[node.func.id], [_compile(arg) for arg in node.args]
+    if len(args) == 1:
+        a = args[0]
+        return lambda env: fn(a(env))
+    return lambda env: fn(*(g(env) for g in args))
+
+
+class ExpressionFlow(FlowField):
+    """w(X, t) from one expression per component in ``x, y[, z], t``.
+
+    ``speed_bound(domain)`` is the value given by the user if any; otherwise max |w| sampled
+    on a 41^d grid of the domain at 2001 times in [0, ``bound_horizon``] (an estimate), and
+    ``inf`` without a domain when w depends on X.
+    """
+
+    name = "expression"
+    #: ``velocity``/``jacobian`` accept times broadcastable to ``x.shape[:-1]`` (vectorised
+    #: linearisation in :mod:`pe_ros.core.gtddp.flow_pursuit_game`); the contract needs a float
+    time_vectorized = True
+
+    def __init__(
+        self,
+        components: Sequence[str | float],
+        *,
+        speed_bound: float | None = None,
+        bound_horizon: float = 100.0,
+    ) -> None:
+        if len(components) not in (2, 3):
+            raise ValueError("expression flow: velocity needs 2 or 3 expressions")
+        self.dimension = len(components)
+        self.variables = _AXES[: self.dimension] + ("t",)
+        self.exprs = [Expression(str(c), variables=self.variables) for c in components]
+        self._fns = [_compile(ast.parse(e.text.strip(), mode="eval").body) for e in self.exprs]
+        used = set().union(*(e.used for e in self.exprs))
+        self.is_uniform = not (used & set(_AXES))
+        self.is_steady = "t" not in used
+        self._complex_safe = not any(
+            (_NOT_COMPLEX_SAFE & e.functions) or "%" in e.text for e in self.exprs
+        )
+        self._bound = speed_bound
+        self._bound_horizon = bound_horizon
+        if not np.all(np.isfinite(self.velocity(np.zeros(self.dimension), 0.0))):
+            raise ValueError("expression flow: w(0, 0) is not finite")
+
+    def _eval(self, p: NDArray, t: NDArray) -> NDArray:
+        env: dict[str, Any] = {a: p[..., k] for k, a in enumerate(_AXES[: self.dimension])}
+        env["t"] = t
+        shape = p.shape[:-1] if t.ndim == 0 else np.broadcast_shapes(p.shape[:-1], t.shape)
+        out = np.empty(shape + (self.dimension,), dtype=complex if p.dtype.kind == "c" else float)
+        with np.errstate(all="ignore"):
+            for k, f in enumerate(self._fns):
+                out[..., k] = f(env)
+        return out
+
+    def velocity(self, x: ArrayLike, t: float) -> NDArray[np.float64]:
+        p = np.asarray(x, dtype=float)
+        if p.shape[-1:] != (self.dimension,):
+            raise ValueError(f"positions must have shape (..., {self.dimension}), got {p.shape}")
+        return self._eval(p, np.asarray(t, dtype=float))
+
+    def jacobian(self, x: ArrayLike, t: float, *, h: float = 1e-6) -> NDArray[np.float64]:
+        if not self._complex_safe:
+            return super().jacobian(x, t, h=h)
+        p = np.asarray(x, dtype=float)
+        d = self.dimension
+        out = np.empty(p.shape + (d,))
+        for j in range(d):
+            z = p.astype(complex)
+            z[..., j] += 1j * _COMPLEX_STEP
+            out[..., :, j] = np.imag(self._eval(z, np.asarray(t, dtype=float))) / _COMPLEX_STEP
+        return out
+
+    def speed_bound(self, domain: Box | None = None) -> float:
+        if self._bound is not None:
+            return float(self._bound)
+        ts = np.linspace(0.0, self._bound_horizon, 2001)
+        if self.is_uniform:
+            pts = np.zeros((1, self.dimension))
+        elif domain is None:
+            return float("inf")
+        else:
+            axes = [np.linspace(lo, hi, 41) for lo, hi in zip(domain.lower, domain.upper)]
+            pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dimension)
+        best = 0.0
+        for t in ts:
+            best = max(best, float(np.max(np.linalg.norm(self.velocity(pts, t), axis=-1))))
+        return best
+
+    def displacement(self, t0: float, t1: float) -> NDArray[np.float64]:
+        if not self.is_uniform:
+            return super().displacement(t0, t1)
+        zero = np.zeros(self.dimension)
+        value, _ = integrate.quad_vec(lambda s: self.velocity(zero, s), t0, t1,
+                                      epsabs=1e-13, epsrel=1e-12)
+        return np.asarray(value, dtype=float)

@@ -1,0 +1,319 @@
+"""The two-player pursuit-evasion game of section 7.4.3 in any 2D flow, and its receding-
+horizon GT-DDP controller for a live fleet.
+
+Game (section 7.4.3, ``x = [x_P, y_P, x_E, y_E]``, headings ``u`` of the pursuer and ``v``
+of the evader)::
+
+    dP/dt = v_P [cos u, sin u] + w(P, t),      dE/dt = v_E [cos v, sin v] + w(E, t)
+    min_u max_v  int (L_1 + L_2) dt,           L_1 + L_2 = (P - E) . (dP/dt - dE/dt)
+
+so the cost is ``(|P - E|^2(t_f) - |P - E|^2(t_0)) / 2`` (the form used by
+:class:`pe_ros.core.gtddp.game_problems.PursuitEvasionFlowGame`, whose flow is the paper's
+bilinear one). Here ``w`` is any :class:`FlowField`: the dynamics use ``flow.velocity`` and
+the derivatives (eq. 153) use ``flow.jacobian``, analytically except for the flow's second
+derivatives in ``L_xx``, which are central differences of the Jacobian (zero for the
+linear flow of 7.4.3).
+
+Receding horizon (section 7.3, "apply the policy until the next solve"):
+:class:`RecedingHorizonPursuit` re-solves each pursuer-evader pair every ``period`` seconds
+over ``[t, t + H]``, warm-started from that pair's previous solution, and applies the
+feedback law (161) ``u = u*(t) + L_u (x - x*(t))`` in between. The horizon is shortened to
+``H = min(horizon, horizon_fraction d / (v_P - v_E))`` near capture: a fixed-time game whose
+horizon exceeds the time to capture has no saddle point (the pursuer would have to overshoot,
+``L_uu = -v_P (P - E) . [cos u, sin u]`` turns negative, eq. 166). A failed solve falls back
+to the line of sight (pursuer at the evader, evader straight away), the saddle of the game
+without flow.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .differential_game import CostDerivatives, DifferentialGame, FloatArray
+from ..sim.fleet import FleetSnapshot
+from ..flow.flow_field import FlowField
+from .gtddp import GTDDPResult, GTDDPSettings, solve_gtddp, warm_start
+from ..sim.scenario import EVADER, PURSUER
+
+_HESSIAN_STEP = 1e-4
+
+
+def _unit(a: Any) -> tuple[Any, Any]:
+    return np.cos(a), np.sin(a)
+
+
+class FlowFieldPursuitGame(DifferentialGame):
+    """Section 7.4.3 with the flow ``w(X, t)`` of a :class:`FlowField` (2D).
+
+    ``pursuer_in_flow`` / ``evader_in_flow`` switch the flow off for a vehicle that does
+    not feel it (eq. 6). Analytic derivatives; no compiled dynamics (the flow is Python).
+    """
+
+    n_x, n_u, n_v = 4, 1, 1
+
+    def __init__(
+        self, flow: FlowField, *, pursuer_speed: float, evader_speed: float,
+        pursuer_in_flow: bool = True, evader_in_flow: bool = True,
+        flow_hessian: bool | None = None,
+    ) -> None:  # fmt: skip
+        if flow.dimension != 2:
+            raise ValueError("the pursuit-evasion game of section 7.4.3 is planar")
+        self.flow = flow
+        self.v_P, self.v_E = float(pursuer_speed), float(evader_speed)
+        self.in_flow = np.array([float(pursuer_in_flow), float(evader_in_flow)])
+        # the Hessian of w is zero for uniform and affine fields; skip its differences there
+        self.flow_hessian = (not flow.is_uniform and flow.name != "affine"
+                             if flow_hessian is None else flow_hessian)
+
+    def _w(self, x: FloatArray, t: Any) -> FloatArray:
+        """Flow at P and E, shape ``(..., 2, 2)`` (vehicle, component)."""
+        pts = x.reshape(x.shape[:-1] + (2, 2))
+        return self._per_time(self.flow.velocity, pts, t) * self.in_flow[:, None]
+
+    def _J(self, x: FloatArray, t: Any) -> FloatArray:
+        """Flow Jacobians at P and E, shape ``(..., 2, 2, 2)``."""
+        pts = x.reshape(x.shape[:-1] + (2, 2))
+        return self._per_time(self.flow.jacobian, pts, t) * self.in_flow[:, None, None]
+
+    def _per_time(self, fn: Any, pts: FloatArray, t: Any) -> FloatArray:
+        """``fn(points, t)`` for points ``(..., k, 2)`` and times broadcastable to ``(...)``.
+
+        The contract takes one time per call; steady fields and fields that declare
+        ``time_vectorized`` (times broadcastable to the points) are called once.
+        """
+        t = np.asarray(t, dtype=float)
+        if t.ndim == 0 or self.flow.is_steady:
+            return np.asarray(fn(pts, float(t.flat[0])))
+        tb = np.broadcast_to(t, pts.shape[:-2])
+        if getattr(self.flow, "time_vectorized", False):
+            return np.asarray(fn(pts, tb[..., None]))
+        flat = pts.reshape((-1,) + pts.shape[-2:])
+        out = [np.asarray(fn(flat[k], float(tk))) for k, tk in enumerate(tb.ravel())]
+        return np.stack(out).reshape(pts.shape[:-2] + out[0].shape)
+
+    def dynamics(self, x: Any, u: Any, v: Any, t: Any) -> FloatArray:
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 1 and np.ndim(t) == 0:       # one state: the solver's rollouts
+            w = self.flow.velocity(x.reshape(2, 2), float(t)) * self.in_flow[:, None]
+            a, b = float(np.asarray(u).flat[0]), float(np.asarray(v).flat[0])
+            return np.array([self.v_P * math.cos(a) + w[0, 0], self.v_P * math.sin(a) + w[0, 1],
+                             self.v_E * math.cos(b) + w[1, 0], self.v_E * math.sin(b) + w[1, 1]])
+        w = self._w(x, t)
+        cu, su = _unit(np.asarray(u, dtype=float)[..., 0])
+        cv, sv = _unit(np.asarray(v, dtype=float)[..., 0])
+        own = np.stack(np.broadcast_arrays(self.v_P * cu, self.v_P * su,
+                                           self.v_E * cv, self.v_E * sv), axis=-1)
+        return own + w.reshape(w.shape[:-2] + (4,))
+
+    def dynamics_jacobians(self, x: Any, u: Any, v: Any, t: Any) -> tuple[FloatArray, ...]:
+        x = np.asarray(x, dtype=float)
+        J = self._J(x, t)
+        Fx = np.zeros(J.shape[:-3] + (4, 4))
+        Fx[..., 0:2, 0:2] = J[..., 0, :, :]
+        Fx[..., 2:4, 2:4] = J[..., 1, :, :]
+        cu, su = _unit(np.asarray(u, dtype=float)[..., 0])
+        cv, sv = _unit(np.asarray(v, dtype=float)[..., 0])
+        b = Fx.shape[:-2]
+        Fu, Fv = np.zeros(b + (4, 1)), np.zeros(b + (4, 1))
+        Fu[..., 0, 0], Fu[..., 1, 0] = -self.v_P * su, self.v_P * cu
+        Fv[..., 2, 0], Fv[..., 3, 0] = -self.v_E * sv, self.v_E * cv
+        return Fx, Fu, Fv
+
+    def running_cost(self, x: Any, u: Any, v: Any, t: Any) -> FloatArray:
+        x = np.asarray(x, dtype=float)
+        f = self.dynamics(x, u, v, t)
+        r, g = x[..., 0:2] - x[..., 2:4], f[..., 0:2] - f[..., 2:4]
+        return np.sum(r * g, axis=-1)
+
+    def running_cost_derivatives(self, x: Any, u: Any, v: Any, t: Any) -> CostDerivatives:
+        """Eq. (153) for ``L = r . g``, ``r = P - E``, ``g = dP/dt - dE/dt``."""
+        x = np.asarray(x, dtype=float)
+        u, v = np.asarray(u, dtype=float), np.asarray(v, dtype=float)
+        f = self.dynamics(x, u, v, t)
+        J = self._J(x, t)
+        JP, JE = J[..., 0, :, :], J[..., 1, :, :]
+        r, g = x[..., 0:2] - x[..., 2:4], f[..., 0:2] - f[..., 2:4]
+        b = r.shape[:-1]
+        JPt_r = np.einsum("...ij,...i->...j", JP, r)
+        JEt_r = np.einsum("...ij,...i->...j", JE, r)
+        L_x = np.concatenate([g + JPt_r, -g - JEt_r], axis=-1)
+        JPs, JEs = JP + np.swapaxes(JP, -1, -2), JE + np.swapaxes(JE, -1, -2)
+        L_xx = np.zeros(b + (4, 4))
+        L_xx[..., 0:2, 0:2] = JPs
+        L_xx[..., 2:4, 2:4] = JEs
+        L_xx[..., 0:2, 2:4] = -np.swapaxes(JE, -1, -2) - JP
+        L_xx[..., 2:4, 0:2] = np.swapaxes(L_xx[..., 0:2, 2:4], -1, -2)
+        if self.flow_hessian:
+            L_xx[..., 0:2, 0:2] += self._r_hessian(x, r, t, 0)
+            L_xx[..., 2:4, 2:4] -= self._r_hessian(x, r, t, 1)
+        cu, su = _unit(u[..., 0])
+        cv, sv = _unit(v[..., 0])
+        du = self.v_P * np.stack([-su, cu], axis=-1)     # d/du of v_P [cos u, sin u]
+        dv = self.v_E * np.stack([-sv, cv], axis=-1)
+        L_u = np.sum(r * du, axis=-1)[..., None]
+        L_v = -np.sum(r * dv, axis=-1)[..., None]
+        L_uu = (-self.v_P * (r[..., 0] * cu + r[..., 1] * su))[..., None, None]
+        L_vv = (self.v_E * (r[..., 0] * cv + r[..., 1] * sv))[..., None, None]
+        L_ux = np.concatenate([du, -du], axis=-1)[..., None, :]
+        L_vx = np.concatenate([-dv, dv], axis=-1)[..., None, :]
+        return CostDerivatives(
+            L=np.sum(r * g, axis=-1), L_x=L_x, L_u=L_u, L_v=L_v, L_xx=L_xx,
+            L_uu=L_uu, L_vv=L_vv, L_ux=L_ux, L_vx=L_vx, L_uv=np.zeros(b + (1, 1)),
+        )  # fmt: skip
+
+    def _r_hessian(self, x: FloatArray, r: FloatArray, t: Any, k: int) -> FloatArray:
+        """``sum_i r_i d^2 w_i / dX dX`` at vehicle ``k`` by central differences of J."""
+        p = x[..., None, 2 * k : 2 * k + 2]           # (..., 1, 2) for _per_time
+        out = np.zeros(r.shape[:-1] + (2, 2))
+        for j in range(2):
+            e = np.zeros(2)
+            e[j] = _HESSIAN_STEP
+            dJ = (self._per_time(self.flow.jacobian, p + e, t)
+                  - self._per_time(self.flow.jacobian, p - e, t))[..., 0, :, :] / (
+                      2 * _HESSIAN_STEP)
+            out[..., :, j] = np.einsum("...ia,...i->...a", dJ, r) * self.in_flow[k]
+        return 0.5 * (out + np.swapaxes(out, -1, -2))
+
+    def terminal_cost(self, x: Any, t: Any) -> FloatArray:
+        return np.zeros(np.asarray(x).shape[:-1])
+
+    def terminal_cost_derivatives(self, x: Any, t: Any) -> tuple[FloatArray, FloatArray]:
+        x = np.asarray(x, dtype=float)
+        return np.zeros_like(x), np.zeros(x.shape + (4,))
+
+
+def line_of_sight(x: FloatArray) -> float:
+    """Heading from P to E: the saddle of 7.4.3 without flow (both players)."""
+    return float(np.arctan2(x[3] - x[1], x[2] - x[0]))
+
+
+@dataclass(frozen=True)
+class RecedingHorizonSettings:
+    """``horizon`` [s], ``period`` [s] between re-solves, GT-DDP ``solver`` settings;
+    ``horizon_fraction`` of the no-flow time to capture caps the horizon, never below
+    ``min_horizon`` [s]."""
+
+    horizon: float = 2.0
+    period: float = 0.1
+    solver: GTDDPSettings = field(
+        default_factory=lambda: GTDDPSettings(n_steps=40, max_iterations=3, gamma=0.8))
+    horizon_fraction: float = 0.5
+    min_horizon: float = 0.25
+
+    def __post_init__(self) -> None:
+        if not (self.horizon > 0 and self.period > 0 and self.min_horizon > 0):
+            raise ValueError("horizon, period and min_horizon must be positive")
+
+
+@dataclass(frozen=True)
+class PairCommand:
+    """Headings [rad] of one pursuer-evader pair at time ``t`` and the latest plan."""
+
+    pursuer_id: str
+    evader_id: str
+    u: float
+    v: float
+    resolved: bool                 # a GT-DDP solve ran at this call
+    status: str                    # status of the plan in use ("line_of_sight" = fallback)
+    plan: GTDDPResult | None       # predicted trajectory: plan.t, plan.x
+
+
+class _Pair:
+    def __init__(self, game: FlowFieldPursuitGame) -> None:
+        self.game = game
+        self.plan: GTDDPResult | None = None
+        self.t_solved = -np.inf
+
+
+class RecedingHorizonPursuit:
+    """GT-DDP in receding horizon for every assigned pursuer-evader pair of a fleet."""
+
+    def __init__(self, flow: FlowField, settings: RecedingHorizonSettings, *,
+                 in_flow: Mapping[str, bool] | None = None) -> None:
+        self.flow, self.settings = flow, settings
+        self.in_flow = dict(in_flow or {})
+        self._pairs: dict[tuple[str, str], _Pair] = {}
+
+    def update(self, snapshot: FleetSnapshot, active_of: Mapping[str, str]) -> list[PairCommand]:
+        """Headings for every pair ``target -> pursuer`` of ``active_of`` at ``snapshot.time``.
+
+        Raises ``ValueError`` for a non-finite state. Pairs not listed are forgotten.
+        """
+        ids = {vid: i for i, vid in enumerate(snapshot.ids)}
+        if not np.isfinite(snapshot.time):
+            raise ValueError(f"fleet state time {snapshot.time} is not finite")
+        out, keep = [], set()
+        for evader, pursuer in sorted(active_of.items()):
+            ip, ie = ids.get(pursuer), ids.get(evader)
+            if ip is None or ie is None or snapshot.roles[ip] != PURSUER \
+                    or snapshot.roles[ie] != EVADER or snapshot.captured[ie]:
+                continue
+            x = np.concatenate([snapshot.positions[ip, :2], snapshot.positions[ie, :2]])
+            if not np.all(np.isfinite(x)):
+                raise ValueError(f"non-finite position of {pursuer} or {evader}: {x}")
+            key = (pursuer, evader)
+            keep.add(key)
+            pair = self._pairs.get(key)
+            if pair is None:
+                pair = self._pairs[key] = _Pair(FlowFieldPursuitGame(
+                    self.flow, pursuer_speed=snapshot.max_speeds[ip],
+                    evader_speed=snapshot.max_speeds[ie],
+                    pursuer_in_flow=self.in_flow.get(pursuer, True),
+                    evader_in_flow=self.in_flow.get(evader, True)))
+            out.append(self._command(pair, key, snapshot.time, x))
+        for key in set(self._pairs) - keep:
+            del self._pairs[key]
+        return out
+
+    def _command(self, pair: _Pair, key: tuple[str, str], t: float, x: FloatArray) -> PairCommand:
+        s = self.settings
+        resolved = False
+        # 1e-9: period boundaries fall on sums of float step lengths
+        if (pair.plan is None or t - pair.t_solved >= s.period - 1e-9
+                or not pair.plan.t[0] - 1e-9 <= t <= pair.plan.t[-1]):
+            pair.plan = self._solve(pair, t, x)
+            pair.t_solved, resolved = t, True
+        if pair.plan is None:
+            los = line_of_sight(x)
+            return PairCommand(*key, los, los, resolved, "line_of_sight", None)
+        u, v = pair.plan.policy(t, x)
+        return PairCommand(*key, float(u[0]), float(v[0]), resolved, pair.plan.status,
+                           pair.plan)
+
+    def _solve(self, pair: _Pair, t: float, x: FloatArray) -> GTDDPResult | None:
+        s, g = self.settings, pair.game
+        d = float(np.hypot(x[2] - x[0], x[3] - x[1]))
+        H = s.horizon
+        if g.v_P > g.v_E:
+            H = min(H, max(s.min_horizon, s.horizon_fraction * d / (g.v_P - g.v_E)))
+        n = s.solver.n_steps
+        if pair.plan is not None:
+            u0, v0 = warm_start(pair.plan, t, t + H, n)
+        else:
+            u0 = v0 = np.full((n + 1, 1), line_of_sight(x))
+        res = solve_gtddp(g, x, t, t + H, u_init=u0, v_init=v0, settings=s.solver)
+        if not res.success and pair.plan is not None:
+            los = np.full((n + 1, 1), line_of_sight(x))     # retry cold
+            res = solve_gtddp(g, x, t, t + H, u_init=los, v_init=los, settings=s.solver)
+        return res if res.success else None
+
+
+def flee_heading(snapshot: FleetSnapshot, evader_id: str) -> float | None:
+    """Heading straight away from the nearest free pursuer (an unchased evader's play)."""
+    i = snapshot.ids.index(evader_id)
+    p = snapshot.index(PURSUER)
+    if not len(p):
+        return None
+    dif = snapshot.positions[i, :2] - snapshot.positions[p, :2]
+    k = int(np.argmin(np.hypot(dif[:, 0], dif[:, 1])))
+    return float(np.arctan2(dif[k, 1], dif[k, 0]))
+
+
+def with_solver(settings: RecedingHorizonSettings, **solver: Any) -> RecedingHorizonSettings:
+    """``settings`` with some GT-DDP solver fields replaced."""
+    return replace(settings, solver=replace(settings.solver, **solver))

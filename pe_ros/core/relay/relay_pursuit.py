@@ -1,0 +1,128 @@
+"""Relay (sequential) pursuit, section 2.3: one active pursuer per target at any time.
+
+For every target still free, the active pursuer is the one with the smallest Zermelo
+time-to-intercept (eq. 7) of the target's *current* position (the stroboscopic view of
+section 2.3); it steers with the Zermelo law (eqs. 8-9, 20), every other pursuer holds
+u = 0 and drifts with the flow (eq. 11). A pursuer that is the best for several targets
+chases the one it reaches first (Method I, section 2.6, step b).
+
+Where the flow depends on space, eq. (7) is evaluated in the uniform flow w(t) = w(X_P, t)
+felt at the pursuer's current position (:class:`FrozenPointFlow`); the space-dependent
+assignment is the level-set planner's job (chapter 4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..sim.fleet import FleetSnapshot
+from ..flow.flow_field import FlowField
+from ..flow.flow_models import FrozenPointFlow
+from ..sim.scenario import EVADER, PURSUER
+from .zermelo import time_to_intercept, time_to_intercept_batch
+
+ACTIVE = "active"
+IDLE = "idle"
+
+
+@dataclass(frozen=True)
+class PursuerAssignment:
+    pursuer_id: str
+    target_id: str                    # "" when idle
+    role: str                         # "active" | "idle"
+    time_to_intercept: float          # [s] from the decision time; nan when idle
+    intercept_point: tuple[float, ...]  # the target's current position (stroboscopic)
+
+
+@dataclass(frozen=True)
+class RelayDecision:
+    time: float
+    assignments: tuple[PursuerAssignment, ...]
+    controls: dict[str, NDArray[np.float64]]     # pursuer id -> u [m/s]
+    tti: NDArray[np.float64]                     # (n_pursuers, n_free_targets) [s]
+    target_ids: tuple[str, ...]
+    #: the Zermelo-Voronoi diagram of the pursuers at ``time`` for visualisation
+    #: (:class:`pe_ros.core.relay.zermelo_voronoi.ZermeloVoronoiDiagram`, cells built lazily);
+    #: None when the planner does not provide one
+    diagram: Any = None
+
+    def active_pursuer_of(self) -> dict[str, str]:
+        """target id -> active pursuer id."""
+        return {a.target_id: a.pursuer_id for a in self.assignments if a.role == ACTIVE}
+
+
+def time_to_intercept_matrix(
+    pursuers: NDArray[np.float64], max_speeds: NDArray[np.float64],
+    targets: NDArray[np.float64], flow: FlowField, t: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """TTI (n, m) and Zermelo controls (n, m, d) for every pursuer-target pair (eq. 7).
+
+    Uniform flows with every pursuer faster than the flow bound use the vectorised
+    :func:`time_to_intercept_batch`; otherwise each pair is solved by the scalar
+    :func:`time_to_intercept` in the flow frozen at the pursuer's position.
+    """
+    n, m = len(pursuers), len(targets)
+    d = pursuers.shape[1] if n else targets.shape[1]
+    if flow.is_uniform and n and m and np.all(np.asarray(max_speeds) > flow.speed_bound()):
+        batch = time_to_intercept_batch(pursuers, targets, max_speeds, flow, t)
+        return batch.time, batch.control
+    T = np.full((n, m), np.inf)
+    U = np.zeros((n, m, d))
+    for i in range(n):
+        local = flow if flow.is_uniform else FrozenPointFlow(flow, pursuers[i])
+        for j in range(m):
+            res = time_to_intercept(pursuers[i], targets[j], float(max_speeds[i]), local, t)
+            T[i, j] = res.time
+            U[i, j] = res.control
+    return T, U
+
+
+def relay_assignment(snapshot: FleetSnapshot, flow: FlowField) -> RelayDecision:
+    """The relay decision for one fleet state (see module docstring)."""
+    p_idx = snapshot.index(PURSUER)
+    e_idx = np.array([i for i in snapshot.index(EVADER) if not snapshot.captured[i]],
+                     dtype=np.intp)
+    P = snapshot.positions[p_idx]
+    E = snapshot.positions[e_idx]
+    T, U = time_to_intercept_matrix(P, snapshot.max_speeds[p_idx], E, flow, snapshot.time)
+    chosen: dict[int, int] = {}           # pursuer row -> target column
+    if len(p_idx) and len(e_idx):
+        best = np.argmin(T, axis=0)       # best pursuer row for each target column
+        for i in np.unique(best):
+            cols = np.flatnonzero(best == i)
+            chosen[int(i)] = int(cols[np.argmin(T[i, cols])])
+    d = snapshot.positions.shape[1]
+    assignments = []
+    controls: dict[str, NDArray[np.float64]] = {}
+    for row, vi in enumerate(p_idx):
+        pid = snapshot.ids[vi]
+        if row in chosen:
+            col = chosen[row]
+            assignments.append(PursuerAssignment(
+                pid, snapshot.ids[e_idx[col]], ACTIVE, float(T[row, col]),
+                tuple(E[col].tolist())))
+            controls[pid] = U[row, col].copy()
+        else:
+            assignments.append(PursuerAssignment(pid, "", IDLE, float("nan"), (np.nan,) * d))
+            controls[pid] = np.zeros(d)
+    return RelayDecision(snapshot.time, tuple(assignments), controls, T,
+                         tuple(snapshot.ids[i] for i in e_idx))
+
+
+class AssignmentLog:
+    """Records every change of a target's active pursuer (the switches of section 2.7)."""
+
+    def __init__(self) -> None:
+        self.current: dict[str, str] = {}
+        self.changes: list[tuple[float, str, str]] = []   # (time, target id, pursuer id)
+
+    def update(self, time: float, active_of: dict[str, str]) -> list[tuple[float, str, str]]:
+        new = [(time, tgt, p) for tgt, p in sorted(active_of.items())
+               if self.current.get(tgt) != p]
+        self.current.update(active_of)
+        self.changes.extend(new)
+        return new

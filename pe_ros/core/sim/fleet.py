@@ -1,0 +1,194 @@
+"""The simulated fleet: N pursuers and M evaders moving by dX/dt = u + w(X, t) (eq. 1).
+
+One object holds the mutable simulation state; the ``fleet_sim`` node and the offline
+closed loop (:mod:`pe_ros.core.sim.closed_loop`) drive the very same class, so a live
+run and an offline run of a scenario follow identical arithmetic.
+
+Per step of fixed length dt each vehicle's control is held constant: the latest command
+(pursuers, ``external`` evaders; u = 0 once it is older than ``command_timeout``) or the
+built-in behaviour. |u| is clamped to the vehicle's max speed. Capture is tested at every
+step time: an evader within ``capture_radius`` of any pursuer is captured and stops.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..flow.flow_field import FlowField
+from ..flow.flow_integrator import advance
+from .scenario import EVADER, PURSUER, Scenario
+
+
+@dataclass(frozen=True)
+class Capture:
+    """An evader captured at simulation time ``time`` [s]."""
+
+    time: float
+    step: int
+    pursuer_id: str
+    evader_id: str
+    position: tuple[float, ...]       # evader position [m]
+    distance: float                   # [m]
+
+
+@dataclass(frozen=True)
+class FleetSnapshot:
+    """Fleet state at one step: arrays of shape (n,) or (n, d), vehicle order as declared."""
+
+    time: float
+    step: int
+    ids: tuple[str, ...]
+    roles: tuple[str, ...]
+    positions: NDArray[np.float64]
+    velocities: NDArray[np.float64]   # ground velocity u + w [m/s]
+    controls: NDArray[np.float64]     # u [m/s]
+    max_speeds: NDArray[np.float64]
+    captured: NDArray[np.bool_]
+    capture_radius: float
+
+    def index(self, role: str) -> NDArray[np.intp]:
+        return np.array([i for i, r in enumerate(self.roles) if r == role], dtype=np.intp)
+
+
+def clamp_speed(u: NDArray[np.float64], max_speed: float) -> NDArray[np.float64]:
+    """Scale u down to |u| <= max_speed."""
+    s = float(np.linalg.norm(u))
+    return u if s <= max_speed else u * (max_speed / s)
+
+
+class Fleet:
+    """Mutable simulation state of a scenario's vehicles under a flow."""
+
+    def __init__(self, scenario: Scenario, flow: FlowField) -> None:
+        if flow.dimension != scenario.dimension:
+            raise ValueError(
+                f"flow is {flow.dimension}D but the scenario is {scenario.dimension}D"
+            )
+        self.scenario = scenario
+        self.flow = flow
+        self.sim = scenario.simulation
+        specs = scenario.vehicles
+        self.ids = tuple(v.id for v in specs)
+        self.roles = tuple(v.role for v in specs)
+        self.max_speeds = np.array([v.max_speed for v in specs], dtype=float)
+        self.in_flow = np.array([v.affected_by_flow and v.behaviour.kind != "stationary"
+                                 for v in specs])
+        self.frozen = np.array([v.behaviour.kind == "stationary" for v in specs])
+        self.external = np.array(
+            [v.role == PURSUER or v.behaviour.kind == "external" for v in specs]
+        )
+        self.behaviour_u = np.array([self._behaviour_control(v) for v in specs]).reshape(
+            len(specs), scenario.dimension
+        )
+        self._index = {vid: i for i, vid in enumerate(self.ids)}
+        self.reset()
+
+    def _behaviour_control(self, v) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
+        d = self.scenario.dimension
+        b = v.behaviour
+        if b.kind == "fixed_velocity":
+            return clamp_speed(np.asarray(b.velocity, dtype=float), v.max_speed)
+        if b.kind == "constant_bearing":
+            if d == 2 and b.bearing is not None:
+                return v.max_speed * np.array([np.cos(b.bearing), np.sin(b.bearing)])
+            direction = np.asarray(b.direction, dtype=float)
+            return v.max_speed * direction / np.linalg.norm(direction)
+        return np.zeros(d)
+
+    # -- state -------------------------------------------------------------------------
+    def reset(self) -> list[Capture]:
+        specs = self.scenario.vehicles
+        self.step_index = 0
+        self.positions = np.array([v.position for v in specs], dtype=float)
+        self.commands = np.zeros_like(self.positions)
+        self.command_time = np.full(len(specs), -np.inf)
+        self.captured = np.zeros(len(specs), dtype=bool)
+        self.captures: list[Capture] = []
+        return self._detect_captures()
+
+    @property
+    def time(self) -> float:
+        return self.step_index * self.sim.dt
+
+    @property
+    def evaders_left(self) -> int:
+        return sum(1 for i, r in enumerate(self.roles) if r == EVADER and not self.captured[i])
+
+    @property
+    def done(self) -> bool:
+        return self.evaders_left == 0 or self.time >= self.sim.t_max - 1e-9
+
+    def has_vehicle(self, vehicle_id: str) -> bool:
+        return vehicle_id in self._index
+
+    def set_command(self, vehicle_id: str, u: ArrayLike) -> NDArray[np.float64]:
+        """Store a velocity command (relative to the flow); returns it after clamping.
+
+        Raises ``KeyError`` for an unknown vehicle and ``ValueError`` for a non-finite or
+        wrongly sized command, leaving the previous command in place.
+        """
+        i = self._index[vehicle_id]
+        vec = np.asarray(u, dtype=float).ravel()
+        d = self.scenario.dimension
+        if vec.size < d:
+            raise ValueError(f"command for {vehicle_id} has {vec.size} components, needs {d}")
+        vec = vec[:d]
+        if not np.all(np.isfinite(vec)):
+            raise ValueError(f"command for {vehicle_id} is not finite: {vec.tolist()}")
+        vec = clamp_speed(vec, float(self.max_speeds[i]))
+        self.commands[i] = vec
+        self.command_time[i] = self.time
+        return vec
+
+    def controls(self) -> NDArray[np.float64]:
+        """u for every vehicle over the coming step (n, d)."""
+        stale = (self.time - self.command_time) > self.sim.command_timeout + 1e-12
+        u = np.where(self.external[:, None], self.commands, self.behaviour_u)
+        u = np.where((self.external & stale)[:, None], 0.0, u)
+        u[self.captured | self.frozen] = 0.0
+        return u
+
+    def snapshot(self) -> FleetSnapshot:
+        u = self.controls()
+        w = self.flow.velocity(self.positions, self.time)
+        vel = u + np.where(self.in_flow[:, None], w, 0.0)
+        vel[self.captured | self.frozen] = 0.0
+        return FleetSnapshot(
+            time=self.time, step=self.step_index, ids=self.ids, roles=self.roles,
+            positions=self.positions.copy(), velocities=vel, controls=u,
+            max_speeds=self.max_speeds.copy(), captured=self.captured.copy(),
+            capture_radius=self.sim.capture_radius,
+        )
+
+    # -- dynamics ----------------------------------------------------------------------
+    def step(self) -> list[Capture]:
+        """Advance one dt; returns the captures detected at the new time."""
+        u = self.controls()
+        moving = ~(self.captured | self.frozen)
+        new = advance(self.positions, u, self.time, self.sim.dt, self.flow,
+                      in_flow=self.in_flow & moving)
+        self.positions = np.where(moving[:, None], new, self.positions)
+        self.step_index += 1
+        return self._detect_captures()
+
+    def _detect_captures(self) -> list[Capture]:
+        pursuers = [i for i, r in enumerate(self.roles) if r == PURSUER]
+        found: list[Capture] = []
+        if not pursuers:
+            return found
+        P = self.positions[pursuers]
+        for i, role in enumerate(self.roles):
+            if role != EVADER or self.captured[i]:
+                continue
+            dist = np.linalg.norm(P - self.positions[i], axis=-1)
+            k = int(np.argmin(dist))
+            if dist[k] < self.sim.capture_radius:
+                self.captured[i] = True
+                found.append(Capture(self.time, self.step_index, self.ids[pursuers[k]],
+                                     self.ids[i], tuple(self.positions[i].tolist()),
+                                     float(dist[k])))
+        self.captures.extend(found)
+        return found

@@ -1,0 +1,147 @@
+"""Problem data of a live or offline run, as frozen dataclasses.
+
+A scenario file (``config/scenarios/*.yaml``) is parsed and validated at the edge
+(:mod:`pe_ros.scenario_file`) into these objects; the core and the nodes only see them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from ..flow.flow_field import Box
+
+PURSUER = "pursuer"
+EVADER = "evader"
+
+#: evader behaviours built into the fleet simulator
+BEHAVIOURS = ("fixed_velocity", "constant_bearing", "stationary", "external")
+
+
+@dataclass(frozen=True)
+class Behaviour:
+    """How a vehicle not driven by the planner moves.
+
+    * ``fixed_velocity``: u = ``velocity`` (clamped to max speed).
+    * ``constant_bearing``: u = max_speed * [cos(bearing), sin(bearing)] (2D) or
+      max_speed * ``direction`` / |direction| (3D).
+    * ``stationary``: does not move at all (a moored target; the flow does not act on it).
+    * ``external``: u from ``<id>/cmd_vel`` like a pursuer.
+    """
+
+    kind: str = "external"
+    velocity: tuple[float, ...] | None = None
+    bearing: float | None = None
+    direction: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    id: str
+    role: str                         # "pursuer" | "evader"
+    position: tuple[float, ...]       # [m]
+    max_speed: float                  # [m/s]
+    behaviour: Behaviour = field(default_factory=Behaviour)
+    affected_by_flow: bool = True     # chapter 2 targets are not (eq. 6)
+
+
+@dataclass(frozen=True)
+class FlowSpec:
+    """``model`` plus its parameters, exactly as in the scenario file."""
+
+    model: str
+    params: tuple[tuple[str, Any], ...] = ()
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return dict(self.params).get(key, default)
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    dt: float = 0.05                  # fixed step [s]
+    t_max: float = 30.0               # time limit [s]
+    capture_radius: float = 0.1       # [m]
+    real_time_factor: float = 1.0     # sim seconds per wall second; 0 = as fast as possible
+    lockstep: bool = True             # wait for fresh commands before each step
+    lockstep_timeout: float = 2.0     # wall seconds to wait before stepping anyway
+    command_timeout: float = 0.5      # sim seconds after which a stale command becomes u = 0
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    mode: str = "relay"               # "relay": section 2.3; "zvd": sections 2.4-2.6
+    law: str = "zermelo"              # "zermelo" (eqs. 8-9) or "rols" (eqs. 13-14)
+    method: str = "II"                # zvd mode, several targets: Method I or II (2.6)
+    # reachability mode (chapter 4), see pe_ros.core.capture_game.reachability_planner
+    replan_period: float = 0.5        # sim seconds between replans
+    deviation_tolerance: float = 0.2  # [m] evader off its predicted path -> replan
+    guards_join: bool = False
+    level_set_preset: str = "fast"
+    horizon: float = 10.0             # [s]
+    commands: bool = True             # False: assignments only, a controller steers
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """A receding-horizon controller node steering assigned pursuers (chapters 7-8).
+
+    ``kind``: "none" or "gtddp". ``optimal_evaders``: evader ids the controller also steers
+    with the maximising control; every other evader keeps its behaviour.
+    """
+
+    kind: str = "none"
+    horizon: float = 2.0              # [s]
+    period: float = 0.1               # sim seconds between re-solves
+    n_steps: int = 40                 # time steps of the horizon
+    iterations: int = 3               # GT-DDP iterations per solve (warm-started)
+    gamma: float = 0.8                # Algorithm 2 step multiplier
+    optimal_evaders: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class GridSettings:
+    """The flow server's published sample grid."""
+
+    shape: tuple[int, ...] = (21, 21)
+    publish_period: float = 0.5       # sim seconds between re-publications of a varying field
+
+
+@dataclass(frozen=True)
+class LinearGameSettings:
+    """Window and resolution of the chapter 3 zone analysis (relative coordinates)."""
+
+    half_width: float = 0.5           # zones on [-hw, hw]^2 [m]
+    resolution: int = 101             # grid nodes per axis
+    horizon: float = 10.0             # simulation horizon of the optimal play [s]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    dimension: int
+    domain: Box
+    flow: FlowSpec
+    vehicles: tuple[VehicleSpec, ...]
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
+    grid: GridSettings = field(default_factory=GridSettings)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    linear_game: LinearGameSettings = field(default_factory=LinearGameSettings)
+    description: str = ""
+    source: str = ""                  # file it came from, for messages
+
+    @property
+    def pursuers(self) -> tuple[VehicleSpec, ...]:
+        return tuple(v for v in self.vehicles if v.role == PURSUER)
+
+    @property
+    def evaders(self) -> tuple[VehicleSpec, ...]:
+        return tuple(v for v in self.vehicles if v.role == EVADER)
+
+    def with_pursuers(self, ids: tuple[str, ...] | list[str]) -> Scenario:
+        """The same scenario with only the listed pursuers (all evaders kept)."""
+        unknown = set(ids) - {v.id for v in self.pursuers}
+        if unknown:
+            raise ValueError(f"no such pursuer(s): {sorted(unknown)}")
+        kept = tuple(v for v in self.vehicles if v.role == EVADER or v.id in ids)
+        return replace(self, vehicles=kept, name=f"{self.name}[{','.join(ids)}]")
