@@ -7,12 +7,13 @@ of the evader)::
     dP/dt = v_P [cos u, sin u] + w(P, t),      dE/dt = v_E [cos v, sin v] + w(E, t)
     min_u max_v  int (L_1 + L_2) dt,           L_1 + L_2 = (P - E) . (dP/dt - dE/dt)
 
-so the cost is ``(|P - E|^2(t_f) - |P - E|^2(t_0)) / 2`` (the form used by
-:class:`pe_ros.core.gtddp.game_problems.PursuitEvasionFlowGame`, whose flow is the paper's
-bilinear one). Here ``w`` is any :class:`FlowField`: the dynamics use ``flow.velocity`` and
-the derivatives (eq. 153) use ``flow.jacobian``, analytically except for the flow's second
-derivatives in ``L_xx``, which are central differences of the Jacobian (zero for the
-linear flow of 7.4.3).
+so the cost is ``(|P - E|^2(t_f) - |P - E|^2(t_0)) / 2``. In :class:`FlowFieldPursuitGame`
+``w`` is any :class:`FlowField`: the dynamics use ``flow.velocity`` and the derivatives
+(eq. 153) use ``flow.jacobian``, analytically except for the flow's second derivatives in
+``L_xx``, which are central differences of the Jacobian (zero for the linear flow of
+7.4.3). :class:`PursuitEvasionFlowGame` is the same game in the paper's bilinear flow with
+a compiled drift for the solver's rollouts (the scenarios of
+:func:`pe_ros.core.gtddp.game_problems.pursuit_evasion_scenario`).
 
 Receding horizon (section 7.3, "apply the policy until the next solve"):
 :class:`RecedingHorizonPursuit` re-solves each pursuer-evader pair every ``period`` seconds
@@ -36,8 +37,10 @@ import numpy as np
 
 from .differential_game import CostDerivatives, DifferentialGame, FloatArray
 from ..sim.fleet import FleetSnapshot
+from ..flow.expression_flow import ExpressionFlow
 from ..flow.flow_field import FlowField
 from .gtddp import GTDDPResult, GTDDPSettings, solve_gtddp, warm_start
+from .gtddp_kernels import njit
 from ..sim.scenario import EVADER, PURSUER
 
 _HESSIAN_STEP = 1e-4
@@ -185,6 +188,39 @@ class FlowFieldPursuitGame(DifferentialGame):
     def terminal_cost_derivatives(self, x: Any, t: Any) -> tuple[FloatArray, FloatArray]:
         x = np.asarray(x, dtype=float)
         return np.zeros_like(x), np.zeros(x.shape + (4,))
+
+
+class PursuitEvasionFlowGame(FlowFieldPursuitGame):
+    """Section 7.4.3 in the flow of the text, ``w_1 = c_1 sin(t) x + c_2 y``,
+    ``w_2 = c_3 x + c_4 cos(t) y`` (the paper: ``c = (0.1, -0.2, -0.1, 0.4)``).
+
+    The game is :class:`FlowFieldPursuitGame` with an :class:`ExpressionFlow` of that field;
+    this class only adds the compiled drift (:meth:`jit_dynamics`), so that the solver's
+    rollouts run in numba instead of calling the flow from Python. The field is linear in
+    ``X``, so ``L_xx`` needs no second derivatives of ``w``.
+    """
+
+    def __init__(
+        self, *, pursuer_speed: float = 1.0, evader_speed: float = 0.8,
+        flow_coefficients: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    ) -> None:  # fmt: skip
+        c1, c2, c3, c4 = (float(c) for c in flow_coefficients)
+        flow = ExpressionFlow((f"{c1!r}*sin(t)*x + {c2!r}*y", f"{c3!r}*x + {c4!r}*cos(t)*y"))
+        super().__init__(flow, pursuer_speed=pursuer_speed, evader_speed=evader_speed,
+                         flow_hessian=False)
+        self.flow_coefficients = (c1, c2, c3, c4)
+
+    def jit_dynamics(self) -> tuple[Any, FloatArray]:
+        return _paper_flow_drift, np.array([self.v_P, self.v_E, *self.flow_coefficients])
+
+
+@njit(cache=True)
+def _paper_flow_drift(x, u, v, t, p, out):  # pragma: no cover - compiled
+    st, ct = np.sin(t), np.cos(t)
+    out[0] = p[0] * np.cos(u[0]) + p[2] * st * x[0] + p[3] * x[1]
+    out[1] = p[0] * np.sin(u[0]) + p[4] * x[0] + p[5] * ct * x[1]
+    out[2] = p[1] * np.cos(v[0]) + p[2] * st * x[2] + p[3] * x[3]
+    out[3] = p[1] * np.sin(v[0]) + p[4] * x[2] + p[5] * ct * x[3]
 
 
 def line_of_sight(x: FloatArray) -> float:

@@ -5,8 +5,8 @@
 * :class:`InvertedPendulumGame` -- sections 7.4.1, 7.4.2 and eq. (208).
 * :class:`ScalarGame` -- eq. (207).
 * :class:`CartPoleGame` -- eqs. (212)-(215).
-* :class:`PursuitEvasionFlowGame` -- section 7.4.3 with the cost rewritten as
-  ``int (L_1 + L_2) dt``.
+* :class:`~pe_ros.core.gtddp.flow_pursuit_game.PursuitEvasionFlowGame` -- section 7.4.3
+  in the paper's flow (defined with the game in any flow, imported here for its scenario).
 
 ``*_scenario`` functions return a :class:`GameScenario` with the paper's data.
 """
@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pe_ros.core.gtddp.differential_game import CostDerivatives, DifferentialGame, FloatArray
+from pe_ros.core.gtddp.flow_pursuit_game import PursuitEvasionFlowGame
 from pe_ros.core.gtddp.gtddp import GTDDPResult, GTDDPSettings, solve_gtddp
 from pe_ros.core.gtddp.gtddp_kernels import njit
 
@@ -335,62 +336,6 @@ def _cartpole_f(x, u, v, t, p, out):  # pragma: no cover - compiled
     out[1] = m * s * (-ell * x[3] ** 2 + g * c) / den + w / den
     out[2] = x[3]
     out[3] = (-m * ell * x[3] ** 2 * c * s + (M + m) * g * s) / (ell * den) + c * w / (ell * den)
-
-
-class PursuitEvasionFlowGame(DifferentialGame):
-    """Section 7.4.3: headings ``u`` (pursuer) and ``v`` (evader) in the flow
-    ``w_1 = c1 sin(t) x + c2 y``, ``w_2 = c3 x + c4 cos(t) y``; ``x = [x_P, y_P, x_E, y_E]``.
-    Cost ``int (L_1 + L_2) dt = (|P - E|^2(t_f) - |P - E|^2(0)) / 2``, ``phi = 0``.
-    Derivatives by complex step.
-    """
-
-    n_x, n_u, n_v = 4, 1, 1
-
-    def __init__(
-        self, *, pursuer_speed: float = 1.0, evader_speed: float = 0.8,
-        flow_coefficients: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
-    ) -> None:  # fmt: skip
-        self.v_P, self.v_E = pursuer_speed, evader_speed
-        self.flow_coefficients = tuple(float(c) for c in flow_coefficients)
-
-    def flow(self, px: Any, py: Any, t: Any) -> tuple[Any, Any]:
-        c1, c2, c3, c4 = self.flow_coefficients
-        return c1 * np.sin(t) * px + c2 * py, c3 * px + c4 * np.cos(t) * py
-
-    def dynamics(self, x: Any, u: Any, v: Any, t: Any) -> FloatArray:
-        x, u, v = np.asarray(x), np.asarray(u)[..., 0], np.asarray(v)[..., 0]
-        w1p, w2p = self.flow(x[..., 0], x[..., 1], t)
-        w1e, w2e = self.flow(x[..., 2], x[..., 3], t)
-        return np.stack(np.broadcast_arrays(
-            self.v_P * np.cos(u) + w1p, self.v_P * np.sin(u) + w2p,
-            self.v_E * np.cos(v) + w1e, self.v_E * np.sin(v) + w2e,
-        ), axis=-1)  # fmt: skip
-
-    def running_cost(self, x: Any, u: Any, v: Any, t: Any) -> FloatArray:
-        x = np.asarray(x)
-        f = self.dynamics(x, u, v, t)
-        return (x[..., 0] - x[..., 2]) * (f[..., 0] - f[..., 2]) + (x[..., 1] - x[..., 3]) * (
-            f[..., 1] - f[..., 3]
-        )
-
-    def terminal_cost(self, x: Any, t: Any) -> FloatArray:
-        return np.zeros(np.asarray(x).shape[:-1])
-
-    def terminal_cost_derivatives(self, x: Any, t: Any) -> tuple[FloatArray, FloatArray]:
-        x = np.asarray(x, dtype=float)
-        return np.zeros_like(x), np.zeros(x.shape + (4,))
-
-    def jit_dynamics(self) -> tuple[Any, FloatArray]:
-        return _pe_f, np.array([self.v_P, self.v_E, *self.flow_coefficients])
-
-
-@njit(cache=True)
-def _pe_f(x, u, v, t, p, out):  # pragma: no cover - compiled
-    st, ct = np.sin(t), np.cos(t)
-    out[0] = p[0] * np.cos(u[0]) + p[2] * st * x[0] + p[3] * x[1]
-    out[1] = p[0] * np.sin(u[0]) + p[4] * x[0] + p[5] * ct * x[1]
-    out[2] = p[1] * np.cos(v[0]) + p[2] * st * x[2] + p[3] * x[3]
-    out[3] = p[1] * np.sin(v[0]) + p[4] * x[2] + p[5] * ct * x[3]
 
 
 # ---------------------------------------------------------------------------- scenarios
