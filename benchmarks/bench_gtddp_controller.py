@@ -16,7 +16,7 @@ import numpy as np
 
 from pe_ros.core.flow.expression_flow import ExpressionFlow
 from pe_ros.core.sim.fleet import FleetSnapshot
-from pe_ros.core.gtddp.flow_pursuit_game import RecedingHorizonPursuit, RecedingHorizonSettings
+from pe_ros.core.gtddp.receding_horizon import RecedingHorizonPursuit, RecedingHorizonSettings
 from pe_ros.core.gtddp.gtddp import GTDDPSettings
 
 BUDGET_MS = 50.0

@@ -23,8 +23,9 @@ from rclpy.node import Node
 from pe_ros_interfaces.msg import AssignmentArray, FleetState
 
 from .. import conversions as cv
-from ..core.gtddp.flow_pursuit_game import (
-    FlowFieldPursuitGame, RecedingHorizonPursuit, RecedingHorizonSettings, flee_heading,
+from ..core.gtddp.flow_pursuit_game import FlowFieldPursuitGame
+from ..core.gtddp.receding_horizon import (
+    RecedingHorizonPursuit, RecedingHorizonSettings, flee_heading,
 )
 from ..core.gtddp.gtddp import GTDDPResult, GTDDPSettings, solve_gtddp
 from ..scenario_file import flow_of
