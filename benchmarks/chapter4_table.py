@@ -55,7 +55,7 @@ def main() -> int:
         f"{r.capture_time:.3f}, {r.roles}", "-", time.perf_counter() - tic)
     f = ChannelFlow()
     prob = problem_from_arrays(f, f.domain, [(1, 2), (3, 1)], [4.5, 3.0], (6, 1), 1.0,
-                               horizon=4.0, obstacles=f.obstacles)
+                               horizon=4.0)
     for n in (101, 201):
         tic = time.perf_counter()
         r = solve_capture_game(prob, LevelSetSettings.fast(grid_shape=grid_shape(

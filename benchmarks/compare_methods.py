@@ -23,15 +23,14 @@ def main() -> None:
     ap.add_argument("--law", default="zermelo", choices=("zermelo", "rols"))
     args = ap.parse_args()
     sc = scenario_file.load("chapter2_three_targets")
-    flow = scenario_file.flow_of(sc)
     for method in ("I", "II"):
-        r = run_sequential_pursuit(sc, flow, method=method, law=args.law)
+        r = run_sequential_pursuit(sc, method=method, law=args.law)
         caps = ", ".join(f"{o.target_id} by {o.pursuer_id} at {o.capture_time:.2f}s"
                          for o in r.targets)
         print(f"shipped scenario, Method {method:>2}: last capture {r.capture_time:.2f} s "
               f"({caps}); switches {[(round(t, 2), e, p) for t, e, p in r.switches]}")
     start = time.perf_counter()
-    cmp = compare_methods(sc, flow, args.count, seed=args.seed, law=args.law)
+    cmp = compare_methods(sc, args.count, seed=args.seed, law=args.law)
     print(cmp.summary())
     d = cmp.difference
     hist, edges = np.histogram(d[np.isfinite(d)], bins=8)

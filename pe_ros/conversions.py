@@ -6,30 +6,41 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Vector3
-from numpy.typing import NDArray
+from geometry_msgs.msg import Point, Point32, Polygon, PoseStamped, Quaternion, TwistStamped, \
+    Vector3
+from nav_msgs.msg import Odometry, Path
+from numpy.typing import ArrayLike, NDArray
+from rosgraph_msgs.msg import Clock
 
 from pe_ros_interfaces.msg import (
-    Assignment, AssignmentArray, CaptureEvent, FleetState, FlowGrid, ReachabilityPlan,
-    VehicleState,
+    Assignment, AssignmentArray, CaptureEvent, Encounter, EncounterArray, FleetState, FlowGrid,
+    ReachabilityPlan, RunStatus, VehicleState, ZermeloVoronoiCells,
 )
 
 from .core.sim.fleet import Capture, FleetSnapshot
 from .core.capture_game.front_snapshots import FrontSnapshot
-from .core.relay.relay_pursuit import ACTIVE, RelayDecision
+from .core.sim.decision import Decision, Role
 from .core.sim.scenario import EVADER, PURSUER
+from .time_units import (  # noqa: F401 - NANOS_PER_SEC, seconds_from_nanos re-exported
+    NANOS_PER_SEC, join_nanos, nanos_from_seconds, seconds_from_nanos, split_nanos,
+)
 
-_ASSIGNMENT_ROLE = {ACTIVE: Assignment.ROLE_ACTIVE, "idle": Assignment.ROLE_IDLE,
-                    "guard": Assignment.ROLE_GUARD, "redundant": Assignment.ROLE_REDUNDANT}
+#: the one map between core roles and message role constants
+ROLE_TO_MSG = {Role.ACTIVE: Assignment.ROLE_ACTIVE, Role.IDLE: Assignment.ROLE_IDLE,
+               Role.GUARD: Assignment.ROLE_GUARD, Role.REDUNDANT: Assignment.ROLE_REDUNDANT}
+ROLE_FROM_MSG = {v: k for k, v in ROLE_TO_MSG.items()}
 
-NANOS_PER_SEC = 1_000_000_000
 _ROLE_TO_MSG = {PURSUER: VehicleState.ROLE_PURSUER, EVADER: VehicleState.ROLE_EVADER}
 _ROLE_FROM_MSG = {v: k for k, v in _ROLE_TO_MSG.items()}
 
 
 def stamp_from_seconds(t: float) -> Time:
-    nanos = int(round(t * NANOS_PER_SEC))
-    return Time(sec=nanos // NANOS_PER_SEC, nanosec=nanos % NANOS_PER_SEC)
+    return stamp_from_nanos(nanos_from_seconds(t))
+
+
+def stamp_from_nanos(nanos: int) -> Time:
+    sec, nanosec = split_nanos(nanos)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def seconds_from_stamp(stamp: Time) -> float:
@@ -37,7 +48,11 @@ def seconds_from_stamp(stamp: Time) -> float:
 
 
 def stamp_nanos(stamp: Time) -> int:
-    return stamp.sec * NANOS_PER_SEC + stamp.nanosec
+    return join_nanos(stamp.sec, stamp.nanosec)
+
+
+def clock_msg(stamp: Time) -> Clock:
+    return Clock(clock=stamp)
 
 
 def point(p: NDArray[np.float64] | tuple[float, ...]) -> Point:
@@ -52,6 +67,16 @@ def vector3(v: NDArray[np.float64] | tuple[float, ...]) -> Vector3:
 
 def xyz(msg: Point | Vector3, dim: int = 3) -> NDArray[np.float64]:
     return np.array([msg.x, msg.y, msg.z][:dim])
+
+
+def points_array(points, dim: int) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
+    """A sequence of Point messages -> (n, dim) array."""
+    return np.array([xyz(p, dim) for p in points], dtype=float).reshape(-1, dim)
+
+
+def yaw_quaternion(yaw: float) -> Quaternion:
+    """Orientation of a heading ``yaw`` [rad] about +z."""
+    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
 
 
 def fleet_state_msg(snap: FleetSnapshot, frame_id: str = "world") -> FleetState:
@@ -85,6 +110,28 @@ def snapshot_from_msg(msg: FleetState) -> FleetSnapshot:
     )
 
 
+def odometry_msg(snap: FleetSnapshot, index: int, frame_id: str = "world") -> Odometry:
+    """Vehicle ``index`` of ``snap``: position, ground velocity, heading along the velocity
+    (0 when still)."""
+    vid, vel = snap.ids[index], snap.velocities[index]
+    msg = Odometry(child_frame_id=vid)
+    msg.header.stamp = stamp_from_seconds(snap.time)
+    msg.header.frame_id = frame_id
+    msg.pose.pose.position = point(snap.positions[index])
+    yaw = math.atan2(vel[1], vel[0]) if np.linalg.norm(vel[:2]) > 0 else 0.0
+    msg.pose.pose.orientation = yaw_quaternion(yaw)
+    msg.twist.twist.linear = vector3(vel)
+    return msg
+
+
+def run_status_msg(t: float, finished: bool, reason: str, evaders_left: int, steps: int,
+                   frame_id: str = "world") -> RunStatus:
+    msg = RunStatus(finished=finished, reason=reason, evaders_left=evaders_left, steps=steps)
+    msg.header.stamp = stamp_from_seconds(t)
+    msg.header.frame_id = frame_id
+    return msg
+
+
 def capture_msg(c: Capture, frame_id: str = "world") -> CaptureEvent:
     msg = CaptureEvent(pursuer_id=c.pursuer_id, evader_id=c.evader_id,
                        position=point(c.position), distance=c.distance)
@@ -93,14 +140,105 @@ def capture_msg(c: Capture, frame_id: str = "world") -> CaptureEvent:
     return msg
 
 
-def assignment_array_msg(decision: RelayDecision, stamp: Time, mode: str) -> AssignmentArray:
+def capture_from_msg(msg: CaptureEvent) -> Capture:
+    """The inverse of :func:`capture_msg` (step unknown: 0); position with three
+    components."""
+    return Capture(seconds_from_stamp(msg.header.stamp), 0, msg.pursuer_id, msg.evader_id,
+                   (msg.position.x, msg.position.y, msg.position.z), msg.distance)
+
+
+def flow_twist_msg(header, w: NDArray[np.float64]) -> TwistStamped:  # type: ignore[no-untyped-def]
+    """The flow ``w`` felt by a vehicle, stamped with the fleet state's ``header``."""
+    msg = TwistStamped(header=header)
+    msg.twist.linear = vector3(w)
+    return msg
+
+
+def path_msg(times: ArrayLike, positions: ArrayLike, headings: ArrayLike,
+             frame_id: str = "world") -> Path:
+    """A predicted path: ``positions`` (n, 2|3) [m] at ``times`` (n,) [s], each pose
+    heading ``headings`` (n,) [rad]; the path is stamped with the first time."""
+    t = np.asarray(times, dtype=float)
+    msg = Path()
+    msg.header.stamp = stamp_from_seconds(float(t[0]))
+    msg.header.frame_id = frame_id
+    for ti, x, yaw in zip(t, np.asarray(positions, dtype=float), np.asarray(headings)):
+        pose = PoseStamped()
+        pose.header.stamp = stamp_from_seconds(float(ti))
+        pose.header.frame_id = frame_id
+        pose.pose.position = point(x)
+        pose.pose.orientation = yaw_quaternion(float(yaw))
+        msg.poses.append(pose)
+    return msg
+
+
+def zvd_cells_msg(diagram, header, target_positions: dict[str, ArrayLike]  # type: ignore[no-untyped-def]
+                  ) -> ZermeloVoronoiCells:
+    """Zermelo-Voronoi cells of ``diagram`` (``ids``, ``cells``: (k, 2) polygons,
+    ``locate(points)``), stamped with the fleet state's ``header``; for every target id in
+    ``target_positions`` (id -> position, in that order) the pursuer whose cell holds it
+    ("" if none)."""
+    msg = ZermeloVoronoiCells(header=header, pursuer_ids=list(diagram.ids))
+    msg.cells = [Polygon(points=[Point32(x=float(p[0]), y=float(p[1])) for p in cell])
+                 for cell in diagram.cells]
+    if target_positions:
+        owner = diagram.locate(list(target_positions.values()))
+        msg.target_ids = list(target_positions)
+        msg.target_cells = [diagram.ids[k] if k >= 0 else "" for k in owner]
+    return msg
+
+
+def zvd_cells_arrays(msg) -> tuple[list[str], list[NDArray[np.float64]], dict[str, str]]:  # type: ignore[no-untyped-def]
+    """(pursuer ids, cells as (k, 2) polygons, target id -> pursuer whose cell holds it) of
+    a ZermeloVoronoiCells message; the inverse of :func:`zvd_cells_msg`."""
+    cells = [np.array([[p.x, p.y] for p in poly.points], dtype=float).reshape(-1, 2)
+             for poly in msg.cells]
+    return list(msg.pursuer_ids), cells, dict(zip(msg.target_ids, msg.target_cells))
+
+
+def encounter_array_msg(header, assessed) -> EncounterArray:  # type: ignore[no-untyped-def]
+    """``/pe/encounters``: ``assessed`` is ``[(pursuer id, evader id, assessment), ...]``
+    (:class:`~pe_ros.core.linear_game.encounter_assessment.EncounterAssessment`)."""
+    out = EncounterArray(header=header)
+    for pursuer, evader, a in assessed:
+        out.encounters.append(Encounter(pursuer_id=pursuer, evader_id=evader,
+                                        capture=a.capture, capture_time=a.capture_time,
+                                        heading=a.heading))
+    return out
+
+
+def assess_response(res, assessment=None, *, error: str | None = None):  # type: ignore[no-untyped-def]
+    """Fill an ``AssessEncounter`` response from an assessment, or as refused with
+    ``error`` (capture time inf, heading nan)."""
+    res.capture_time, res.heading = math.inf, math.nan
+    if assessment is None:
+        res.success, res.message = False, error or "no assessment"
+        return res
+    a = assessment
+    res.success, res.message = True, a.message
+    res.capture, res.capture_time, res.heading = a.capture, a.capture_time, a.heading
+    res.flow_jacobian = [float(v) for v in np.asarray(a.flow_jacobian).ravel()]  # row-major
+    return res
+
+
+def encounters_from_msg(msg) -> list[tuple[str, str, bool, float]]:  # type: ignore[no-untyped-def]
+    """(pursuer, evader, capture zone?, predicted time to capture) of each assessed pair."""
+    return [(e.pursuer_id, e.evader_id, e.capture, e.capture_time) for e in msg.encounters]
+
+
+def role_msg(role: str) -> int:
+    """The message constant of a role (a :class:`Role` or its string value)."""
+    return ROLE_TO_MSG[Role(role)]
+
+
+def assignment_array_msg(decision: Decision, stamp: Time, mode: str) -> AssignmentArray:
     msg = AssignmentArray(mode=mode)
     msg.header.stamp = stamp
     msg.header.frame_id = "world"
     for a in decision.assignments:
         known = bool(a.target_id) and math.isfinite(a.time_to_intercept)
         msg.assignments.append(Assignment(
-            pursuer_id=a.pursuer_id, target_id=a.target_id, role=_ASSIGNMENT_ROLE[a.role],
+            pursuer_id=a.pursuer_id, target_id=a.target_id, role=ROLE_TO_MSG[a.role],
             predicted_capture_time=(decision.time + a.time_to_intercept) if known else math.nan,
             predicted_capture_point=point(a.intercept_point) if known
             else Point(x=math.nan, y=math.nan, z=math.nan),
@@ -114,10 +252,16 @@ def active_pursuers(msg: AssignmentArray) -> dict[str, str]:
             if a.role == Assignment.ROLE_ACTIVE and a.target_id}
 
 
+def predicted_capture_times(msg: AssignmentArray) -> dict[str, float]:
+    """target id -> predicted capture time [s] (NaN when unknown)."""
+    return {a.target_id: a.predicted_capture_time for a in msg.assignments if a.target_id}
+
+
 def standby_roles(msg: AssignmentArray) -> dict[str, str]:
     """pursuer id -> ``"guard"`` | ``"redundant"`` (chapter 4, section 4.4.2)."""
-    names = {Assignment.ROLE_GUARD: "guard", Assignment.ROLE_REDUNDANT: "redundant"}
-    return {a.pursuer_id: names[a.role] for a in msg.assignments if a.role in names}
+    standby = (Assignment.ROLE_GUARD, Assignment.ROLE_REDUNDANT)
+    return {a.pursuer_id: ROLE_FROM_MSG[a.role].value for a in msg.assignments
+            if a.role in standby}
 
 
 def flow_grid_msg(t: float, model: str, origin: NDArray[np.float64],

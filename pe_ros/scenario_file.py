@@ -13,11 +13,12 @@ from typing import Any
 
 import yaml
 
+from .core.domain import Box, Domain
 from .core.flow.expression import ExpressionError
-from .core.flow.flow_field import Box, FlowField
+from .core.flow.flow_field import FlowField
 from .core.flow.flow_models import FLOW_MODELS, build_flow
 from .core.sim.scenario import (
-    BEHAVIOURS, EVADER, PURSUER, Behaviour, ControllerSettings, FlowSpec, GridSettings,
+    BEHAVIOURS, EVADER, PURSUER, Behaviour, ControllerSettings, GridSettings,
     LinearGameSettings, PlannerSettings, Scenario, SimulationSettings, VehicleSpec,
 )
 from .resources import bundled_scenarios
@@ -118,7 +119,8 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
             raise
         raise r.fail("domain", str(exc).removeprefix("domain: ")) from None
 
-    flow_spec = _flow(r, data.get("flow"), dim)
+    flow = _flow(r, data.get("flow"), dim)
+    domain = Domain.of(domain, flow.obstacles)
     sim = _simulation(r, data.get("simulation", {}))
     planner = r.mapping(data.get("planner", {}), "planner")
     mode = planner.get("mode", "relay")
@@ -169,7 +171,7 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     if not isinstance(name, str) or not name:
         raise r.fail("name", "must be a non-empty string")
     return Scenario(
-        name=name, dimension=dim, domain=domain, flow=flow_spec, vehicles=vehicles,
+        name=name, dimension=dim, domain=domain, flow=flow, vehicles=vehicles,
         simulation=sim,
         planner=PlannerSettings(mode=mode, law=law, method=method, commands=commands, **reach),
         grid=grid_settings, controller=controller,
@@ -178,13 +180,13 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     )
 
 
-def _flow(r: _Reader, data: Any, dim: int) -> FlowSpec:
+def _flow(r: _Reader, data: Any, dim: int) -> FlowField:
+    """The scenario's flow model, built once here (every consumer gets this object)."""
     data = r.mapping(data, "flow")
     model = data.get("model")
     if model not in FLOW_MODELS:
         raise r.fail("flow.model", f"unknown model {model!r} (known: {', '.join(FLOW_MODELS)})")
     params = {k: v for k, v in data.items() if k != "model"}
-    spec = FlowSpec(model, tuple(sorted(params.items())))
     try:
         flow = build_flow(model, params)
     except KeyError as exc:
@@ -195,12 +197,7 @@ def _flow(r: _Reader, data: Any, dim: int) -> FlowSpec:
         raise r.fail("flow", str(exc)) from None
     if flow.dimension != dim:
         raise r.fail("flow", f"is {flow.dimension}D but dimension is {dim}")
-    return spec
-
-
-def flow_of(scenario: Scenario) -> FlowField:
-    """The flow model of a (validated) scenario."""
-    return build_flow(scenario.flow.model, dict(scenario.flow.params))
+    return flow
 
 
 def _simulation(r: _Reader, data: Any) -> SimulationSettings:

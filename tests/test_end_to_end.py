@@ -18,8 +18,7 @@ pytestmark = pytest.mark.ros
 
 def offline(name: str):
     sc = scenario_file.load(name)
-    flow = scenario_file.flow_of(sc)
-    return sc, simulate(sc, flow, planner=planner_for(sc, flow))
+    return sc, simulate(sc, planner=planner_for(sc))
 
 
 @pytest.mark.parametrize("name,mode", [("chapter2_one_target", "processes"),

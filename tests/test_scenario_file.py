@@ -20,7 +20,7 @@ vehicles:
 def test_bundled_scenarios_load(name: str) -> None:
     sc = scenario_file.load(name)
     assert sc.pursuers and sc.evaders
-    scenario_file.flow_of(sc)
+    assert sc.flow.dimension == sc.dimension == sc.domain.dimension
 
 
 @pytest.mark.parametrize("old,new,field", [

@@ -1,46 +1,103 @@
-"""The planner of a scenario: one decision function per ``planner.mode``.
+"""The planner contract and the registry of planning modes.
 
-* ``relay`` - section 2.3 (eq. 7 and the Zermelo law);
+Contract for subclasses of :class:`Planner`
+-------------------------------------------
+1. ``plan(snapshot, flow, *, upstream=None) -> Decision`` is called once per fleet state,
+   in time order, with the :class:`~pe_ros.core.sim.fleet.FleetSnapshot` of that state and
+   the scenario's flow; it returns a :class:`~pe_ros.core.sim.decision.Decision` stamped
+   with ``snapshot.time``. The planner never reads a clock.
+2. ``Decision.controls`` holds u [m/s] (relative to the flow, ``|u| <= max_speed``) for
+   every vehicle the planner steers; ``Decision.assignments`` one entry per pursuer of the
+   snapshot, in its order, with a :class:`~pe_ros.core.sim.decision.Role`.
+3. A planner may keep state between calls (a receding-horizon plan, warm starts); a new
+   instance starts afresh, so "reset" means "build another one".
+4. Failures that the planner can work around are reported in ``Decision.error`` /
+   ``Decision.notes`` with a fallback control (the caller logs them); ``plan`` raises only
+   for input it cannot use at all (e.g. a snapshot of another dimension).
+5. ``upstream`` is the decision of the planner before this one in a chain: a controller
+   (GT-DDP, chapters 7-8) steers the pairs that an assignment planner made. Assignment
+   planners ignore it.
+
+The modes a scenario can name in ``planner.mode`` are :data:`MODES`, built by
+:func:`planner_for`; the offline closed loop (:func:`pe_ros.core.sim.closed_loop.simulate`)
+and the planner node get their planner here, so both run the same arithmetic.
+
+* ``relay`` - section 2.3 (eq. 7 and the Zermelo law), :class:`RelayPlanner`;
 * ``zvd`` - sections 2.4-2.6: Method I or II with the Zermelo or ROLS law, with the
-  Zermelo-Voronoi diagram attached to each decision;
-* ``reachability`` - chapter 4: receding-horizon level-set capture game.
-
-Each is called as ``plan(snapshot, flow) -> RelayDecision``; the offline closed loop and the
-planner node get theirs here, so both run the same arithmetic.
+  Zermelo-Voronoi diagram attached to each decision,
+  :class:`~pe_ros.core.relay.multi_target_assignment.SequentialPlanner`;
+* ``reachability`` - chapter 4: the receding-horizon level-set capture game,
+  :class:`~pe_ros.core.capture_game.reachability_planner.ReachabilityPlanner`.
 """
 
 from __future__ import annotations
 
+import abc
 from collections.abc import Callable
 
-from .sim.fleet import FleetSnapshot
 from .flow.flow_field import FlowField
-from .relay.multi_target_assignment import make_planner
-from .capture_game.reachability_planner import ReachabilityPlanner, ReachabilityPlannerSettings
-from .relay.relay_pursuit import RelayDecision, relay_assignment
+from .sim.decision import Decision
+from .sim.fleet import FleetSnapshot
 from .sim.scenario import Scenario
 
-MODES = ("relay", "zvd", "reachability")
-Planner = Callable[[FleetSnapshot, FlowField], RelayDecision]
+Progress = Callable[[float, str], None]
 
 
-def planner_for(scenario: Scenario, flow: FlowField, *, mode: str | None = None,
-                reachability: ReachabilityPlannerSettings | None = None,
-                progress: Callable[[float, str], None] | None = None) -> Planner:
+class Planner(abc.ABC):
+    """A planning mode (see the module's contract)."""
+
+    @abc.abstractmethod
+    def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
+             upstream: Decision | None = None) -> Decision:
+        """The decision for one fleet state (contract items 1-5)."""
+
+
+def _relay(scenario: Scenario, **_: object) -> Planner:
+    from .relay.relay_pursuit import RelayPlanner
+
+    return RelayPlanner()
+
+
+def _zvd(scenario: Scenario, **_: object) -> Planner:
+    from .relay.multi_target_assignment import AssignmentSettings, SequentialPlanner
+
+    return SequentialPlanner(AssignmentSettings(scenario.planner.method, scenario.planner.law,
+                                                diagram=True))
+
+
+def _reachability(scenario: Scenario, *, reachability: object = None,
+                  progress: Progress | None = None, **_: object) -> Planner:
+    from .capture_game.reachability_planner import ReachabilityPlanner
+
+    return ReachabilityPlanner(scenario.domain, scenario.simulation.capture_radius,
+                               reachability or reachability_settings(scenario),  # type: ignore[arg-type]
+                               progress=progress)
+
+
+#: planner.mode -> factory(scenario, **options) (the one list of mode names)
+MODES: dict[str, Callable[..., Planner]] = {
+    "relay": _relay, "zvd": _zvd, "reachability": _reachability}
+
+
+def planner_for(scenario: Scenario, *, mode: str | None = None,
+                reachability: object = None, progress: Progress | None = None) -> Planner:
+    """The planner of ``mode`` (default: the scenario's ``planner.mode``).
+
+    ``reachability``: :class:`~pe_ros.core.capture_game.reachability_planner.
+    ReachabilityPlannerSettings` overriding the scenario's; ``progress(fraction, message)``
+    is called during long solves. Raises ``ValueError`` for an unknown mode.
+    """
     mode = mode or scenario.planner.mode
-    if mode == "relay":
-        return relay_assignment
-    if mode == "zvd":
-        return make_planner(scenario.planner.method, scenario.planner.law, diagram=True)
-    if mode == "reachability":
-        return ReachabilityPlanner(scenario.domain, scenario.simulation.capture_radius,
-                                   reachability or reachability_settings(scenario),
-                                   obstacles=tuple(getattr(flow, "obstacles", ())),
-                                   progress=progress)
-    raise ValueError(f"unknown planner mode {mode!r} (known: {', '.join(MODES)})")
+    if mode not in MODES:
+        raise ValueError(f"unknown planner mode {mode!r} (known: {', '.join(MODES)})")
+    return MODES[mode](scenario, reachability=reachability, progress=progress)
 
 
-def reachability_settings(scenario: Scenario) -> ReachabilityPlannerSettings:
+def reachability_settings(scenario: Scenario):  # type: ignore[no-untyped-def]
+    """The scenario's receding-horizon settings (chapter 4); the end game looks one
+    simulation step ahead."""
+    from .capture_game.reachability_planner import ReachabilityPlannerSettings
+
     p = scenario.planner
     return ReachabilityPlannerSettings(
         replan_period=p.replan_period, deviation_tolerance=p.deviation_tolerance,

@@ -11,15 +11,10 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 
 from pe_ros_interfaces.action import SolveCaptureGame
-from pe_ros_interfaces.msg import Assignment
 
 from .. import conversions as cv
 from ..core.capture_game.reachability_planner import PRESETS, ReachabilityPlanner
 from ..core.sim.scenario import EVADER
-
-_ROLES = {"active": Assignment.ROLE_ACTIVE, "guard": Assignment.ROLE_GUARD,
-          "redundant": Assignment.ROLE_REDUNDANT}
-
 
 class CaptureGameAction:
     """Mixin for the planner node: needs ``self.last_snapshot``, ``self.flow``,
@@ -60,7 +55,6 @@ class CaptureGameAction:
             planner = ReachabilityPlanner(self.scenario.domain,
                                           self.scenario.simulation.capture_radius,
                                           replace(self.reach_settings, preset=preset),
-                                          obstacles=tuple(getattr(self.flow, "obstacles", ())),
                                           progress=progress)
             tic = time.perf_counter()
             res = planner.solve(snap, self.flow, evader,
@@ -72,7 +66,7 @@ class CaptureGameAction:
                 result.capture_time = res.capture_time
                 result.capture_point = cv.point(res.capture_point)
             result.pursuer_ids = list(res.roles)
-            result.roles = [_ROLES[r] for r in res.roles.values()]
+            result.roles = [cv.role_msg(r) for r in res.roles.values()]
         except ValueError as exc:
             result.success, result.message = False, str(exc)
             self.get_logger().warning(f"solve_capture_game rejected: {exc}")

@@ -1,43 +1,39 @@
 """planner: decides who chases whom and steers the pursuers.
 
-Mode ``relay`` (chapter 2, section 2.3): for each free target the pursuer with the smallest
-Zermelo time-to-intercept (eq. 7) is active and steered by the Zermelo law (eqs. 8-9);
-all other pursuers get u = 0 (eq. 11). Mode ``zvd`` (sections 2.4-2.6): Method I or II
-with the Zermelo or ROLS law, and the Zermelo-Voronoi cells on ``/pe/zvd/cells``.
-For every fleet state received it publishes a ``/<id>/cmd_vel`` for every pursuer, then
-``/pe/assignments`` stamped with that state's time.
+For every fleet state it asks the planner of its mode (:mod:`pe_ros.core.planners`:
+``relay``, ``zvd``, ``reachability``) for a :class:`~pe_ros.core.sim.decision.Decision` and
+publishes what the decision holds: a ``/<id>/cmd_vel`` for every pursuer (unless a
+controller steers), ``/pe/assignments`` stamped with that state's time, and the payloads
+present - Zermelo-Voronoi cells (``diagram``) every ``cells_period``, a new capture-game
+plan (``plan``, ``new_plan``) - plus the decision's notes and error as log lines.
 
 Chapter 3 live check: ``~/assess_encounter`` judges a pair by the linear-flow game of the
 affine approximation of the flow around it; with ``assess_pairs`` every assigned pair is
-judged every ``assess_period`` sim seconds on ``/pe/encounters``.
+judged every ``assess_period`` sim seconds on ``/pe/encounters``. Action
+``~/solve_capture_game``: :mod:`.capture_game_action`.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 from geometry_msgs.msg import Twist
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
-from geometry_msgs.msg import Point32, Polygon
-from pe_ros_interfaces.msg import (
-    AssignmentArray, Encounter, EncounterArray, FleetState, ReachabilityPlan, ZermeloVoronoiCells,
-)
+from pe_ros_interfaces.msg import AssignmentArray, EncounterArray, FleetState, ReachabilityPlan
+from pe_ros_interfaces.msg import ZermeloVoronoiCells
 from pe_ros_interfaces.srv import AssessEncounter
 
 from .. import conversions as cv
-from ..core.linear_game.encounter_assessment import assess_pair, flow_jacobian_row_major
-from ..core.relay.capture_guarantee import check_scenario
-from ..core.planners import planner_for, reachability_settings
 from ..core.capture_game.front_snapshots import front_snapshots
-from ..core.capture_game.reachability_planner import ReachabilityPlanner
-from .capture_game_action import CaptureGameAction
+from ..core.linear_game.encounter_assessment import assess_pair
+from ..core.planners import planner_for, reachability_settings
+from ..core.relay.capture_guarantee import check_scenario
 from ..core.sim.scenario import PURSUER, Scenario
-from ..scenario_file import ScenarioError, flow_of
+from ..scenario_file import ScenarioError
 from . import common
+from .capture_game_action import CaptureGameAction
+from .parameters import at_least, parameters_of
 
 #: planner parameter -> (ReachabilityPlannerSettings field, description)
 REACH_PARAMETERS = {
@@ -54,37 +50,30 @@ class Planner(CaptureGameAction, Node):
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("planner", **kwargs)
         scenario = common.declare_scenario(self)
-        self.mode_override = str(self.declare_parameter(
-            "mode", "", common.describe("planner mode; empty = the scenario's")).value)
-        self.assess_pairs = bool(self.declare_parameter(
-            "assess_pairs", False, common.describe(
-                "judge every assigned pair by the chapter 3 linear-flow game")).value)
-        self.assess_period = float(self.declare_parameter(
-            "assess_period", 0.5, common.describe("sim seconds between assessments")).value)
-        self.cells_period = float(self.declare_parameter(
-            "cells_period", 0.25, common.describe(
-                "sim seconds between Zermelo-Voronoi cell publications (zvd mode)")).value)
-        p = self.declare_parameter
-        d = reachability_settings(scenario)
+        params = self.params = parameters_of(
+            self, apply=self._apply_live,
+            restart_hint="restart the node; ~/reset loads another scenario")
+        self.mode_override = params.declare("mode", "", "planner mode; empty = the scenario's")
+        self.assess_pairs = params.declare(
+            "assess_pairs", False, "judge every assigned pair by the chapter 3 linear-flow game")
+        self.assess_period = params.declare("assess_period", 0.5,
+                                            "sim seconds between assessments")
+        self.cells_period = params.declare(
+            "cells_period", 0.25, "sim seconds between Zermelo-Voronoi cell publications")
         # reachability parameters: default = the scenario's value; one given another value
         # (at start or by `ros2 param set`) is an override and survives ~/reset, the others
         # follow the scenario loaded
+        d = reachability_settings(scenario)
         for name, (field, text) in REACH_PARAMETERS.items():
-            p(name, getattr(d, field), common.describe(f"reachability: {text}"))
+            params.declare(name, getattr(d, field), f"reachability: {text}", live=True)
         self.reach_overrides = {
-            field: self.get_parameter(name).value
-            for name, (field, _) in REACH_PARAMETERS.items()
-            if self.get_parameter(name).value != getattr(d, field)}
-        self.reach_settings = self._reach_settings_for(scenario, self.reach_overrides)
-        self.front_count = int(p("front_snapshots", 5, common.describe(
-            "reachability: number of predicted times (>= 1, evenly from the fronts' start to "
-            "capture) at which the plan carries every front and the usable set")).value)
-        if self.front_count < 1:
-            raise ValueError(f"front_snapshots must be >= 1, got {self.front_count}")
-        self._syncing = False
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.next_assessment = 0.0
-        self.next_cells = 0.0
+            field: self.get_parameter(name).value for name, (field, _) in
+            REACH_PARAMETERS.items() if self.get_parameter(name).value != getattr(d, field)}
+        self.front_count = params.declare(
+            "front_snapshots", 5, "reachability: number of predicted times (evenly from the "
+            "fronts' start to capture) at which the plan carries every front and the usable "
+            "set", check=at_least(1), live=True)
+        self.next_assessment = self.next_cells = 0.0
         self.last_snapshot = None
         self.last_step = -1
         self.cmd_pubs: dict[str, object] = {}
@@ -105,181 +94,116 @@ class Planner(CaptureGameAction, Node):
         self._load(scenario)
         self.start_capture_game_action()
 
+    # -- scenario and settings ---------------------------------------------------------
     def _load(self, scenario: Scenario) -> None:
         """Take ``scenario``; raises ScenarioError with nothing changed if it cannot be."""
-        flow = flow_of(scenario)
         mode = self.mode_override or scenario.planner.mode
         try:
-            settings = self._reach_settings_for(scenario, self.reach_overrides)
+            settings = replace(reachability_settings(scenario), **self.reach_overrides)
         except ValueError as exc:
             raise ScenarioError(scenario.source, "planner", str(exc)) from None
-        plan = self._plan_for(scenario, flow, mode, settings)
-        self.scenario, self.flow, self.mode = scenario, flow, mode
-        self.reach_settings, self.plan = settings, plan
-        self.published_plan = None
-        self.last_step = -1
-        self._sync_reach_parameters()
-        self.next_cells = 0.0
+        try:
+            policy = planner_for(scenario, mode=mode, reachability=settings)
+        except ValueError as exc:
+            raise ScenarioError(scenario.source, "planner.mode", str(exc)) from None
+        self.scenario, self.flow, self.mode = scenario, scenario.flow, mode
+        self.reach_settings, self.policy = settings, policy
+        self.last_step, self.next_cells = -1, 0.0
+        self.params.report({name: getattr(settings, field)
+                            for name, (field, _) in REACH_PARAMETERS.items()})
         for v in scenario.pursuers:
             if v.id not in self.cmd_pubs:
                 self.cmd_pubs[v.id] = self.create_publisher(
                     Twist, common.cmd_vel_topic(v.id), common.RELIABLE)
-        self._warn_guarantee()
-
-    @staticmethod
-    def _reach_settings_for(scenario: Scenario, overrides: dict[str, object]):  # type: ignore[no-untyped-def]
-        """The scenario's reachability settings with the overridden fields replaced; the end
-        game looks one simulation step ahead of the scenario now running."""
-        return replace(reachability_settings(scenario), **overrides)
-
-    @staticmethod
-    def _plan_for(scenario: Scenario, flow, mode: str, settings):  # type: ignore[no-untyped-def]
-        try:
-            return planner_for(scenario, flow, mode=mode, reachability=settings)
-        except ValueError as exc:
-            raise ScenarioError(scenario.source, "planner.mode", str(exc)) from None
-
-    def _sync_reach_parameters(self) -> None:
-        """Report the values in force (``ros2 param get``) after a scenario (re)load."""
-        self._syncing = True
-        try:
-            self.set_parameters([
-                Parameter(name, value=getattr(self.reach_settings, field))
-                for name, (field, _) in REACH_PARAMETERS.items()
-                if self.get_parameter(name).value != getattr(self.reach_settings, field)])
-        finally:
-            self._syncing = False
-
-    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        """``ros2 param set``: reachability settings and ``front_snapshots`` apply from the
-        next fleet state (a new receding-horizon planner, so the next state replans);
-        invalid values, and the parameters read at start only, are refused with the reason
-        and change nothing."""
-        if self._syncing:
-            return SetParametersResult(successful=True)
-        overrides = dict(self.reach_overrides)
-        front_count = self.front_count
-        for prm in params:
-            if prm.name in REACH_PARAMETERS:
-                overrides[REACH_PARAMETERS[prm.name][0]] = prm.value
-            elif prm.name == "front_snapshots":
-                front_count = int(prm.value)
-            elif prm.name != "use_sim_time":
-                return SetParametersResult(successful=False, reason=(
-                    f"{prm.name} is read at start only (restart the node; ~/reset loads "
-                    "another scenario)"))
-        if front_count < 1:
-            return SetParametersResult(successful=False,
-                                       reason=f"front_snapshots must be >= 1, got {front_count}")
-        try:
-            settings = self._reach_settings_for(self.scenario, overrides)
-        except (ValueError, TypeError) as exc:
-            self.get_logger().error(f"parameter change refused: {exc}")
-            return SetParametersResult(successful=False, reason=str(exc))
-        default = reachability_settings(self.scenario)
-        self.reach_overrides = {k: v for k, v in overrides.items() if v != getattr(default, k)}
-        self.front_count = front_count
-        if settings != self.reach_settings:
-            self.plan = self._plan_for(self.scenario, self.flow, self.mode, settings)
-            self.reach_settings = settings
-            self.published_plan = None
-        return SetParametersResult(successful=True)
-
-    def _warn_guarantee(self) -> None:
-        """Prop. 2.3 / Cor. 2.3: capture is guaranteed iff q_bar < u_bar - w_bar (eq. 32)."""
-        guarantee = check_scenario(self.scenario, self.flow)
+        # Prop. 2.3 / Cor. 2.3: capture is guaranteed iff q_bar < u_bar - w_bar (eq. 32)
+        guarantee = check_scenario(scenario, scenario.flow)
         if not guarantee.guaranteed:
             self.get_logger().warning(f"capture not guaranteed: {guarantee.message}")
 
+    def _apply_live(self, changes: dict[str, object]) -> str | None:
+        """``ros2 param set`` (values already checked): reachability settings and
+        ``front_snapshots`` apply from the next fleet state, by a new planner."""
+        overrides = dict(self.reach_overrides)
+        for name, value in changes.items():
+            if name in REACH_PARAMETERS:
+                overrides[REACH_PARAMETERS[name][0]] = value
+        try:
+            settings = replace(reachability_settings(self.scenario), **overrides)
+        except (ValueError, TypeError) as exc:
+            self.get_logger().error(f"parameter change refused: {exc}")
+            return str(exc)
+        default = reachability_settings(self.scenario)
+        self.reach_overrides = {k: v for k, v in overrides.items() if v != getattr(default, k)}
+        self.front_count = int(changes.get("front_snapshots", self.front_count))  # type: ignore[call-overload]
+        if settings != self.reach_settings:
+            self.policy = planner_for(self.scenario, mode=self.mode, reachability=settings)
+            self.reach_settings = settings
+        return None
+
+    def _reset(self, scenario: Scenario) -> str:
+        self._load(scenario)
+        return f"planning for {scenario.name}"
+
+    # -- decisions ---------------------------------------------------------------------
     def _on_state(self, msg: FleetState) -> None:
         # fleet_sim re-sends state 0 until someone answers: answer each step only once
         if msg.step == self.last_step and msg.step == 0:
             return
         self.last_step = msg.step
         snap = cv.snapshot_from_msg(msg)
-        decision = self.plan(snap, self.flow)
-        for note in getattr(self.plan, "notes", ()):
-            self.get_logger().warning(f"reachability: {note}", throttle_duration_sec=10.0)
-        error = getattr(self.plan, "error", None)
-        if error:
-            self.get_logger().warning(f"reachability replan failed, pursuers intercept: "
-                                      f"{error}", throttle_duration_sec=5.0)
-        for vid, role in zip(snap.ids, snap.roles):
-            if not self.scenario.planner.commands:
-                break                     # a controller node steers the pursuers
-            if role != PURSUER or vid not in self.cmd_pubs:
-                continue
-            twist = Twist()
-            twist.linear = cv.vector3(decision.controls[vid])
-            self.cmd_pubs[vid].publish(twist)  # type: ignore[attr-defined]
+        decision = self.policy.plan(snap, self.flow)
+        log = self.get_logger()
+        for note in decision.notes:
+            log.warning(f"{self.mode}: {note}", throttle_duration_sec=10.0)
+        if decision.error:
+            log.warning(f"{self.mode} replan failed, pursuers intercept: {decision.error}",
+                        throttle_duration_sec=5.0)
+        if self.scenario.planner.commands:          # else a controller node steers
+            for vid, role in zip(snap.ids, snap.roles):
+                if role == PURSUER and vid in self.cmd_pubs and vid in decision.controls:
+                    self.cmd_pubs[vid].publish(  # type: ignore[attr-defined]
+                        Twist(linear=cv.vector3(decision.controls[vid])))
         self.assign_pub.publish(cv.assignment_array_msg(decision, msg.header.stamp, self.mode))
         self.last_snapshot = snap
-        plan = getattr(self.plan, "plan", None) if isinstance(self.plan,
-                                                              ReachabilityPlanner) else None
-        if plan is not None and plan is not self.published_plan:
-            self.published_plan = plan
-            self.plan_pub.publish(cv.reachability_plan_msg(
-                plan.result, plan.evader_id, plan.time, front_snapshots(
-                    plan.result, self.front_count, self.plan.capture_radius,
-                    evader_id=plan.evader_id)))
+        if decision.new_plan and decision.plan is not None:
+            p = decision.plan
+            self.plan_pub.publish(cv.reachability_plan_msg(p.result, p.evader_id, p.time,
+                                                           front_snapshots(
+                p.result, self.front_count, p.capture_radius, evader_id=p.evader_id)))
         if decision.diagram is not None and snap.time >= self.next_cells - 1e-9:
             self.next_cells = snap.time + self.cells_period
-            self._publish_cells(decision, msg.header)
+            where = dict(zip(snap.ids, snap.positions))
+            self.cells_pub.publish(cv.zvd_cells_msg(
+                decision.diagram, msg.header, {t: where[t] for t in decision.target_ids}))
         if self.assess_pairs and snap.time >= self.next_assessment - 1e-9:
             self.next_assessment = snap.time + self.assess_period
             self._publish_encounters(snap, decision.active_pursuer_of(), msg.header)
 
-    def _publish_cells(self, decision, header) -> None:  # type: ignore[no-untyped-def]
-        zvd = decision.diagram
-        out = ZermeloVoronoiCells(header=header, pursuer_ids=list(zvd.ids))
-        out.cells = [Polygon(points=[Point32(x=float(p[0]), y=float(p[1])) for p in cell])
-                     for cell in zvd.cells]
-        targets = list(decision.target_ids)
-        if targets:
-            pos = {vid: p for vid, p in zip(self.last_snapshot.ids,
-                                            self.last_snapshot.positions)}
-            owner = zvd.locate([pos[t] for t in targets])
-            out.target_ids = targets
-            out.target_cells = [zvd.ids[k] if k >= 0 else "" for k in owner]
-        self.cells_pub.publish(out)
-
     def _publish_encounters(self, snap, active: dict[str, str], header) -> None:  # type: ignore[no-untyped-def]
-        out = EncounterArray(header=header)
+        found = []
         for target, pursuer in sorted(active.items()):
             try:
-                a = assess_pair(snap, self.flow, pursuer, target)
+                found.append((pursuer, target, assess_pair(snap, self.flow, pursuer, target)))
             except (KeyError, ValueError) as exc:
                 self.get_logger().warning(f"cannot assess {pursuer}->{target}: {exc}",
                                           throttle_duration_sec=10.0)
-                continue
-            out.encounters.append(Encounter(pursuer_id=pursuer, evader_id=target,
-                                            capture=a.capture, capture_time=a.capture_time,
-                                            heading=a.heading))
-        self.encounter_pub.publish(out)
+        self.encounter_pub.publish(cv.encounter_array_msg(header, found))
 
     def _on_assess(self, req: AssessEncounter.Request,
                    res: AssessEncounter.Response) -> AssessEncounter.Response:
-        res.capture_time, res.heading = math.inf, math.nan
         if self.last_snapshot is None:
-            res.success, res.message = False, "no fleet state received yet"
-            return res
+            return cv.assess_response(res, error="no fleet state received yet")
         try:
             a = assess_pair(self.last_snapshot, self.flow, req.pursuer_id, req.evader_id)
         except KeyError as exc:
-            res.success, res.message = False, f"unknown vehicle {exc}"
+            cv.assess_response(res, error=f"unknown vehicle {exc}")
         except ValueError as exc:
-            res.success, res.message = False, str(exc)
+            cv.assess_response(res, error=str(exc))
         else:
-            res.success, res.message = True, a.message
-            res.capture, res.capture_time, res.heading = a.capture, a.capture_time, a.heading
-            res.flow_jacobian = flow_jacobian_row_major(a)
+            cv.assess_response(res, a)
         if not res.success:
             self.get_logger().warning(f"assess_encounter rejected: {res.message}")
         return res
-
-    def _reset(self, scenario: Scenario) -> str:
-        self._load(scenario)
-        return f"planning for {scenario.name}"
 
 
 def main(args: list[str] | None = None) -> int:

@@ -20,7 +20,7 @@ from ..core.flow.flow_models import AffineFlow
 from ..core.linear_game.linear_flow_barrier import capture_zones, compute_barriers
 from ..core.linear_game.linear_flow_game import LinearGameProblem, usable_part
 from ..core.linear_game.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
-from ..scenario_file import ScenarioError, flow_of, load
+from ..scenario_file import ScenarioError, load
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def problem_of(scenario) -> tuple[LinearGameProblem, np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
-    flow = flow_of(scenario)
+    flow = scenario.flow
     if not isinstance(flow, AffineFlow) or scenario.dimension != 2:
         raise ScenarioError(scenario.source, "flow.model",
                             "the linear-flow game needs a 2D affine flow")

@@ -36,7 +36,7 @@ from ..core.capture_game.closed_loop_pursuit import closed_loop_pursuit
 from ..core.level_set import LevelSetSettings
 from ..core.capture_game.reachability_game import CaptureGameProblem, CaptureGameResult, Player
 from ..core.capture_game.reachability_game import solve_capture_game
-from ..scenario_file import ScenarioError, flow_of, load
+from ..scenario_file import ScenarioError, load
 
 PRESETS = {"fast": LevelSetSettings.fast, "default": LevelSetSettings.default,
            "accurate": LevelSetSettings.accurate}
@@ -77,7 +77,7 @@ def build_problem(sc: Any, args: argparse.Namespace
         raise ScenarioError(sc.source, "dimension",
                             "solve reach is 2D (3D games run on the core's numpy path, "
                             "without the fast kernels, band or plots)")
-    flow = flow_of(sc)
+    flow = sc.flow
     unknown = set(args.without) - {v.id for v in sc.pursuers}
     if unknown:
         raise ScenarioError(sc.source, "--without",
@@ -109,8 +109,7 @@ def build_problem(sc: Any, args: argparse.Namespace
         raise ValueError(f"--horizon must be > 0, got {horizon}")
     problem = CaptureGameProblem(flow, sc.domain, pursuers, Player(ev.id, ev.position,
                                                                    ev.max_speed),
-                                 capture_radius=r, horizon=horizon,
-                                 obstacles=tuple(getattr(flow, "obstacles", ())))
+                                 capture_radius=r, horizon=horizon)
     if len(sc.evaders) > 1:
         notes["evader_note"] = f"only the first evader ({ev.id}) plays"
     return problem, settings, notes

@@ -6,7 +6,7 @@ import argparse
 import json
 
 from ..core.sim.closed_loop import simulate
-from ..scenario_file import flow_of, load
+from ..scenario_file import load
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -17,8 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     sc = load(args.scenario)
-    flow = flow_of(sc)
-    res = simulate(sc, flow)
+    res = simulate(sc)
     out = {
         "scenario": sc.name, "status": res.status, "message": res.message,
         "capture_time": res.capture_time if res.success else None,
@@ -32,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
         alone = {}
         for tgt in sorted({tgt for _, tgt, _ in res.assignment_changes}):
             first = next(p for _, t2, p in res.assignment_changes if t2 == tgt)
-            r1 = simulate(sc.with_pursuers([first]), flow)
+            r1 = simulate(sc.with_pursuers([first]))
             cap = next((c.time for c in r1.captures if c.evader_id == tgt), None)
             alone[tgt] = {"pursuer": first, "capture_time": cap}
         out["initially_active_alone"] = alone

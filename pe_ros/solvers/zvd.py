@@ -16,7 +16,7 @@ from dataclasses import replace
 
 from ..core.relay.method_comparison import compare_methods
 from ..core.relay.multi_target_assignment import run_sequential_pursuit
-from ..scenario_file import flow_of, load
+from ..scenario_file import load
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,10 +36,10 @@ def _t(x: float) -> float | None:
 
 def run(args: argparse.Namespace) -> int:
     sc = load(args.scenario)
-    flow = flow_of(sc)
+    flow = sc.flow
     method = args.method or sc.planner.method
     law = args.law or sc.planner.law
-    report = run_sequential_pursuit(sc, flow, method=method, law=law)
+    report = run_sequential_pursuit(sc, method=method, law=law)
     out = {
         "scenario": sc.name, "method": method, "law": law, "success": report.success,
         "capture_time": _t(report.capture_time),
@@ -50,10 +50,10 @@ def run(args: argparse.Namespace) -> int:
         "dt": sc.simulation.dt,
     }
     other = {"I": "II", "II": "I"}[method]
-    alt = run_sequential_pursuit(sc, flow, method=other, law=law)
+    alt = run_sequential_pursuit(sc, method=other, law=law)
     out[f"capture_time_method_{other}"] = _t(alt.capture_time)
     if args.compare_methods:
-        cmp = compare_methods(replace(sc, vehicles=sc.vehicles), flow, args.compare_methods,
+        cmp = compare_methods(replace(sc, vehicles=sc.vehicles), args.compare_methods,
                               seed=args.seed, law=law)
         d = cmp.difference
         out["comparison"] = {"scenarios": args.compare_methods, "summary": cmp.summary(),

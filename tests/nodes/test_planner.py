@@ -20,8 +20,8 @@ def test_relay_commands_and_assignments(ros) -> None:
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
         Parameter("scenario", value="chapter2_one_target")]))
     sc = scenario_file.load("chapter2_one_target")
-    flow = scenario_file.flow_of(sc)
-    snap = Fleet(sc, flow).snapshot()
+    flow = sc.flow
+    snap = Fleet(sc).snapshot()
     expected = relay_assignment(snap, flow)
 
     node = ros.node("planner_client")
@@ -57,8 +57,8 @@ def test_assess_encounter_service_and_published_encounters(ros) -> None:
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
         Parameter("scenario", value="chapter3_case2"), Parameter("assess_pairs", value=True)]))
     sc = scenario_file.load("chapter3_case2")
-    flow = scenario_file.flow_of(sc)
-    snap = Fleet(sc, flow).snapshot()
+    flow = sc.flow
+    snap = Fleet(sc).snapshot()
     node = ros.node("assess_client")
     client = node.create_client(AssessEncounter, "/planner/assess_encounter")
     res = ros.call(client, AssessEncounter.Request(pursuer_id="p1", evader_id="e1"))
@@ -99,8 +99,8 @@ def test_reachability_plan_carries_fronts_over_time_and_the_usable_set(ros) -> N
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
         Parameter("scenario", value=scenario), Parameter("front_snapshots", value=3)]))
     sc = scenario_file.load(scenario)
-    flow = scenario_file.flow_of(sc)
-    snap = Fleet(sc, flow).snapshot()
+    flow = sc.flow
+    snap = Fleet(sc).snapshot()
     node = ros.node("plan_client")
     plans: list[ReachabilityPlan] = []
     node.create_subscription(ReachabilityPlan, common.REACHABILITY_PLAN, plans.append,
@@ -111,7 +111,7 @@ def test_reachability_plan_carries_fronts_over_time_and_the_usable_set(ros) -> N
     pub.publish(fleet_state_msg(snap))
     ros.wait_for(lambda: plans, timeout=60, what="reachability plan")
 
-    planner = planner_for(sc, flow)
+    planner = planner_for(sc)
     ref = planner.solve(snap, flow, "e1")
     expected = front_snapshots(ref, 3, planner.capture_radius, evader_id="e1")
     snaps, paths = reachability_plan_arrays(plans[0])

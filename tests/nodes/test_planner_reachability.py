@@ -24,8 +24,8 @@ def test_action_feedback_result_and_cancel(ros) -> None:
     planner = ros.add(Planner(context=ros.context,
                               parameter_overrides=[Parameter("scenario", value=SCENARIO)]))
     sc = scenario_file.load(SCENARIO)
-    flow = scenario_file.flow_of(sc)
-    snap = Fleet(sc, flow).snapshot()
+    flow = sc.flow
+    snap = Fleet(sc).snapshot()
     node = ros.node("reach_client")
     got: list[AssignmentArray] = []
     node.create_subscription(AssignmentArray, common.ASSIGNMENTS, got.append, common.RELIABLE)
@@ -36,7 +36,7 @@ def test_action_feedback_result_and_cancel(ros) -> None:
     ros.wait_for(lambda: got, timeout=60, what="planner decision")
     (a,) = got[0].assignments
     assert a.role == Assignment.ROLE_ACTIVE and a.target_id == "e1"
-    reference = planner_for(sc, flow).solve(snap, flow, "e1")
+    reference = planner_for(sc).solve(snap, flow, "e1")
     assert a.predicted_capture_time == pytest.approx(reference.capture_time, abs=1e-9)
 
     client = ActionClient(node, SolveCaptureGame, "/planner/solve_capture_game")
@@ -106,7 +106,7 @@ def test_parameters_follow_the_scenario_unless_overridden_and_can_be_set(ros) ->
     # start: the scenario's replan period (0.05), the override's horizon
     assert remote() == {"replan_period": 0.05, "horizon": 4.0, "guards_join": False,
                         "level_set_preset": "fast"}
-    assert planner.plan.settings.replan_period == 0.05 and planner.plan.settings.horizon == 4.0
+    assert planner.policy.settings.replan_period == 0.05 and planner.policy.settings.horizon == 4.0
 
     # ~/reset to the same game with another replan period: that follows, the override stays
     text = scenario_file.resolve(SCENARIO).read_text().replace(
@@ -115,11 +115,11 @@ def test_parameters_follow_the_scenario_unless_overridden_and_can_be_set(ros) ->
                      ResetScenario.Request(scenario_yaml=text))
     assert reply.success, reply.message
     assert remote()["replan_period"] == 0.2 and remote()["horizon"] == 4.0
-    assert planner.plan.settings.replan_period == 0.2 and planner.plan.settings.horizon == 4.0
+    assert planner.policy.settings.replan_period == 0.2 and planner.policy.settings.horizon == 4.0
 
     # `ros2 param set`: bad values are refused with the reason and change nothing
     setter = node.create_client(SetParameters, "/planner/set_parameters")
-    before = planner.plan
+    before = planner.policy
     (r,) = _set(ros, setter, replan_period=-1.0)
     assert not r.successful and "replan_period" in r.reason
     (r,) = _set(ros, setter, level_set_preset="bogus")
@@ -128,9 +128,9 @@ def test_parameters_follow_the_scenario_unless_overridden_and_can_be_set(ros) ->
     assert not r.successful and "front_snapshots" in r.reason
     (r,) = _set(ros, setter, mode="relay")
     assert not r.successful and "read at start only" in r.reason
-    assert planner.plan is before and remote()["replan_period"] == 0.2
+    assert planner.policy is before and remote()["replan_period"] == 0.2
     # a good one makes a new planner (the next state replans) with the new setting
     (r,) = _set(ros, setter, guards_join=True)
     assert r.successful
-    assert planner.plan is not before and planner.plan.settings.guards_join
+    assert planner.policy is not before and planner.policy.settings.guards_join
     assert remote()["guards_join"] is True

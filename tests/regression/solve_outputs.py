@@ -86,10 +86,10 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def _core_relay(scenario: str) -> dict[str, Any]:
     from pe_ros.core.sim.closed_loop import simulate
-    from pe_ros.scenario_file import flow_of, load
+    from pe_ros.scenario_file import load
 
     sc = load(scenario)
-    res = simulate(sc, flow_of(sc))
+    res = simulate(sc)
     return {"positions": res.positions.tolist(), "times": res.times.tolist(),
             "changes": [list(c) for c in res.assignment_changes]}
 
@@ -97,10 +97,10 @@ def _core_relay(scenario: str) -> dict[str, Any]:
 def _core_zvd(scenario: str, method: str) -> dict[str, Any]:
     from pe_ros.core.relay.multi_target_assignment import make_planner
     from pe_ros.core.sim.closed_loop import simulate
-    from pe_ros.scenario_file import flow_of, load
+    from pe_ros.scenario_file import load
 
     sc = load(scenario)
-    res = simulate(sc, flow_of(sc), planner=make_planner(method, "zermelo", diagram=False))
+    res = simulate(sc, planner=make_planner(method, "zermelo", diagram=False))
     return {"positions": res.positions.tolist(),
             "changes": [list(c) for c in res.assignment_changes]}
 
@@ -125,11 +125,10 @@ def _core_reach(scenario: str) -> dict[str, Any]:
 def _core_receding(scenario: str) -> dict[str, Any]:
     from pe_ros.core.planners import planner_for
     from pe_ros.core.sim.closed_loop import simulate
-    from pe_ros.scenario_file import flow_of, load
+    from pe_ros.scenario_file import load
 
     sc = load(scenario)
-    flow = flow_of(sc)
-    res = simulate(sc, flow, planner=planner_for(sc, flow, mode="reachability"))
+    res = simulate(sc, planner=planner_for(sc, mode="reachability"))
     return {"positions": res.positions.tolist(),
             "captures": [[c.time, c.pursuer_id, c.evader_id] for c in res.captures]}
 

@@ -7,38 +7,36 @@ strategy guarantees capture no later than the value ``T`` of the game (Theorem 4
 against a suboptimal one capture comes earlier (text: 0.93 s for ``b = pi/2`` and 1.04 s
 for ``b = pi/4`` versus the value 1.08 s in flow (107)).
 
-The policy is the planner's (:class:`~.reachability_planner.ReachabilityPlanner`, the same
-object the planner node runs live) with a replan every ``replan_every`` steps; the vehicles
-are the simulated fleet (:class:`~.fleet.Fleet`). What this driver adds to the fleet loop of
-:func:`~.pursuit_simulation.simulate` is the capture instant: the fleet tests capture at
-step ends with a capture radius, which never fires for the dissertation's point capture;
-here, before each step, a pursuer that can reach the evader within the step in the frozen
-local flow (:func:`~.reachability_planner.time_to_intercept`, the planner's own end-game
-law, which it then follows) captures at ``t + tau``.
+This is a front door over the one closed loop (:func:`pe_ros.core.sim.closed_loop.simulate`):
+the policy is the planner's (:class:`~.reachability_planner.ReachabilityPlanner`, the
+object the planner node runs live) with a replan every ``replan_every`` steps, the vehicles
+are the simulated fleet, and two events end the play: the evader leaving the domain
+(escape) and the in-step interception (:class:`~.interception.InterceptEvent`), which gives
+the capture instant that point capture needs (the fleet's step-end test with a capture
+radius never fires for r = 0).
 """
 
 from __future__ import annotations
 
 import math
-import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..sim.fleet import Fleet
-from ..flow.flow_integrator import advance
-from ..level_set.solver import LevelSetSettings
+from ..flow.flow_field import FlowField
+from ..level_set import LevelSetSettings
+from ..planners import Planner
+from ..sim.closed_loop import CANCELLED, EventHit, simulate
+from ..sim.decision import Decision
+from ..sim.fleet import FleetSnapshot
+from ..sim.scenario import EVADER, PURSUER, Behaviour, Scenario, SimulationSettings, VehicleSpec
+from .interception import InterceptEvent
 from .reachability_game import CAPTURED, ESCAPED, CaptureGameProblem, Cancel, Progress
-from .reachability_planner import (
-    ReachabilityPlanner, ReachabilityPlannerSettings, intercept, time_to_intercept,
-)
-from ..sim.scenario import (
-    EVADER, PURSUER, Behaviour, FlowSpec, Scenario, SimulationSettings, VehicleSpec,
-)
+from .reachability_planner import ReachabilityPlanner, ReachabilityPlannerSettings
 
-__all__ = ["ClosedLoopResult", "closed_loop_pursuit", "constant_bearing", "time_to_intercept"]
+__all__ = ["ClosedLoopResult", "closed_loop_pursuit", "constant_bearing"]
 
 Heading = Callable[[NDArray[np.float64], float], NDArray[np.float64]]
 """Evader strategy: (position (2,), time) -> heading, ``|heading| <= 1``."""
@@ -90,10 +88,58 @@ def _scenario(problem: CaptureGameProblem, dt: float, evader_behaviour: Behaviou
     ev = problem.evader
     vehicles += (VehicleSpec(ev.id, EVADER, tuple(ev.position), ev.max_speed,
                              evader_behaviour),)
-    # with point capture the fleet's step-end test stays silent: capture is found below
+    # with point capture the fleet's step-end test stays silent: the event finds capture
     sim = SimulationSettings(dt=dt, t_max=problem.horizon, capture_radius=problem.capture_radius,
                              real_time_factor=0.0, command_timeout=math.inf)
-    return Scenario("closed_loop", d, problem.domain, FlowSpec("given"), vehicles, sim)
+    return Scenario("closed_loop", d, problem.domain, problem.flow, vehicles, sim)
+
+
+@dataclass(frozen=True)
+class _HeadingPolicy(Planner):
+    """The evader's strategy as the first planner of the chain: u_E = v_bar heading(X, t)."""
+
+    evader_id: str
+    speed: float
+    heading: Heading
+
+    def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
+             upstream: Decision | None = None) -> Decision:
+        j = snapshot.ids.index(self.evader_id)
+        u = self.speed * np.asarray(self.heading(snapshot.positions[j], snapshot.time), float)
+        return Decision(snapshot.time, (), {self.evader_id: u})
+
+
+class _Recorded(Planner):
+    """The pursuers' planner, recording the value found at each replan and the end game."""
+
+    def __init__(self, planner: ReachabilityPlanner) -> None:
+        self.planner = planner
+        self.predicted: list[float | None] = []
+        self.intercepting: list[int] = []     # pursuers in their end game, per decision
+
+    def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
+             upstream: Decision | None = None) -> Decision:
+        decision = self.planner.plan(snapshot, flow)
+        if decision.new_plan:
+            self.predicted.append(decision.plan.result.capture_time)
+        self.intercepting.append(len(self.planner.intercepting))
+        return decision
+
+
+@dataclass(frozen=True)
+class _LeftDomain:
+    """Stop condition: the evader is outside the domain (it escaped the game)."""
+
+    problem: CaptureGameProblem
+    terminal: bool = True
+    when: str = "state"
+
+    def __call__(self, snap: FleetSnapshot, decision: Decision | None,
+                 h: float) -> EventHit | None:
+        j = snap.ids.index(self.problem.evader.id)
+        if bool(self.problem.domain.contains(snap.positions[j])):
+            return None
+        return EventHit(0.0, ESCAPED, f"the evader left the domain at t={snap.time:.3f} s")
 
 
 def closed_loop_pursuit(problem: CaptureGameProblem, evader_heading: float | Heading, *,
@@ -114,76 +160,36 @@ def closed_loop_pursuit(problem: CaptureGameProblem, evader_heading: float | Hea
     if settings.history_interval is None:
         raise ValueError("closed loop: settings.history_interval must be set (paths)")
     bearing = isinstance(evader_heading, (int, float))
-    heading = constant_bearing(float(evader_heading)) if bearing else evader_heading
     behaviour = Behaviour("constant_bearing", bearing=float(evader_heading)) if bearing \
         else Behaviour("external")
-    tic = _time.perf_counter()
-    fleet = Fleet(_scenario(problem, dt, behaviour), problem.flow)
-    planner = ReachabilityPlanner(
+    scenario = _scenario(problem, dt, behaviour)
+    planner = _Recorded(ReachabilityPlanner(
         problem.domain, problem.capture_radius,
         ReachabilityPlannerSettings(replan_period=replan_every * dt * (1 - 1e-9),
                                     horizon=problem.horizon, intercept_within=dt),
-        level_set=settings, obstacles=problem.obstacles)
-    ev = problem.evader.id
-    j = fleet.ids.index(ev)
-    times: list[float] = [0.0]
-    traj = {k: [fleet.positions[i].copy()] for i, k in enumerate(fleet.ids)}
-    ctrl: dict[str, list[NDArray[np.float64]]] = {k: [] for k in fleet.ids}
-    predicted: list[float | None] = []
-    endgame = 0
-
-    def finish(status: str, msg: str, T: float | None = None,
-               xf: NDArray[np.float64] | None = None, who: str | None = None
-               ) -> ClosedLoopResult:
-        return ClosedLoopResult(
-            status == CAPTURED, status, msg, T, xf, who, np.array(times),
-            {k: np.array(v) for k, v in traj.items()},
-            {k: np.array(v).reshape(-1, problem.domain.dimension) for k, v in ctrl.items()},
-            dt, planner.solves, endgame, predicted, _time.perf_counter() - tic)
-
-    while not fleet.done:
-        if cancel is not None and cancel():
-            return finish("cancelled", "cancelled")
-        t = fleet.time
-        if not bool(problem.domain.contains(fleet.positions[j])):
-            return finish(ESCAPED, f"the evader left the domain at t={t:.3f} s")
-        if not bearing:
-            fleet.set_command(ev, problem.evader.max_speed
-                              * np.asarray(heading(fleet.positions[j], t), float))
-        snap = fleet.snapshot()
-        solves = planner.solves
-        decision = planner(snap, problem.flow)
-        if planner.solves > solves:
-            predicted.append(planner.plan.result.capture_time)  # type: ignore[union-attr]
-        h = min(dt, problem.horizon - t)
-        go = {snap.ids[i]: intercept(snap, problem.flow, i, j) for i in snap.index(PURSUER)}
-        first = min(go, key=lambda k: go[k].time)
-        if go[first].time <= h:
-            tau = go[first].time
-            # the evader's own motion over tau, integrated as the fleet does
-            xf = advance(snap.positions[j][None], snap.controls[j][None], t, tau,
-                         problem.flow)[0] if tau > 0 else snap.positions[j].copy()
-            for k in traj:
-                traj[k].append(xf.copy() if k in (first, ev) else
-                               fleet.positions[fleet.ids.index(k)].copy())
-            times.append(t + tau)
-            return finish(CAPTURED, f"captured by {first} at t={t + tau:.3f} s at "
-                          f"{np.round(xf, 3).tolist()}", t + tau, xf, first)
-        for pid, u in decision.controls.items():
-            fleet.set_command(pid, u)
-        endgame += len(planner.intercepting)
-        u_all = fleet.controls()
-        fleet.step()
-        times.append(fleet.time)
-        for i, k in enumerate(fleet.ids):
-            ctrl[k].append(u_all[i].copy())
-            traj[k].append(fleet.positions[i].copy())
-        if progress is not None:
-            progress(fleet.time / problem.horizon, f"t={fleet.time:.3f} s")
-    if fleet.captures:        # the fleet's step-end test (capture radius > 0)
-        c = fleet.captures[0]
-        return finish(CAPTURED, f"captured by {c.pursuer_id} at t={c.time:.3f} s at "
-                      f"{np.round(c.position, 3).tolist()}", c.time, np.array(c.position),
-                      c.pursuer_id)
-    return finish(ESCAPED, f"no capture by the horizon t={fleet.time:.3f} s")
-
+        level_set=settings))
+    ev = problem.evader
+    chain: list[Planner] = [planner] if bearing else [
+        _HeadingPolicy(ev.id, ev.max_speed, evader_heading), planner]  # type: ignore[arg-type]
+    res = simulate(scenario, planner=chain,
+                   events=(_LeftDomain(problem), InterceptEvent(ev.id, problem.flow)),
+                   progress=None if progress is None else
+                   lambda t: progress(t / problem.horizon, f"t={t:.3f} s"), cancel=cancel)
+    status, msg, T, xf, who = res.status, res.message, None, None, None
+    hit = res.events[-1] if res.events else None
+    steps = planner.intercepting     # end-game pursuer-steps: the decisions that were stepped
+    if status == CAPTURED and hit is not None:
+        T, xf, who = hit.time, hit.positions[ev.id], hit.vehicle
+        steps = steps[:-1]           # the last decision ended in the capture, not a step
+    elif status == CAPTURED or res.captures:   # the fleet's step-end test (radius > 0)
+        c = res.captures[0]
+        status, T, xf, who = CAPTURED, c.time, np.array(c.position), c.pursuer_id
+        msg = (f"captured by {c.pursuer_id} at t={c.time:.3f} s at "
+               f"{np.round(c.position, 3).tolist()}")
+    elif status != CANCELLED and status != ESCAPED:
+        status, msg = ESCAPED, f"no capture by the horizon t={res.times[-1]:.3f} s"
+    return ClosedLoopResult(
+        status == CAPTURED, status, msg, T, xf, who, res.times,
+        {k: res.positions[:, i].copy() for i, k in enumerate(res.ids)},
+        {k: res.controls[:, i].copy() for i, k in enumerate(res.ids)},
+        dt, planner.planner.solves, sum(steps), planner.predicted, res.wall_time)

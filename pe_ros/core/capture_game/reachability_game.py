@@ -34,10 +34,13 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..flow.flow_field import Box, FlowField
+from ..domain import Box, Domain
+from ..flow.flow_field import FlowField
 from ..level_set.grid import Grid, cell_scratch, corner_weights, strides, weighted
-from ..level_set.obstacles import Obstacle, obstacle_distance
-from ..level_set.solver import FrontPropagator, LevelSetSettings, drift
+from ..domain import Obstacle, obstacle_distance
+from ..level_set.front_propagator import FrontPropagator
+from ..level_set.initial_front import drift
+from ..level_set.settings import LevelSetSettings
 from .optimal_paths import AgentPath, FieldHistory, backtrack
 
 Progress = Callable[[float, str], None]
@@ -75,24 +78,26 @@ def _player(p: Player | tuple) -> Player:
 class CaptureGameProblem:
     """Problem data. ``pursuers``: ``[(id, position, max_speed), ...]``; ``evader`` likewise.
 
+    ``domain``: the box and its static obstacles (:class:`~pe_ros.core.domain.Domain`; a
+    plain :class:`~pe_ros.core.domain.Box` is taken with the flow's own obstacles).
     ``capture_radius`` [m] (0: point capture as in the dissertation), ``t0`` start time [s],
     ``horizon`` [s]: the solve reports escape if the usable set is still non-empty at
-    ``t0 + horizon``. ``obstacles``: static obstacles (:mod:`.level_set.obstacles`).
+    ``t0 + horizon``.
     """
 
     flow: FlowField
-    domain: Box
+    domain: Domain
     pursuers: tuple[Player, ...]
     evader: Player
     capture_radius: float = 0.0
     t0: float = 0.0
     horizon: float = 10.0
-    obstacles: tuple[Obstacle, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "pursuers", tuple(_player(p) for p in self.pursuers))
         object.__setattr__(self, "evader", _player(self.evader))
-        object.__setattr__(self, "obstacles", tuple(self.obstacles or ()))
+        if not isinstance(self.domain, Domain):
+            object.__setattr__(self, "domain", Domain.of(self.domain, self.flow.obstacles))
         if not self.pursuers:
             raise ValueError("capture game: needs at least one pursuer")
         ids = [p.id for p in self.pursuers] + [self.evader.id]
@@ -115,6 +120,10 @@ class CaptureGameProblem:
                                  f"{p.position}")
         if self.capture_radius < 0 or not self.horizon > 0:
             raise ValueError("capture game: capture_radius must be >= 0 and horizon > 0")
+
+    @property
+    def obstacles(self) -> tuple[Obstacle, ...]:
+        return self.domain.obstacles
 
     def with_pursuers(self, ids: list[str] | tuple[str, ...]) -> CaptureGameProblem:
         keep = tuple(p for p in self.pursuers if p.id in ids)

@@ -1,16 +1,14 @@
 """Receding-horizon pursuit from level-set reachability (chapter 4, sections 4.3-4.5).
 
-The one closed-loop policy of chapter 4: the planner node's ``reachability`` mode, the
-offline fleet loop (:func:`pe_ros.core.sim.closed_loop.simulate`) and the point-capture
-study of Fig. 31 (:func:`pe_ros.core.capture_game.closed_loop_pursuit.closed_loop_pursuit`) all
-call
-:class:`ReachabilityPlanner`; they differ only in how they step the vehicles.
+The one closed-loop policy of chapter 4 (planner mode ``reachability``): the planner node,
+the offline closed loop (:func:`pe_ros.core.sim.closed_loop.simulate`) and the
+point-capture study of Fig. 31 (:mod:`.closed_loop_pursuit`) all run
+:class:`ReachabilityPlanner`.
 
 At a replan the capture game of the current fleet state is solved
-(:func:`pe_ros.core.capture_game.reachability_game.solve_capture_game`): capture time T, capture
-point
-X_f, roles, and the backtracked optimal paths (eqs. 99-102). Between replans every active
-pursuer follows the control of its path at the current time at full speed,
+(:func:`~.reachability_game.solve_capture_game`): capture time T, capture point X_f, roles,
+and the backtracked optimal paths (eqs. 99-102). Between replans every active pursuer
+follows the control of its path at the current time at full speed,
 ``u* = u_bar grad(phi) / |grad(phi)|`` (eqs. 100, 102); redundant pursuers hold u = 0, and so
 do guards unless ``guards_join``. A replan happens every ``replan_period`` simulation seconds
 and whenever the evader is farther than ``deviation_tolerance`` from the position its
@@ -19,22 +17,17 @@ optimal path predicted (a suboptimal evader, e.g. one on a constant bearing, sec
 End game. Once a pursuer is within ``end_game_cells`` grid cells (plus the capture radius)
 of the evader the grid cannot resolve the game any more (the solver refuses it), and once
 it could capture within ``intercept_within`` seconds the plan's sampled path is too coarse;
-that pursuer then intercepts in the locally frozen flow: with ``d = X_E - X_P`` and the
-evader's observed ground velocity relative to the flow at the pursuer,
-``q = dX_E/dt - w(X_P)``, the smallest ``tau >= 0`` with ``|d + q tau| = r + u_bar tau``
-(:func:`time_to_intercept`) is its time to go and it heads at ``d + q tau``. Freezing the
-flow costs ``O(|dw/dX| |d| tau)``. No replan is made while any pursuer is in its end game.
-When the last solve predicts escape the pursuers still chase this way (roles ``idle``).
+that pursuer then intercepts in the locally frozen flow (:mod:`.interception`: the smallest
+``tau >= 0`` with ``|d + q tau| = r + u_bar tau``, heading at ``d + q tau``). No replan is
+made while any pursuer is in its end game. When the last solve predicts escape the pursuers
+still chase this way (roles ``idle``).
 
 With several evaders the game of chapter 4 is played against the free evader nearest to
-any pursuer; the other evaders are left alone until it is captured. The decision has the
-shape of the chapter 2 planners (:class:`RelayDecision`), so the same fleet, offline loop
-and ROS planner node drive it.
+any pursuer; the other evaders are left alone until it is captured.
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,14 +35,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..sim.fleet import FleetSnapshot
-from ..flow.flow_field import Box, FlowField
+from ..domain import Box, Domain
+from ..flow.flow_field import FlowField
 from ..level_set import LevelSetSettings
-from .reachability_game import (
-    ACTIVE, GUARD, REDUNDANT, CaptureGameProblem, CaptureGameResult, Player, solve_capture_game,
-)
-from ..relay.relay_pursuit import IDLE, PursuerAssignment, RelayDecision
+from ..planners import Planner
+from ..sim.decision import Assignment, Decision, Role
+from ..sim.fleet import FleetSnapshot
 from ..sim.scenario import EVADER, PURSUER
+from .interception import FrozenFlowIntercept, frozen_flow_intercept
+from .reachability_game import CaptureGameProblem, CaptureGameResult, Player, solve_capture_game
 
 PRESETS = {"fast": LevelSetSettings.fast, "default": LevelSetSettings.default,
            "accurate": LevelSetSettings.accurate}
@@ -74,52 +68,14 @@ class ReachabilityPlannerSettings:
             raise ValueError("end_game_cells and intercept_within must be >= 0")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Plan:
-    """The current solve: made at ``time`` for ``evader_id``."""
+    """The current solve: made at ``time`` for ``evader_id`` with ``capture_radius`` [m]."""
 
     time: float
     evader_id: str
     result: CaptureGameResult
-
-
-def time_to_intercept(d: NDArray[np.float64], q: NDArray[np.float64], u_bar: float,
-                      r: float) -> float:
-    """Smallest ``tau >= 0`` with ``|d + q tau| = r + u_bar tau`` (``inf`` if none).
-
-    ``d``: evader minus pursuer position, ``q``: the evader's velocity relative to the
-    (frozen) flow at the pursuer, ``u_bar``: pursuer speed, ``r``: capture radius."""
-    if float(d @ d) <= r * r:
-        return 0.0
-    a = float(q @ q) - u_bar * u_bar
-    b = 2.0 * (float(d @ q) - r * u_bar)
-    c = float(d @ d) - r * r
-    if abs(a) < 1e-14:
-        return c / -b if b < 0 else math.inf
-    disc = b * b - 4.0 * a * c
-    if disc < 0:
-        return math.inf
-    roots = sorted(((-b - math.sqrt(disc)) / (2 * a), (-b + math.sqrt(disc)) / (2 * a)))
-    pos = [x for x in roots if x >= 0.0]
-    return pos[0] if pos else math.inf
-
-
-@dataclass(frozen=True)
-class Intercept:
-    """Frozen-flow interception of the evader by one pursuer (see the module text)."""
-
-    time: float                          # tau [s], inf if the pursuer cannot catch up
-    distance: float                      # |d| [m]
-    heading: NDArray[np.float64]         # unit vector towards d + q tau (d if tau = inf)
-
-
-def intercept(snap: FleetSnapshot, flow: FlowField, pursuer: int, evader: int) -> Intercept:
-    d = snap.positions[evader] - snap.positions[pursuer]
-    q = snap.velocities[evader] - flow.velocity(snap.positions[pursuer], snap.time)
-    tau = time_to_intercept(d, q, float(snap.max_speeds[pursuer]), snap.capture_radius)
-    aim = d + q * tau if math.isfinite(tau) else d
-    n = float(np.linalg.norm(aim))
-    return Intercept(tau, float(np.linalg.norm(d)), aim / n if n > 1e-12 else np.zeros_like(d))
+    capture_radius: float
 
 
 def _path_control(path, t: float, u_bar: float) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
@@ -135,26 +91,28 @@ def _path_position(path, t: float) -> NDArray[np.float64]:  # type: ignore[no-un
                      for j in range(path.positions.shape[1])])
 
 
-class ReachabilityPlanner:
-    """Stateful receding-horizon planner; call it like a chapter 2 planner.
+class ReachabilityPlanner(Planner):
+    """Mode ``reachability``: the stateful receding-horizon planner of the module text.
 
-    ``level_set``: solver settings; default the preset named in ``settings``.
-    After each call ``intercepting`` holds the pursuers in their end game, and ``error``
-    the reason the last replan could not be solved (then every pursuer intercepts);
-    ``notes`` the last solve's warnings, for the caller to report.
+    ``domain``: a :class:`~pe_ros.core.domain.Domain` (its obstacles are the game's); a
+    plain box has none. ``level_set``: solver settings; default the preset named in
+    ``settings``. Each decision carries the plan in force (``Decision.plan``, a
+    :class:`Plan`; ``new_plan`` when it was made at that call), the last solve's warnings
+    (``notes``) and the reason a replan could not be solved (``error``; then every pursuer
+    intercepts). After each call ``intercepting`` holds the pursuers in their end game and
+    ``solves`` counts the solves so far.
     """
 
     def __init__(self, domain: Box, capture_radius: float,
                  settings: ReachabilityPlannerSettings = ReachabilityPlannerSettings(), *,
-                 level_set: LevelSetSettings | None = None, obstacles: tuple = (),
+                 level_set: LevelSetSettings | None = None,
                  progress: Callable[[float, str], None] | None = None) -> None:
-        self.domain = domain
+        self.domain = Domain.of(domain)
         self.capture_radius = capture_radius
         self.settings = settings
         self.level_set = level_set or PRESETS[settings.preset]()
-        self.obstacles = obstacles
         self.progress = progress
-        self.plan: Plan | None = None
+        self.current: Plan | None = None
         self.solves = 0
         self.intercepting: frozenset[str] = frozenset()
         self.error: str | None = None    # why the last replan failed (None: it did not)
@@ -172,7 +130,7 @@ class ReachabilityPlanner:
         evader = Player(evader_id, tuple(snap.positions[j].tolist()), float(snap.max_speeds[j]))
         return CaptureGameProblem(flow, self.domain, pursuers, evader,
                                   capture_radius=self.capture_radius, t0=snap.time,
-                                  horizon=self.settings.horizon, obstacles=self.obstacles)
+                                  horizon=self.settings.horizon)
 
     def solve(self, snap: FleetSnapshot, flow: FlowField, evader_id: str, *,
               cancel: Callable[[], bool] | None = None) -> CaptureGameResult:
@@ -194,7 +152,7 @@ class ReachabilityPlanner:
         return snap.ids[j]
 
     def needs_replan(self, snap: FleetSnapshot, evader_id: str) -> bool:
-        plan = self.plan
+        plan = self.current
         if plan is None or plan.evader_id != evader_id:
             return True
         if snap.time - plan.time >= self.settings.replan_period - 1e-9:
@@ -207,51 +165,54 @@ class ReachabilityPlanner:
                 return True
         return False
 
-    def in_end_game(self, x: Intercept) -> bool:
+    def in_end_game(self, x: FrozenFlowIntercept) -> bool:
         near = self.settings.end_game_cells * self.cell + self.capture_radius
         return x.distance <= near or x.time <= self.settings.intercept_within
 
     # -- decision -------------------------------------------------------------------------
-    def __call__(self, snap: FleetSnapshot, flow: FlowField) -> RelayDecision:
+    def plan(self, snap: FleetSnapshot, flow: FlowField, *,
+             upstream: Decision | None = None) -> Decision:
         d = snap.positions.shape[1]
         target = self._target(snap)
         pursuers = list(snap.index(PURSUER))
         j = snap.ids.index(target) if target is not None else -1
-        chase = {snap.ids[i]: intercept(snap, flow, i, j) for i in pursuers} \
+        chase = {snap.ids[i]: frozen_flow_intercept(snap, flow, i, j) for i in pursuers} \
             if target is not None else {}
         end = frozenset(k for k, x in chase.items() if self.in_end_game(x))
+        new_plan = False
         if target is not None and not end and self.needs_replan(snap, target):
             try:
-                self.plan = Plan(snap.time, target, self.solve(snap, flow, target))
-                self.error = None
+                self.current = Plan(snap.time, target, self.solve(snap, flow, target),
+                                    self.capture_radius)
+                self.error, new_plan = None, True
             except ValueError as exc:     # e.g. the evader left the domain: chase, report
-                self.plan, self.error = None, str(exc)
-        res = self.plan.result if (self.plan is not None and target is not None
-                                   and self.plan.evader_id == target) else None
+                self.current, self.error = None, str(exc)
+        res = self.current.result if (self.current is not None and target is not None
+                                      and self.current.evader_id == target) else None
         captured = res is not None and res.capture_time is not None
         assignments, controls, intercepting = [], {}, set()
         for i in pursuers:
             pid, u_bar = snap.ids[i], float(snap.max_speeds[i])
-            role = res.roles.get(pid, IDLE) if captured else IDLE   # type: ignore[union-attr]
+            role = Role(res.roles.get(pid, Role.IDLE)) if captured else Role.IDLE  # type: ignore[union-attr]
             u = np.zeros(d)
             if target is not None and (pid in end or not captured or (
-                    role == GUARD and self.settings.guards_join) or (
-                    role == ACTIVE and pid not in res.paths)):     # type: ignore[union-attr]
+                    role == Role.GUARD and self.settings.guards_join) or (
+                    role == Role.ACTIVE and pid not in res.paths)):  # type: ignore[union-attr]
                 u = u_bar * chase[pid].heading
                 intercepting.add(pid)
-            elif role == ACTIVE:
+            elif role == Role.ACTIVE:
                 u = _path_control(res.paths[pid], snap.time, u_bar)  # type: ignore[union-attr]
             controls[pid] = u
-            if role in (ACTIVE, GUARD, REDUNDANT):
-                assignments.append(PursuerAssignment(
+            if role != Role.IDLE:
+                assignments.append(Assignment(
                     pid, target or "", role,
                     float(res.capture_time - snap.time),                  # type: ignore
                     tuple(np.asarray(res.capture_point, float).tolist())))  # type: ignore
             else:
-                assignments.append(PursuerAssignment(pid, "", IDLE, float("nan"),
-                                                     (float("nan"),) * d))
+                assignments.append(Assignment.idle(pid, d))
         self.intercepting = frozenset(intercepting)
         targets = (target,) if target else ()
-        return RelayDecision(snap.time, tuple(assignments), controls,
-                             np.zeros((len(assignments), len(targets))), targets)
+        return Decision(snap.time, tuple(assignments), controls, targets,
+                        notes=tuple(self.notes), error=self.error,
+                        plan=self.current, new_plan=new_plan)
 

@@ -40,8 +40,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .flow_field import Box, FlowField
-from ..level_set.obstacles import DiskObstacle
+from ..domain import Box
+from .flow_field import FlowField
+from ..domain import DiskObstacle
 
 KARMAN_RATIO = 0.281   # b / l of von Karman's stable street
 

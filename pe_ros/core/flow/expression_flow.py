@@ -24,7 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
 
 from .expression import _BINARY, _CONSTANTS, _FUNCTIONS, _UNARY, Expression
-from .flow_field import Box, FlowField
+from ..domain import Box
+from .flow_field import FlowField
 
 _NOT_COMPLEX_SAFE = {"abs", "sign", "min", "max", "arctan2", "atan2"}
 _COMPLEX_STEP = 1e-30
@@ -68,7 +69,7 @@ class ExpressionFlow(FlowField):
 
     name = "expression"
     #: ``velocity``/``jacobian`` accept times broadcastable to ``x.shape[:-1]`` (vectorised
-    #: linearisation in :mod:`pe_ros.core.gtddp.flow_pursuit_game`); the contract needs a float
+    #: linearisation in :mod:`pe_ros.core.gtddp.flow_pursuit_game`)
     time_vectorized = True
 
     def __init__(
@@ -86,6 +87,7 @@ class ExpressionFlow(FlowField):
         self._fns = [_compile(ast.parse(e.text.strip(), mode="eval").body) for e in self.exprs]
         used = set().union(*(e.used for e in self.exprs))
         self.is_uniform = not (used & set(_AXES))
+        self.is_affine = self.is_uniform   # affine in X cannot be read off in general
         self.is_steady = "t" not in used
         self._complex_safe = not any(
             (_NOT_COMPLEX_SAFE & e.functions) or "%" in e.text for e in self.exprs

@@ -9,35 +9,10 @@ simulation time in seconds and is always passed explicitly (the core never reads
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-
-@dataclass(frozen=True)
-class Box:
-    """Axis-aligned domain ``lower <= X <= upper`` (metres)."""
-
-    lower: tuple[float, ...]
-    upper: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        if len(self.lower) != len(self.upper) or len(self.lower) not in (2, 3):
-            raise ValueError("domain: lower and upper must both have 2 or 3 entries")
-        if any(not (lo < hi) for lo, hi in zip(self.lower, self.upper)):
-            raise ValueError("domain: every lower bound must be below its upper bound")
-
-    @property
-    def dimension(self) -> int:
-        return len(self.lower)
-
-    def contains(self, points: ArrayLike, *, tol: float = 1e-9) -> NDArray[np.bool_]:
-        """Boolean mask of shape ``points.shape[:-1]``."""
-        p = np.asarray(points, dtype=float)
-        lo = np.asarray(self.lower) - tol
-        hi = np.asarray(self.upper) + tol
-        return np.all((p >= lo) & (p <= hi), axis=-1)
+from ..domain import Box, Obstacle
 
 
 class FlowField(abc.ABC):
@@ -55,11 +30,24 @@ class FlowField(abc.ABC):
     * ``is_uniform`` is True when w does not depend on X (w = w(t)); then
       ``displacement(t0, t1)`` must return the exact integral of w over [t0, t1].
     * ``is_steady`` is True when w does not depend on t.
+    * ``is_affine`` is True when w is affine in X, ``w = A(t) X + b(t)`` (uniform flows
+      included): the Jacobian does not depend on X and the Hessian is zero, so methods that
+      linearise the flow (GT-DDP, eq. 178) need no second derivatives.
+    * ``time_vectorized`` is True when ``velocity`` and ``jacobian`` also accept an array
+      of times broadcastable to ``x.shape[:-1]`` (one time per point); otherwise ``t`` is a
+      float and callers evaluate several times one by one.
+    * ``obstacles`` are the field's own solid regions (w = 0 there, vehicles cannot enter:
+      the channel's island); the scenario's :class:`~pe_ros.core.domain.Domain` carries
+      them, and consumers read the domain, never the flow.
+    * ``name`` is for messages and logs only; no behaviour depends on it.
     """
 
     dimension: int = 2
     is_uniform: bool = False
     is_steady: bool = False
+    is_affine: bool = False
+    time_vectorized: bool = False
+    obstacles: tuple[Obstacle, ...] = ()
     name: str = "flow"
 
     @abc.abstractmethod

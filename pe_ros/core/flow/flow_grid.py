@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .flow_field import Box, FlowField
+from ..domain import Box
+from .flow_field import FlowField
 
 
 def grid_axes(domain: Box, shape: tuple[int, ...]) -> list[NDArray[np.float64]]:

@@ -22,7 +22,8 @@ from scipy import integrate
 
 from .expression import Expression
 from .expression_flow import ExpressionFlow
-from .flow_field import Box, FlowField
+from ..domain import Box
+from .flow_field import FlowField
 
 _QUAD_OPTS = {"epsabs": 1e-13, "epsrel": 1e-12, "limit": 200}
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
@@ -42,6 +43,7 @@ class UniformFlow(FlowField):
 
     is_uniform = True
     is_steady = True
+    is_affine = True
     name = "uniform"
 
     def __init__(self, velocity: Sequence[float]) -> None:
@@ -76,6 +78,7 @@ class UniformTimeVaryingFlow(FlowField):
 
     is_uniform = True
     is_steady = False
+    is_affine = True
     name = "uniform_time_varying"
 
     def __init__(
@@ -139,6 +142,7 @@ class AffineFlow(FlowField):
     """w(X) = A X + gamma (eqs. 37-38, 42); build ``A (X - X_s)`` with :meth:`about`."""
 
     is_steady = True
+    is_affine = True
     name = "affine"
 
     def __init__(self, A: ArrayLike, gamma: ArrayLike | None = None) -> None:
@@ -286,6 +290,7 @@ class FrozenPointFlow(FlowField):
     """The uniform flow w(t) = w(X0, t) that a vehicle at X0 feels (space frozen)."""
 
     is_uniform = True
+    is_affine = True
 
     def __init__(self, flow: FlowField, point: ArrayLike) -> None:
         self.flow = flow

@@ -58,8 +58,7 @@ class FlowFieldPursuitGame(DifferentialGame):
         self.v_P, self.v_E = float(pursuer_speed), float(evader_speed)
         self.in_flow = np.array([float(pursuer_in_flow), float(evader_in_flow)])
         # the Hessian of w is zero for uniform and affine fields; skip its differences there
-        self.flow_hessian = (not flow.is_uniform and flow.name != "affine"
-                             if flow_hessian is None else flow_hessian)
+        self.flow_hessian = not flow.is_affine if flow_hessian is None else flow_hessian
 
     def _w(self, x: FloatArray, t: Any) -> FloatArray:
         """Flow at P and E, shape ``(..., 2, 2)`` (vehicle, component)."""
@@ -81,7 +80,7 @@ class FlowFieldPursuitGame(DifferentialGame):
         if t.ndim == 0 or self.flow.is_steady:
             return np.asarray(fn(pts, float(t.flat[0])))
         tb = np.broadcast_to(t, pts.shape[:-2])
-        if getattr(self.flow, "time_vectorized", False):
+        if self.flow.time_vectorized:
             return np.asarray(fn(pts, tb[..., None]))
         flat = pts.reshape((-1,) + pts.shape[-2:])
         out = [np.asarray(fn(flat[k], float(tk))) for k, tk in enumerate(tb.ravel())]

@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..flow.flow_field import Box
+from ..domain import Box
 
 
 @dataclass(frozen=True)

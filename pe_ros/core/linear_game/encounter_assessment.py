@@ -10,7 +10,6 @@ and the time to capture.
 
 from __future__ import annotations
 
-import numpy as np
 
 from ..sim.fleet import FleetSnapshot
 from ..flow.flow_field import FlowField
@@ -35,6 +34,3 @@ def assess_pair(snapshot: FleetSnapshot, flow: FlowField, pursuer_id: str, evade
                             evader_speed=float(snapshot.max_speeds[j]),
                             capture_radius=snapshot.capture_radius, horizon=horizon)
 
-
-def flow_jacobian_row_major(a: EncounterAssessment) -> list[float]:
-    return [float(v) for v in np.asarray(a.flow_jacobian).ravel()]

@@ -14,7 +14,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..flow.flow_field import FlowField
 from .multi_target_assignment import run_sequential_pursuit
 from ..sim.scenario import EVADER, PURSUER, Behaviour, Scenario, VehicleSpec
 
@@ -63,7 +62,7 @@ class MethodComparison:
                 f"{np.mean(np.abs(d) <= 1e-9):.0%}, slower in {np.mean(d < -1e-9):.0%}")
 
 
-def compare_methods(base: Scenario, flow: FlowField, count: int, *, seed: int = 0,
+def compare_methods(base: Scenario, count: int, *, seed: int = 0,
                     law: str = "zermelo",
                     settings: RandomScenarioSettings = RandomScenarioSettings(),
                     ) -> MethodComparison:
@@ -71,6 +70,6 @@ def compare_methods(base: Scenario, flow: FlowField, count: int, *, seed: int = 
     tI, tII = [], []
     for _ in range(count):
         sc = random_scenario(base, rng, settings)
-        tI.append(run_sequential_pursuit(sc, flow, method="I", law=law).capture_time)
-        tII.append(run_sequential_pursuit(sc, flow, method="II", law=law).capture_time)
+        tI.append(run_sequential_pursuit(sc, method="I", law=law).capture_time)
+        tII.append(run_sequential_pursuit(sc, method="II", law=law).capture_time)
     return MethodComparison(np.array(tI), np.array(tII))

@@ -24,7 +24,6 @@ so its eq. (7) is never solved. The result is identical; ``prune=False`` solves 
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,8 +31,10 @@ from numpy.typing import NDArray
 
 from ..sim.fleet import FleetSnapshot
 from ..flow.flow_field import FlowField
+from ..planners import Planner
 from ..sim.closed_loop import PursuitResult, simulate
-from .relay_pursuit import ACTIVE, IDLE, PursuerAssignment, RelayDecision, time_to_intercept_matrix
+from ..sim.decision import Assignment, Decision, Role
+from .relay_pursuit import time_to_intercept_matrix
 from .rols import rols_control
 from ..sim.scenario import EVADER, PURSUER, Scenario
 from .zermelo import solve_intercept_pairs
@@ -158,15 +159,25 @@ def assign_targets(
                             int(np.count_nonzero(~np.isnan(tab.T))))
 
 
+class SequentialPlanner(Planner):
+    """Mode ``zvd``: :func:`sequential_assignment` with fixed settings (stateless)."""
+
+    def __init__(self, settings: AssignmentSettings = AssignmentSettings()) -> None:
+        self.settings = settings
+
+    def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
+             upstream: Decision | None = None) -> Decision:
+        return sequential_assignment(snapshot, flow, self.settings)
+
+
 def make_planner(method: str = "II", law: str = "zermelo", *, diagram: bool = True,
-                 prune: bool = True) -> Callable[[FleetSnapshot, FlowField], RelayDecision]:
-    """A planner with the signature of :func:`relay_assignment` for ``simulate``/the node."""
-    settings = AssignmentSettings(method, law, diagram, prune)
-    return lambda snapshot, flow: sequential_assignment(snapshot, flow, settings)
+                 prune: bool = True) -> SequentialPlanner:
+    """The Method I/II planner with these settings (for ``simulate`` and the node)."""
+    return SequentialPlanner(AssignmentSettings(method, law, diagram, prune))
 
 
 def sequential_assignment(snapshot: FleetSnapshot, flow: FlowField,
-                          settings: AssignmentSettings = AssignmentSettings()) -> RelayDecision:
+                          settings: AssignmentSettings = AssignmentSettings()) -> Decision:
     """One planner decision for a fleet state (module docstring)."""
     p_idx = snapshot.index(PURSUER)
     e_idx = np.array([i for i in snapshot.index(EVADER) if not snapshot.captured[i]],
@@ -182,11 +193,11 @@ def sequential_assignment(snapshot: FleetSnapshot, flow: FlowField,
         pid = snapshot.ids[vi]
         col = int(res.chases[row])
         if col < 0:
-            assignments.append(PursuerAssignment(pid, "", IDLE, float("nan"), (np.nan,) * d))
+            assignments.append(Assignment.idle(pid, d))
             controls[pid] = np.zeros(d)
             continue
-        assignments.append(PursuerAssignment(pid, snapshot.ids[e_idx[col]], ACTIVE,
-                                             float(res.time[row, col]), tuple(E[col].tolist())))
+        assignments.append(Assignment(pid, snapshot.ids[e_idx[col]], Role.ACTIVE,
+                                      float(res.time[row, col]), tuple(E[col].tolist())))
         if settings.law == "rols":
             w = flow.velocity(P[row][None, :], snapshot.time)[0]
             controls[pid] = rols_control(E[col] - P[row], w, u_bar[row])
@@ -196,8 +207,8 @@ def sequential_assignment(snapshot: FleetSnapshot, flow: FlowField,
     if settings.diagram and len(p_idx):
         zvd = ZermeloVoronoiDiagram(P, float(u_bar.max()), flow, snapshot.time,
                                     ids=tuple(snapshot.ids[i] for i in p_idx))
-    return RelayDecision(snapshot.time, tuple(assignments), controls, res.time,
-                         tuple(snapshot.ids[i] for i in e_idx), diagram=zvd)
+    return Decision(snapshot.time, tuple(assignments), controls,
+                    tuple(snapshot.ids[i] for i in e_idx), diagram=zvd)
 
 
 # -- offline runs --------------------------------------------------------------------------
@@ -221,11 +232,11 @@ class SequentialPursuitReport:
     result: PursuitResult
 
 
-def run_sequential_pursuit(scenario: Scenario, flow: FlowField, *, method: str = "II",
+def run_sequential_pursuit(scenario: Scenario, *, method: str = "II",
                            law: str = "zermelo", diagram: bool = False,
                            ) -> SequentialPursuitReport:
     """Run the closed loop (:func:`simulate`) with Method I/II and report per target."""
-    result = simulate(scenario, flow, planner=make_planner(method, law, diagram=diagram))
+    result = simulate(scenario, planner=make_planner(method, law, diagram=diagram))
     by_target = {c.evader_id: c for c in result.captures}
     outcomes = tuple(
         TargetOutcome(v.id, v.id in by_target,

@@ -13,47 +13,16 @@ assignment is the level-set planner's job (chapter 4).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
-
 import numpy as np
 from numpy.typing import NDArray
 
+from ..planners import Planner
+from ..sim.decision import Assignment, Decision, Role
 from ..sim.fleet import FleetSnapshot
 from ..flow.flow_field import FlowField
 from ..flow.flow_models import FrozenPointFlow
 from ..sim.scenario import EVADER, PURSUER
 from .zermelo import time_to_intercept, time_to_intercept_batch
-
-ACTIVE = "active"
-IDLE = "idle"
-
-
-@dataclass(frozen=True)
-class PursuerAssignment:
-    pursuer_id: str
-    target_id: str                    # "" when idle
-    role: str                         # "active" | "idle"
-    time_to_intercept: float          # [s] from the decision time; nan when idle
-    intercept_point: tuple[float, ...]  # the target's current position (stroboscopic)
-
-
-@dataclass(frozen=True)
-class RelayDecision:
-    time: float
-    assignments: tuple[PursuerAssignment, ...]
-    controls: dict[str, NDArray[np.float64]]     # pursuer id -> u [m/s]
-    tti: NDArray[np.float64]                     # (n_pursuers, n_free_targets) [s]
-    target_ids: tuple[str, ...]
-    #: the Zermelo-Voronoi diagram of the pursuers at ``time`` for visualisation
-    #: (:class:`pe_ros.core.relay.zermelo_voronoi.ZermeloVoronoiDiagram`, cells built lazily);
-    #: None when the planner does not provide one
-    diagram: Any = None
-
-    def active_pursuer_of(self) -> dict[str, str]:
-        """target id -> active pursuer id."""
-        return {a.target_id: a.pursuer_id for a in self.assignments if a.role == ACTIVE}
-
 
 def time_to_intercept_matrix(
     pursuers: NDArray[np.float64], max_speeds: NDArray[np.float64],
@@ -81,7 +50,7 @@ def time_to_intercept_matrix(
     return T, U
 
 
-def relay_assignment(snapshot: FleetSnapshot, flow: FlowField) -> RelayDecision:
+def relay_assignment(snapshot: FleetSnapshot, flow: FlowField) -> Decision:
     """The relay decision for one fleet state (see module docstring)."""
     p_idx = snapshot.index(PURSUER)
     e_idx = np.array([i for i in snapshot.index(EVADER) if not snapshot.captured[i]],
@@ -102,27 +71,20 @@ def relay_assignment(snapshot: FleetSnapshot, flow: FlowField) -> RelayDecision:
         pid = snapshot.ids[vi]
         if row in chosen:
             col = chosen[row]
-            assignments.append(PursuerAssignment(
-                pid, snapshot.ids[e_idx[col]], ACTIVE, float(T[row, col]),
+            assignments.append(Assignment(
+                pid, snapshot.ids[e_idx[col]], Role.ACTIVE, float(T[row, col]),
                 tuple(E[col].tolist())))
             controls[pid] = U[row, col].copy()
         else:
-            assignments.append(PursuerAssignment(pid, "", IDLE, float("nan"), (np.nan,) * d))
+            assignments.append(Assignment.idle(pid, d))
             controls[pid] = np.zeros(d)
-    return RelayDecision(snapshot.time, tuple(assignments), controls, T,
-                         tuple(snapshot.ids[i] for i in e_idx))
+    return Decision(snapshot.time, tuple(assignments), controls,
+                    tuple(snapshot.ids[i] for i in e_idx))
 
 
-class AssignmentLog:
-    """Records every change of a target's active pursuer (the switches of section 2.7)."""
+class RelayPlanner(Planner):
+    """Mode ``relay``: :func:`relay_assignment` at every fleet state (stateless)."""
 
-    def __init__(self) -> None:
-        self.current: dict[str, str] = {}
-        self.changes: list[tuple[float, str, str]] = []   # (time, target id, pursuer id)
-
-    def update(self, time: float, active_of: dict[str, str]) -> list[tuple[float, str, str]]:
-        new = [(time, tgt, p) for tgt, p in sorted(active_of.items())
-               if self.current.get(tgt) != p]
-        self.current.update(active_of)
-        self.changes.extend(new)
-        return new
+    def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
+             upstream: Decision | None = None) -> Decision:
+        return relay_assignment(snapshot, flow)

@@ -33,7 +33,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import Delaunay, QhullError
 
-from ..flow.flow_field import Box, FlowField
+from ..domain import Box
+from ..flow.flow_field import FlowField
 from .zermelo import flow_integral_table, time_to_intercept_batch
 
 

@@ -62,13 +62,9 @@ def clamp_speed(u: NDArray[np.float64], max_speed: float) -> NDArray[np.float64]
 class Fleet:
     """Mutable simulation state of a scenario's vehicles under a flow."""
 
-    def __init__(self, scenario: Scenario, flow: FlowField) -> None:
-        if flow.dimension != scenario.dimension:
-            raise ValueError(
-                f"flow is {flow.dimension}D but the scenario is {scenario.dimension}D"
-            )
+    def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario
-        self.flow = flow
+        self.flow: FlowField = scenario.flow
         self.sim = scenario.simulation
         specs = scenario.vehicles
         self.ids = tuple(v.id for v in specs)

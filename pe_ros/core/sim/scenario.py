@@ -2,14 +2,17 @@
 
 A scenario file (``config/scenarios/*.yaml``) is parsed and validated at the edge
 (:mod:`pe_ros.scenario_file`) into these objects; the core and the nodes only see them.
+The scenario carries its flow already built (one :class:`FlowField` object) and its
+:class:`~pe_ros.core.domain.Domain` (box and obstacles, the flow's solid regions included),
+so every consumer gets the same objects instead of rebuilding them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
 
-from ..flow.flow_field import Box
+from ..domain import Domain
+from ..flow.flow_field import FlowField
 
 PURSUER = "pursuer"
 EVADER = "evader"
@@ -43,17 +46,6 @@ class VehicleSpec:
     max_speed: float                  # [m/s]
     behaviour: Behaviour = field(default_factory=Behaviour)
     affected_by_flow: bool = True     # chapter 2 targets are not (eq. 6)
-
-
-@dataclass(frozen=True)
-class FlowSpec:
-    """``model`` plus its parameters, exactly as in the scenario file."""
-
-    model: str
-    params: tuple[tuple[str, Any], ...] = ()
-
-    def get(self, key: str, default: Any = None) -> Any:
-        return dict(self.params).get(key, default)
 
 
 @dataclass(frozen=True)
@@ -119,8 +111,8 @@ class LinearGameSettings:
 class Scenario:
     name: str
     dimension: int
-    domain: Box
-    flow: FlowSpec
+    domain: Domain                    # a plain Box is taken with the flow's obstacles
+    flow: FlowField
     vehicles: tuple[VehicleSpec, ...]
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     planner: PlannerSettings = field(default_factory=PlannerSettings)
@@ -129,6 +121,13 @@ class Scenario:
     linear_game: LinearGameSettings = field(default_factory=LinearGameSettings)
     description: str = ""
     source: str = ""                  # file it came from, for messages
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.domain, Domain):
+            object.__setattr__(self, "domain", Domain.of(self.domain, self.flow.obstacles))
+        if self.flow.dimension != self.dimension:
+            raise ValueError(f"flow is {self.flow.dimension}D but the scenario is "
+                             f"{self.dimension}D")
 
     @property
     def pursuers(self) -> tuple[VehicleSpec, ...]:

@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from pe_ros.core.capture_game.closed_loop_pursuit import closed_loop_pursuit, time_to_intercept
+from pe_ros.core.capture_game.closed_loop_pursuit import closed_loop_pursuit
+from pe_ros.core.capture_game.interception import interception_time
 from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.linear_game.linear_flow_game import LinearGameProblem
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
@@ -22,17 +23,17 @@ H = 10.0 / (N - 1)
 
 
 def test_time_to_intercept_analytic() -> None:
-    assert time_to_intercept(np.array([3.0, 0.0]), np.zeros(2), 1.0, 0.0) == pytest.approx(3)
+    assert interception_time(np.array([3.0, 0.0]), np.zeros(2), 1.0, 0.0) == pytest.approx(3)
     # evader fleeing at 1 from a pursuer at 2: closing speed 1
-    assert time_to_intercept(np.array([3.0, 0.0]), np.array([1.0, 0.0]), 2.0, 0.0) == \
+    assert interception_time(np.array([3.0, 0.0]), np.array([1.0, 0.0]), 2.0, 0.0) == \
         pytest.approx(3.0)
     # crossing: |[3, t]| = 2 t  ->  t = sqrt(3)
-    assert time_to_intercept(np.array([3.0, 0.0]), np.array([0.0, 1.0]), 2.0, 0.0) == \
+    assert interception_time(np.array([3.0, 0.0]), np.array([0.0, 1.0]), 2.0, 0.0) == \
         pytest.approx(math.sqrt(3.0))
     # capture radius 1: |3 + t| = 1 + 2 t  ->  t = 2
-    assert time_to_intercept(np.array([3.0, 0.0]), np.array([1.0, 0.0]), 2.0, 1.0) == \
+    assert interception_time(np.array([3.0, 0.0]), np.array([1.0, 0.0]), 2.0, 1.0) == \
         pytest.approx(2.0)
-    assert time_to_intercept(np.array([3.0, 0.0]), np.array([2.0, 0.0]), 1.0, 0.0) == math.inf
+    assert interception_time(np.array([3.0, 0.0]), np.array([2.0, 0.0]), 1.0, 0.0) == math.inf
 
 
 def _chapter3(bearing: float | None, l: float = 0.01) -> float:  # noqa: E741
@@ -85,8 +86,8 @@ def test_same_policy_as_the_live_planner() -> None:
     from pe_ros.core.capture_game.reachability_game import CaptureGameProblem, Player
 
     sc = scenario_file.load("chapter4_flow107_bearing_pi2")
-    flow = scenario_file.flow_of(sc)
-    live = simulate(sc, flow, planner=planner_for(sc, flow))
+    flow = sc.flow
+    live = simulate(sc, planner=planner_for(sc))
     p, e = sc.pursuers[0], sc.evaders[0]
     prob = CaptureGameProblem(flow, sc.domain, (Player(p.id, p.position, p.max_speed),),
                               Player(e.id, e.position, e.max_speed),

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from pe_ros.core.level_set.contour import zero_contour
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.capture_game.front_snapshots import FrontSnapshot, front_snapshots, usable_field
 from pe_ros.core.level_set.grid import Grid
-from pe_ros.core.level_set.solver import LevelSetSettings
+from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.capture_game.reachability_game import (
     CaptureGameResult, problem_from_arrays, solve_capture_game,
 )

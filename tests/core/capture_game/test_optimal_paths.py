@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
-from pe_ros.core.level_set.solver import LevelSetSettings
+from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.capture_game.reachability_game import (
     optimal_control, problem_from_arrays, solve_capture_game,
 )

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from pe_ros.core.capture_game import reachability_examples as ex
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box, Domain
 from pe_ros.core.flow.flow_models import UniformFlow
-from pe_ros.core.level_set.obstacles import DiskObstacle
-from pe_ros.core.level_set.solver import LevelSetSettings
+from pe_ros.core.domain import DiskObstacle
+from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.capture_game.reachability_game import (
     CaptureOnDomainBoundaryWarning, FlowFasterThanVehicleWarning, optimal_control,
     problem_from_arrays, solve_capture_game,
@@ -85,8 +85,8 @@ def test_bad_input_gives_clear_errors() -> None:
     with pytest.raises(ValueError, match="outside the domain"):
         problem_from_arrays(flow, box, [(11, 1)], 2.0, (5, 5), 1.0)
     with pytest.raises(ValueError, match="inside an obstacle"):
-        problem_from_arrays(flow, box, [(5, 5)], 2.0, (1, 1), 1.0,
-                            obstacles=(DiskObstacle((5.0, 5.0), 1.0),))
+        problem_from_arrays(flow, Domain.of(box, (DiskObstacle((5.0, 5.0), 1.0),)), [(5, 5)],
+                            2.0, (1, 1), 1.0)
     prob = problem_from_arrays(flow, box, [(1, 1)], 2.0, (5, 5), 1.0, capture_radius=0.01)
     with pytest.raises(ValueError, match="too coarse for the capture radius"):
         solve_capture_game(prob, FAST)

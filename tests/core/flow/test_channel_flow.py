@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from pe_ros.core.domain import Domain
 from pe_ros.core.flow.channel_flow import ChannelFlow, ChannelParameters, channel_flow
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set import LevelSetSettings
@@ -70,7 +71,7 @@ def _paths_outside(res) -> None:  # type: ignore[no-untyped-def]
 def test_fig30_game_paths_avoid_the_island() -> None:
     f = ChannelFlow()
     prob = problem_from_arrays(f, f.domain, [(1, 2), (3, 1)], [4.5, 3.0], (6, 1), 1.0,
-                               horizon=4.0, obstacles=f.obstacles)
+                               horizon=4.0)
     res = solve_capture_game(prob, LevelSetSettings.fast(grid_shape=grid_shape(
         (0, 0), (10, 3), 101)))
     assert res.captured and res.paths
@@ -88,8 +89,9 @@ def test_obstacle_forces_a_detour() -> None:
     settings = LevelSetSettings.fast(grid_shape=grid_shape((0, 0), (10, 3), 101))
     free = solve_capture_game(problem_from_arrays(UniformFlow([0.0, 0.0]), *args, **kw),
                               settings, classify=False)
-    walled = solve_capture_game(problem_from_arrays(UniformFlow([0.0, 0.0]), *args,
-                                                    obstacles=f.obstacles, **kw),
+    walled = solve_capture_game(problem_from_arrays(UniformFlow([0.0, 0.0]),
+                                                    Domain.of(dom, f.obstacles), *args[1:],
+                                                    **kw),
                                 settings, classify=False)
     assert walled.captured and free.captured
     assert walled.capture_time > free.capture_time
@@ -110,7 +112,7 @@ def test_unsteady_flow_on_the_band_only_gives_the_whole_grid_result() -> None:
 
     f = Counting()
     prob = problem_from_arrays(f, f.domain, [(1, 2), (3, 1)], [4.5, 3.0], (6, 1), 1.0,
-                               horizon=4.0, obstacles=f.obstacles)
+                               horizon=4.0)
     settings = LevelSetSettings.fast(grid_shape=grid_shape((0, 0), (10, 3), 101))
     results, points = [], []
     for on_band in (True, False):

@@ -4,7 +4,7 @@ against independent central differences."""
 import numpy as np
 import pytest
 
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import (
     AffineFlow, FrozenPointFlow, HurricaneFlow, RankineFlow, Singularity, UniformFlow,
     UniformTimeVaryingFlow, build_flow,

@@ -20,7 +20,7 @@ CH2_WIND = UniformTimeVaryingFlow(["-0.2 - 0.2*cos(t)", "0.3"], speed_bound=0.5)
 @pytest.fixture(scope="module")
 def three():
     sc = scenario_file.load("chapter2_three_targets")
-    return sc, scenario_file.flow_of(sc)
+    return sc, sc.flow
 
 
 def test_pairing_of_the_shipped_scenario_is_the_texts(three) -> None:
@@ -39,8 +39,8 @@ def test_pairing_of_the_shipped_scenario_is_the_texts(three) -> None:
 
 def test_method_ii_never_slower_on_the_shipped_scenario(three) -> None:
     sc, flow = three
-    r1 = run_sequential_pursuit(sc, flow, method="I")
-    r2 = run_sequential_pursuit(sc, flow, method="II")
+    r1 = run_sequential_pursuit(sc, method="I")
+    r2 = run_sequential_pursuit(sc, method="II")
     assert r1.success and r2.success
     assert r2.capture_time <= r1.capture_time
     assert r2.capture_time < r1.capture_time                # strictly, as in the text
@@ -53,7 +53,7 @@ def test_method_ii_never_slower_on_the_shipped_scenario(three) -> None:
 
 def test_rols_law_also_captures(three) -> None:
     sc, flow = three
-    r = run_sequential_pursuit(sc, flow, method="II", law="rols")
+    r = run_sequential_pursuit(sc, method="II", law="rols")
     assert r.success
 
 
@@ -82,17 +82,17 @@ def test_method_ii_gives_every_target_a_pursuer_until_pursuers_run_out() -> None
 
 def test_planner_matches_relay_assignment_on_one_target() -> None:
     sc = scenario_file.load("chapter2_one_target")
-    flow = scenario_file.flow_of(sc)
-    snap = Fleet(sc, flow).snapshot()
-    a = make_planner("I")(snap, flow)
+    flow = sc.flow
+    snap = Fleet(sc).snapshot()
+    a = make_planner("I").plan(snap, flow)
     b = relay_assignment(snap, flow)
     assert a.active_pursuer_of() == b.active_pursuer_of()
     for pid in a.controls:
         np.testing.assert_allclose(a.controls[pid], b.controls[pid], atol=1e-9)
     assert a.diagram is not None and len(a.diagram.cells) == 12
     assert b.diagram is None
-    relay = simulate(sc, flow, planner=make_planner("II", diagram=False))
-    assert relay.success and relay.capture_time == simulate(sc, flow).capture_time
+    relay = simulate(sc, planner=make_planner("II", diagram=False))
+    assert relay.success and relay.capture_time == simulate(sc).capture_time
 
 
 def test_settings_reject_unknown_names() -> None:
@@ -104,6 +104,6 @@ def test_settings_reject_unknown_names() -> None:
 
 def test_random_comparison_runs_and_is_finite(three) -> None:
     sc, flow = three
-    cmp = compare_methods(sc, flow, 2, seed=1)
+    cmp = compare_methods(sc, 2, seed=1)
     assert np.all(np.isfinite(cmp.time_I)) and np.all(np.isfinite(cmp.time_II))
     assert "scenarios" in cmp.summary()

@@ -46,7 +46,7 @@ def test_capture_guarantee_boundaries() -> None:
 @pytest.mark.parametrize("name", ["chapter2_one_target", "chapter2_three_targets"])
 def test_shipped_chapter2_scenarios_are_guaranteed(name: str) -> None:
     sc = scenario_file.load(name)
-    res = check_scenario(sc, scenario_file.flow_of(sc))
+    res = check_scenario(sc, sc.flow)
     assert res.guaranteed, res.message
 
 

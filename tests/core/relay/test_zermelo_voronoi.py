@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import AffineFlow, UniformFlow, UniformTimeVaryingFlow
 from pe_ros.core.relay.zermelo_voronoi import (
     ZermeloVoronoiDiagram, arrival_time_labels, polygon_area, voronoi_neighbours,

@@ -25,7 +25,7 @@ vehicles:
 @pytest.fixture
 def fleet() -> Fleet:
     sc = scenario_file.parse(SCENARIO)
-    return Fleet(sc, scenario_file.flow_of(sc))
+    return Fleet(sc)
 
 
 def test_overspeed_is_clamped_and_nan_rejected(fleet: Fleet) -> None:
@@ -81,8 +81,8 @@ vehicles:
   - {id: e1, role: evader, position: [50, 50, 40], max_speed: 20,
      behaviour: {type: constant_bearing, direction: [0, 0, 1]}}
 """)
-    flow = scenario_file.flow_of(sc)
-    fleet = Fleet(sc, flow)
+    flow = sc.flow
+    fleet = Fleet(sc)
     for _ in range(10):
         fleet.step()
     # evader: dX/dt = 20 e_z + w(X), integrated independently
