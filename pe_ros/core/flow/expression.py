@@ -1,10 +1,12 @@
 """Safe arithmetic expressions for flow components, e.g. ``"-0.2 - 0.2*cos(t)"``.
 
-User text from scenario files is parsed with :mod:`ast` and evaluated by walking a
-whitelisted tree: numbers, the variables given by the caller (``t``, and ``x``, ``y``, ``z``
-where allowed), ``+ - * / ** %``, unary signs and a fixed set of numpy functions. Nothing
-else (attributes, subscripts, comprehensions, lambdas, names not listed) is accepted, and
-``eval``/``exec`` are never called.
+User text from scenario files is parsed with :mod:`ast` and checked against a whitelist:
+numbers, the variables given by the caller (``t``, and ``x``, ``y``, ``z`` where allowed),
+``+ - * / ** %``, unary signs and a fixed set of numpy functions. Nothing else (attributes,
+subscripts, comprehensions, lambdas, names not listed) is accepted, and ``eval``/``exec``
+are never called. The checked tree is turned once into a tree of closures over the
+whitelisted operations, several times faster than walking the syntax tree per call (the
+relay planner evaluates flows at single points thousands of times per step).
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ _BINARY = {
 }
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 
+#: a compiled expression: ``f(env)`` with ``env`` mapping variable names to values
+Compiled = Callable[[Mapping[str, Any]], Any]
+
 
 class ExpressionError(ValueError):
     """The text is not a valid expression in the allowed language."""
@@ -56,7 +61,7 @@ class Expression:
         except SyntaxError as exc:
             raise ExpressionError(f"cannot parse {text!r}: {exc.msg}") from None
         self._check(tree.body)
-        self._tree = tree.body
+        self.compiled: Compiled = _compile(tree.body)
         self.functions = frozenset(
             n.func.id for n in ast.walk(tree.body)
             if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
@@ -95,24 +100,37 @@ class Expression:
         else:
             raise ExpressionError(f"{self.text!r}: {type(node).__name__} is not allowed")
 
-    def _eval(self, node: ast.AST, env: Mapping[str, Any]) -> Any:
-        if isinstance(node, ast.Constant):
-            return float(node.value)
-        if isinstance(node, ast.Name):
-            return env[node.id] if node.id in env else _CONSTANTS[node.id]
-        if isinstance(node, ast.BinOp):
-            return _BINARY[type(node.op)](self._eval(node.left, env), self._eval(node.right, env))
-        if isinstance(node, ast.UnaryOp):
-            return _UNARY[type(node.op)](self._eval(node.operand, env))
-        assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-        return _FUNCTIONS[node.func.id](*(self._eval(a, env) for a in node.args))
-
     def __call__(self, **values: Any) -> Any:
         missing = self.used.difference(values)
         if missing:
             raise ExpressionError(f"{self.text!r}: missing value for {sorted(missing)}")
         with np.errstate(all="ignore"):
-            return self._eval(self._tree, values)
+            return self.compiled(values)
 
     def __repr__(self) -> str:
         return f"Expression({self.text!r})"
+
+
+def _compile(node: ast.AST) -> Compiled:
+    """Closures for a tree already checked by :meth:`Expression._check`."""
+    if isinstance(node, ast.Constant):
+        c = float(node.value)
+        return lambda env: c
+    if isinstance(node, ast.Name):
+        if node.id in _CONSTANTS:
+            c = _CONSTANTS[node.id]
+            return lambda env: c
+        key = node.id
+        return lambda env: env[key]
+    if isinstance(node, ast.BinOp):
+        op, a, b = _BINARY[type(node.op)], _compile(node.left), _compile(node.right)
+        return lambda env: op(a(env), b(env))
+    if isinstance(node, ast.UnaryOp):
+        uop, a = _UNARY[type(node.op)], _compile(node.operand)
+        return lambda env: uop(a(env))
+    assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+    fn, args = _FUNCTIONS[node.func.id], [_compile(arg) for arg in node.args]
+    if len(args) == 1:
+        a = args[0]
+        return lambda env: fn(a(env))
+    return lambda env: fn(*(g(env) for g in args))

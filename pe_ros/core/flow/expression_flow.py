@@ -4,9 +4,7 @@ Section 7.4.3 uses such a field: w_1 = 0.1 sin(t) x - 0.2 y, w_2 = -0.1 x + 0.4 
 The text of each component is parsed by :class:`pe_ros.core.flow.expression.Expression` (a
 whitelist, never ``eval``'d) with the variables ``x, y, t`` (2D) or ``x, y, z, t`` (3D).
 
-Each expression is turned once into a tree of closures over the whitelisted operations
-(no ``eval``), which is several times faster than walking the syntax tree per call; the
-relay planner evaluates the field at single points thousands of times per step.
+Each expression is compiled once (:attr:`Expression.compiled`, closures, no ``eval``).
 
 The Jacobian is exact to rounding by the complex step ``Im w(X + i h e_j) / h`` when every
 function used is complex-safe; expressions with ``abs``, ``sign``, ``min``, ``max``,
@@ -15,49 +13,20 @@ function used is complex-safe; expressions with ``abs``, ``sign``, ``min``, ``ma
 
 from __future__ import annotations
 
-import ast
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
 
-from .expression import _BINARY, _CONSTANTS, _FUNCTIONS, _UNARY, Expression
+from .expression import Expression
 from ..domain import Box
 from .flow_field import FlowField
 
 _NOT_COMPLEX_SAFE = {"abs", "sign", "min", "max", "arctan2", "atan2"}
 _COMPLEX_STEP = 1e-30
 _AXES = ("x", "y", "z")
-
-_Compiled = Callable[[dict[str, Any]], Any]
-
-
-def _compile(node: ast.AST) -> _Compiled:
-    """Closures for a tree already validated by :class:`Expression` (same semantics)."""
-    if isinstance(node, ast.Constant):
-        c = float(node.value)
-        return lambda env: c
-    if isinstance(node, ast.Name):
-        if node.id in _CONSTANTS:
-            c = _CONSTANTS[node.id]
-            return lambda env: c
-        key = node.id
-        return lambda env: env[key]
-    if isinstance(node, ast.BinOp):
-        op, a, b = _BINARY[type(node.op)], _compile(node.left), _compile(node.right)
-        return lambda env: op(a(env), b(env))
-    if isinstance(node, ast.UnaryOp):
-        uop, a = _UNARY[type(node.op)], _compile(node.operand)
-        return lambda env: uop(a(env))
-    assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-    fn, args = _FUNCTIONS[node.func.id], [_compile(arg) for arg in node.args]
-    if len(args) == 1:
-        a = args[0]
-        return lambda env: fn(a(env))
-    return lambda env: fn(*(g(env) for g in args))
-
 
 class ExpressionFlow(FlowField):
     """w(X, t) from one expression per component in ``x, y[, z], t``.
@@ -80,11 +49,11 @@ class ExpressionFlow(FlowField):
         bound_horizon: float = 100.0,
     ) -> None:
         if len(components) not in (2, 3):
-            raise ValueError("expression flow: velocity needs 2 or 3 expressions")
+            raise ValueError(f"{self.label}: velocity needs 2 or 3 expressions")
         self.dimension = len(components)
-        self.variables = _AXES[: self.dimension] + ("t",)
+        self.variables = self._variables(self.dimension)
         self.exprs = [Expression(str(c), variables=self.variables) for c in components]
-        self._fns = [_compile(ast.parse(e.text.strip(), mode="eval").body) for e in self.exprs]
+        self._fns = [e.compiled for e in self.exprs]
         used = set().union(*(e.used for e in self.exprs))
         self.is_uniform = not (used & set(_AXES))
         self.is_affine = self.is_uniform   # affine in X cannot be read off in general
@@ -95,7 +64,15 @@ class ExpressionFlow(FlowField):
         self._bound = speed_bound
         self._bound_horizon = bound_horizon
         if not np.all(np.isfinite(self.velocity(np.zeros(self.dimension), 0.0))):
-            raise ValueError("expression flow: w(0, 0) is not finite")
+            raise ValueError(f"{self.label}: {self._origin} is not finite")
+
+    label = "expression flow"
+    _origin = "w(0, 0)"
+
+    @staticmethod
+    def _variables(dimension: int) -> tuple[str, ...]:
+        """The names the expressions may use: ``x, y[, z], t``."""
+        return _AXES[:dimension] + ("t",)
 
     def _eval(self, p: NDArray, t: NDArray) -> NDArray:
         env: dict[str, Any] = {a: p[..., k] for k, a in enumerate(_AXES[: self.dimension])}

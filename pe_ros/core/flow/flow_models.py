@@ -20,7 +20,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
 
-from .expression import Expression
 from .expression_flow import ExpressionFlow
 from ..domain import Box
 from .flow_field import FlowField
@@ -67,8 +66,9 @@ class UniformFlow(FlowField):
         return self.w * (t1 - t0)
 
 
-class UniformTimeVaryingFlow(FlowField):
-    """w = w(t), one expression in ``t`` per component (parsed safely, never eval'd).
+class UniformTimeVaryingFlow(ExpressionFlow):
+    """w = w(t), one expression in ``t`` per component: an :class:`ExpressionFlow` whose
+    expressions may not use the position.
 
     ``displacement`` is exact to rounding for smooth expressions (composite Gauss-Legendre)
     and uses adaptive Gauss-Kronrod quadrature (~1e-12) for ones with kinks (abs, min, ...).
@@ -80,6 +80,8 @@ class UniformTimeVaryingFlow(FlowField):
     is_steady = False
     is_affine = True
     name = "uniform_time_varying"
+    label = "uniform_time_varying flow"
+    _origin = "w(0)"
 
     def __init__(
         self,
@@ -88,26 +90,25 @@ class UniformTimeVaryingFlow(FlowField):
         speed_bound: float | None = None,
         bound_horizon: float = 100.0,
     ) -> None:
-        if len(components) not in (2, 3):
-            raise ValueError("uniform_time_varying flow: velocity needs 2 or 3 expressions")
-        self.exprs = [Expression(str(c), variables=("t",)) for c in components]
-        self.dimension = len(components)
-        self._bound = speed_bound
-        self._bound_horizon = bound_horizon
+        super().__init__(components, speed_bound=speed_bound, bound_horizon=bound_horizon)
+        # a constant expression would make ExpressionFlow call the flow steady; the
+        # quadrature below handles both
+        self.is_uniform, self.is_steady, self.is_affine = True, False, True
         self._smooth = not any(_NON_SMOOTH & e.functions for e in self.exprs)
-        w0 = self.at(0.0)
-        if not np.all(np.isfinite(w0)):
-            raise ValueError("uniform_time_varying flow: w(0) is not finite")
+
+    @staticmethod
+    def _variables(dimension: int) -> tuple[str, ...]:
+        return ("t",)
 
     def at(self, t: float | NDArray[np.float64]) -> NDArray[np.float64]:
         """w(t): shape ``(d,)`` for scalar t, ``(n, d)`` for an array of times."""
-        tt = np.asarray(t, dtype=float)
-        cols = [np.broadcast_to(np.asarray(e(t=tt), dtype=float), tt.shape) for e in self.exprs]
-        return np.stack(cols, axis=-1)
+        return self._eval(np.zeros(self.dimension), np.asarray(t, dtype=float))
 
     def velocity(self, x: ArrayLike, t: float) -> NDArray[np.float64]:
         p = _as_points(x, self.dimension)
-        return np.broadcast_to(self.at(float(t)), p.shape).copy()
+        if np.ndim(t) == 0:
+            return np.broadcast_to(self.at(float(t)), p.shape).copy()
+        return self._eval(p, np.asarray(t, dtype=float))     # times per point
 
     def jacobian(self, x: ArrayLike, t: float, *, h: float = 0.0) -> NDArray[np.float64]:
         p = _as_points(x, self.dimension)
