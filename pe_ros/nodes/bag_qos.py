@@ -10,6 +10,8 @@ from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime,
 )
 
+from ..time_units import split_nanos
+
 _INFINITE = QosTime(2147483647, 4294967295)
 
 
@@ -17,7 +19,7 @@ def _time(d: Duration) -> QosTime:
     ns = d.nanoseconds
     if ns <= 0 or ns >= 2**63 - 1:
         return _INFINITE
-    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+    return QosTime(*split_nanos(ns))
 
 
 def to_rosbags(q: QoSProfile) -> Qos:
