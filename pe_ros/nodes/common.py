@@ -1,4 +1,5 @@
-"""Shared plumbing of the nodes: topic names, QoS profiles, scenario parameter, main()."""
+"""Shared plumbing of the nodes: topic names, QoS profiles, scenario parameter, graph
+checks, signals and main(). Parameters: :mod:`pe_ros.nodes.parameters`."""
 
 from __future__ import annotations
 
@@ -14,12 +15,15 @@ from rclpy.executors import (
 )
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import ParameterDescriptor
 
 from ..bags import BagError
 from ..core.sim.scenario import Scenario
 from ..scenario_file import ScenarioError, load, parse
+from ..time_units import nanos_from_seconds
+from .parameters import parameters_of
 
 from ..topics import (  # noqa: F401 - re-exported for the nodes
     ASSIGNMENTS, CAPTURES, CLOCK, ENCOUNTERS, FLEET_STATE, FLOW_GRID, FLOW_QUERY, RUN_STATUS,
@@ -42,15 +46,50 @@ SENSOR = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
 
 
 def describe(text: str, *, read_only: bool = False) -> ParameterDescriptor:
+    """A bare descriptor; prefer :func:`pe_ros.nodes.parameters.parameters_of`, which also
+    checks values and answers live changes."""
     return ParameterDescriptor(description=text, read_only=read_only)
 
 
 def declare_scenario(node: Node) -> Scenario:
-    """Declare the ``scenario`` parameter (bundled name or path) and load it."""
-    name = node.declare_parameter(
-        "scenario", "demo", describe("bundled scenario name or path of a scenario YAML file")
-    ).value
-    return load(str(name))
+    """Declare the ``scenario`` parameter (bundled name or path; read at start, ``~/reset``
+    loads another) and load it."""
+    name = parameters_of(node).declare(
+        "scenario", "demo", "bundled scenario name or path of a scenario YAML file")
+    return load(name)
+
+
+def node_names(names: list[str] | None) -> tuple[str, ...]:
+    """Node names as a string-array parameter gives them (``name`` or ``/namespace/name``)
+    without the leading and trailing slashes; empty entries dropped."""
+    return tuple(str(n).strip("/") for n in (names or ()) if str(n).strip("/"))
+
+
+def listener_gate(node: Node, topic: str, *, count: str, default: int, text: str,
+                  names: str) -> Callable[[], bool]:
+    """Declare the parameters ``count`` (int, ``default``, described by ``text``) and
+    ``names`` (string array) and return a check: :func:`subscribed` with their values."""
+    params = parameters_of(node)
+    n = params.declare(count, default, text)
+    wanted = node_names(params.declare(
+        names, Parameter.Type.STRING_ARRAY,
+        f"start only when each of these nodes (name or /namespace/name) subscribes to {topic}"))
+    return lambda: subscribed(node, topic, n, wanted)
+
+
+def subscribed(node: Node, topic: str, count: int, names: tuple[str, ...] = ()) -> bool:
+    """``topic`` has at least ``count`` subscribers, and each node of ``names`` (``name`` or
+    ``namespace/name``, see :func:`node_names`) is one of them."""
+    if node.count_subscribers(topic) < count:
+        return False
+    if not names:
+        return True
+    have = set()
+    for info in node.get_subscriptions_info_by_topic(topic):
+        ns = info.node_namespace.strip("/")
+        have.add(info.node_name)
+        have.add(f"{ns}/{info.node_name}" if ns else info.node_name)
+    return all(n in have for n in names)
 
 
 def scenario_from_request(request, current: Scenario) -> Scenario:  # type: ignore[no-untyped-def]
@@ -155,7 +194,7 @@ def flush_publishers(node: Node, budget: float = 2.0) -> bool:
     end, ok = time.monotonic() + budget, True
     for pub in list(node.publishers):
         left = max(0.0, end - time.monotonic())
-        ok &= bool(pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))))
+        ok &= bool(pub.wait_for_all_acked(Duration(nanoseconds=nanos_from_seconds(left))))
     return ok
 
 

@@ -17,6 +17,7 @@ from ..bags import BagError
 from ..bags.bag_writer import BagWriter
 from ..bags.typestore import known
 from . import common
+from .parameters import parameters_of
 from .bag_qos import for_recording, to_rosbags
 
 IGNORED = ("/rosout", "/parameter_events")
@@ -28,14 +29,11 @@ class Recorder(Node):
 
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("recorder", **kwargs)
-        p = self.declare_parameter
-        self.output = str(p("output", "pe_ros_bag", common.describe("bag folder to create")
-                            ).value)
-        self.topics = [t for t in p("topics", [""], common.describe(
-            "topics to record; empty = all")).value if t]
-        discovery = float(p("discovery_period", 0.25).value)
-        flush = float(p("flush_period", 1.0, common.describe(
-            "wall seconds between chunk flushes")).value)
+        p = parameters_of(self).declare
+        self.output = p("output", "pe_ros_bag", "bag folder to create")
+        self.topics = [t for t in p("topics", [""], "topics to record; empty = all") if t]
+        discovery = p("discovery_period", 0.25, "wall seconds between topic discoveries")
+        flush = p("flush_period", 1.0, "wall seconds between chunk flushes")
         self.writer = BagWriter(self.output)
         self.subs: dict[str, object] = {}
         self.skipped: set[str] = set()

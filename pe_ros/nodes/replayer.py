@@ -22,6 +22,7 @@ from ..bags import BagError
 from ..bags.bag_reader import BagReader
 from . import common
 from .bag_qos import for_replay
+from .parameters import greater_than, parameters_of
 
 
 def _message_class(msgtype: str):  # type: ignore[no-untyped-def]
@@ -32,18 +33,15 @@ def _message_class(msgtype: str):  # type: ignore[no-untyped-def]
 class Replayer(Node):
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("replayer", **kwargs)
-        p = self.declare_parameter
-        self.bag_path = str(p("bag", "", common.describe("bag folder to replay")).value)
-        self.rate = float(p("rate", 1.0, common.describe("playback speed factor")).value)
-        self.loop = bool(p("loop", False).value)
-        topics = [t for t in p("topics", [""]).value if t]
-        self.start_offset = float(p("start_offset", 0.0, common.describe(
-            "seconds of the bag to skip")).value)
-        self.paused = bool(p("start_paused", False).value)
-        self.start_delay = float(p("start_delay", 0.3, common.describe(
-            "wall seconds to let discovery match the replayed topics' subscribers")).value)
-        if self.rate <= 0:
-            raise ValueError(f"rate must be > 0, got {self.rate}")
+        p = parameters_of(self).declare
+        self.bag_path = p("bag", "", "bag folder to replay")
+        self.rate = p("rate", 1.0, "playback speed factor", check=greater_than(0))
+        self.loop = p("loop", False, "start again at the end")
+        topics = [t for t in p("topics", [""], "topics to replay; empty = all") if t]
+        self.start_offset = p("start_offset", 0.0, "seconds of the bag to skip")
+        self.paused = p("start_paused", False, "start paused (~/pause, ~/step)")
+        self.start_delay = p("start_delay", 0.3, "wall seconds to let discovery match the "
+                             "replayed topics' subscribers")
         self.reader = BagReader(self.bag_path)
         self.topics = self.reader.select(topics or None, replay=True)
         info = self.reader.topics()
@@ -70,7 +68,7 @@ class Replayer(Node):
                                f"at {self.rate}x" + (" (paused)" if self.paused else ""))
 
     def _restart(self) -> None:
-        self.t0 = self.reader.start_nanos + int(self.start_offset * 1e9)
+        self.t0 = self.reader.start_nanos + cv.nanos_from_seconds(self.start_offset)
         self.messages: Iterator[tuple[str, str, int, bytes]] = self.reader.raw(
             self.topics, start_nanos=self.t0)
         self.pending = self._next()
@@ -82,7 +80,7 @@ class Replayer(Node):
         topic, _, stamp, data = self.pending
         self.pubs[topic].publish(data)
         if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=cv.stamp_from_seconds(stamp * 1e-9)))
+            self.clock_pub.publish(cv.clock_msg(cv.stamp_from_nanos(stamp)))
         self.published += 1
         self.pending = self._next()
 
@@ -115,7 +113,7 @@ class Replayer(Node):
             return
         self.bag_elapsed = (now - self.wall0) * self.rate
         while self.pending is not None and \
-                (self.pending[2] - self.t0) * 1e-9 <= self.bag_elapsed:
+                cv.seconds_from_nanos(self.pending[2] - self.t0) <= self.bag_elapsed:
             self._publish_pending()
         if self.pending is None:
             if self.loop:
@@ -139,7 +137,7 @@ class Replayer(Node):
             res.success, res.message = False, "end of bag"
         else:
             topic = self.pending[0]
-            self.bag_elapsed = (self.pending[2] - self.t0) * 1e-9
+            self.bag_elapsed = cv.seconds_from_nanos(self.pending[2] - self.t0)
             self._publish_pending()
             res.success, res.message = True, f"published {topic}"
         return res

@@ -26,6 +26,7 @@ from ..viz.message_sink import MessageSink
 from ..viz.rerun_logger import RerunLogger, default_blueprint
 from ..viz.rerun_sinks import SinkSettings, open_recording, stop_server
 from . import common
+from .parameters import parameters_of
 
 
 class RerunBridge(Node):
@@ -34,29 +35,27 @@ class RerunBridge(Node):
 
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("rerun_bridge", **kwargs)
-        p = self.declare_parameter
+        p = parameters_of(self).declare
         d = SinkSettings()
         self.settings = SinkSettings(
-            rrd_path=str(p("rrd_path", d.rrd_path, common.describe(
-                ".rrd file to write ('' for none)")).value),
-            spawn=bool(p("spawn", d.spawn, common.describe("spawn the native viewer")).value),
-            serve=bool(p("serve", d.serve, common.describe("serve a headless web viewer")).value),
-            bind_address=str(p("bind_address", d.bind_address, common.describe(
-                "address the served viewer binds (default loopback)")).value),
-            grpc_port=int(p("grpc_port", d.grpc_port).value),
-            web_port=int(p("web_port", d.web_port).value),
+            rrd_path=p("rrd_path", d.rrd_path, ".rrd file to write ('' for none)"),
+            spawn=p("spawn", d.spawn, "spawn the native viewer"),
+            serve=p("serve", d.serve, "serve a headless web viewer"),
+            bind_address=p("bind_address", d.bind_address,
+                           "address the served viewer binds (default loopback)"),
+            grpc_port=p("grpc_port", d.grpc_port, "gRPC port of the served viewer"),
+            web_port=p("web_port", d.web_port, "HTTP port of the served web viewer"),
         )
-        app_id = str(p("application_id", "pe_ros").value)
-        rec_id = str(p("recording_id", "live").value)
-        scale = float(p("flow_arrow_scale", 1.0, common.describe(
-            "arrow length per m/s of flow [m]")).value)
+        app_id = p("application_id", "pe_ros", "Rerun application id")
+        rec_id = p("recording_id", "live", "Rerun recording id")
+        scale = p("flow_arrow_scale", 1.0, "arrow length per m/s of flow [m]")
         self.rec, self.server = open_recording(app_id, rec_id, self.settings,
                                                default_blueprint())
-        self.logger = RerunLogger(self.rec, trail_every=int(p("trail_every", 1).value))
+        self.logger = RerunLogger(self.rec, trail_every=p(
+            "trail_every", 1, "log a trail point every this many fleet states"))
         self.sink = MessageSink(self.logger, flow_arrow_scale=scale)
-        self.flow_wait = float(p("flow_wait", 5.0, common.describe(
-            "wall seconds to wait for the flow grid before taking fleet states "
-            "(0: do not wait)")).value)
+        self.flow_wait = p("flow_wait", 5.0, "wall seconds to wait for the flow grid before "
+                           "taking fleet states (0: do not wait)")
         self.state_sub = None
         self.has_flow = False
         self._started = time.monotonic()     # wall time: /clock may not tick yet

@@ -15,18 +15,18 @@ from rclpy.node import Node
 from pe_ros_interfaces.msg import AssignmentArray, CaptureEvent, FleetState, RunStatus
 
 from .. import conversions as cv
-from ..core.relay.relay_pursuit import AssignmentLog
+from ..core.sim.decision import AssignmentLog
 from . import common
+from .parameters import parameters_of
 
 
 class RunMonitor(Node):
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("run_monitor", **kwargs)
-        self.output_dir = Path(str(self.declare_parameter(
-            "output_dir", "runs/latest", common.describe("where summary.json goes")).value))
-        self.exit_on_finish = bool(self.declare_parameter(
-            "exit_on_finish", True, common.describe("stop the node once the run ended")).value)
-        self.scenario_name = str(self.declare_parameter("scenario", "").value)
+        p = parameters_of(self).declare
+        self.output_dir = Path(p("output_dir", "runs/latest", "where summary.json goes"))
+        self.exit_on_finish = p("exit_on_finish", True, "stop the node once the run ended")
+        self.scenario_name = p("scenario", "", "scenario name written into the summary")
         self.finished = False
         self.pending: RunStatus | None = None
         self.summary_path: Path | None = None
@@ -51,10 +51,10 @@ class RunMonitor(Node):
         self.steps = msg.step
 
     def _on_capture(self, msg: CaptureEvent) -> None:
-        self.captures.setdefault(msg.evader_id, {
-            "time": cv.seconds_from_stamp(msg.header.stamp), "pursuer": msg.pursuer_id,
-            "evader": msg.evader_id, "position": [msg.position.x, msg.position.y, msg.position.z],
-            "distance": msg.distance,
+        c = cv.capture_from_msg(msg)
+        self.captures.setdefault(c.evader_id, {
+            "time": c.time, "pursuer": c.pursuer_id, "evader": c.evader_id,
+            "position": list(c.position), "distance": c.distance,
         })
 
     def _on_assignments(self, msg: AssignmentArray) -> None:
