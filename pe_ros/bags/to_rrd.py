@@ -70,8 +70,7 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
         actives = [cv.active_pursuers(m) for m in assignments]
         logger.log_assignment_history(
             times, actives,
-            [{a.target_id: a.predicted_capture_time for a in m.assignments if a.target_id}
-             for m in assignments],
+            [cv.predicted_capture_times(m) for m in assignments],
             [by_time.get(t, {}) for t in times])
         for t, active, m in zip(times, actives, assignments):
             for time_, tgt, p in sink.log.update(float(t), active):

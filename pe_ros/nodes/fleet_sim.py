@@ -1,68 +1,54 @@
 """fleet_sim: the simulated fleet and the owner of simulation time.
 
-Steps :class:`pe_ros.core.sim.fleet.Fleet` with a fixed dt, publishes ``/clock``, the fleet
-state (``/pe/fleet/state``), per-vehicle ``/<id>/odom`` and capture events, and takes
-``/<id>/cmd_vel`` (geometry_msgs/Twist, velocity relative to the flow) for pursuers and
-``external`` evaders.
-
-Pacing: ``real_time_factor`` sim seconds per wall second (0 = as fast as possible). With
-``lockstep`` the next step waits until every commanded vehicle has sent a command since the
-last state was published (or ``lockstep_timeout`` wall seconds passed), which makes a live
-run follow the offline closed loop step for step.
+Steps :class:`pe_ros.core.sim.fleet.Fleet`, publishes ``/clock``, the fleet state, per-vehicle
+``/<id>/odom``, captures and the run status, and takes ``/<id>/cmd_vel`` (geometry_msgs/Twist,
+velocity relative to the flow) for pursuers and ``external`` evaders. When to step (start-up,
+``real_time_factor``, ``lockstep``: a live run that follows the offline closed loop step for
+step) is decided by :class:`pe_ros.core.sim.pacing.Pacer`.
 """
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
 
 from .. import conversions as cv
 from ..core.sim.fleet import Fleet
+from ..core.sim.pacing import FINISH, RESEND, START, STEP, Pacer, PacingSettings
 from ..core.sim.scenario import Scenario
-from ..scenario_file import flow_of
 from . import common
+from .parameters import parameters_of
 
 
 class FleetSim(Node):
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("fleet_sim", **kwargs)
         scenario = common.declare_scenario(self)
-        sim = scenario.simulation
-        self.rtf = float(self.declare_parameter(
-            "real_time_factor", -1.0,
-            common.describe("sim s per wall s; 0 = as fast as possible; <0 = scenario value"),
-        ).value)
-        lock = str(self.declare_parameter(
-            "lockstep", "scenario", common.describe("true | false | scenario")).value)
+        p = parameters_of(self).declare
+        self.rtf = p("real_time_factor", -1.0,
+                     "sim s per wall s; 0 = as fast as possible; <0 = scenario value")
+        lock = p("lockstep", "scenario", "true | false | scenario")
         self.lockstep_override = None if lock == "scenario" else lock.lower() == "true"
-        self.wait_for_subscribers = int(self.declare_parameter(
-            "wait_for_subscribers", 1,
-            common.describe("start only when the fleet state has this many subscribers"),
-        ).value)
-        self.wait_for_assignment_subscribers = int(self.declare_parameter(
-            "wait_for_assignment_subscribers", 0,
-            common.describe("also wait for this many subscribers of /pe/assignments"),
-        ).value)
         # by name: an extra listener (a test's watcher, `ros2 topic echo`) must not stand in
         # for a node that has not subscribed yet (the bridge subscribes late, on purpose)
-        self.wait_for_nodes = self._names("wait_for_nodes", common.FLEET_STATE)
-        self.wait_for_assignment_nodes = self._names("wait_for_assignment_nodes",
-                                                     common.ASSIGNMENTS)
-        self.start_delay = float(self.declare_parameter(
-            "start_delay", 0.5,
-            common.describe("wall seconds between 'everyone is there' and step 0"),
-        ).value)
-        self.frame_id = str(self.declare_parameter("frame_id", "world").value)
-        del sim
+        self.listeners_there = (
+            common.listener_gate(self, common.FLEET_STATE, count="wait_for_subscribers",
+                                 default=1, names="wait_for_nodes", text=(
+                                     "start only when the fleet state has this many subscribers")),
+            common.listener_gate(self, common.ASSIGNMENTS,
+                                 count="wait_for_assignment_subscribers", default=0,
+                                 names="wait_for_assignment_nodes",
+                                 text="also wait for this many subscribers of /pe/assignments"))
+        self.start_delay = p("start_delay", 0.5,
+                             "wall seconds between 'everyone is there' and step 0")
+        self.frame_id = p("frame_id", "world", "frame of the published positions")
         self.clock_pub = self.create_publisher(Clock, common.CLOCK, common.SENSOR)
         self.state_pub = self.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
         self.capture_pub = self.create_publisher(CaptureEvent, common.CAPTURES,
@@ -74,13 +60,10 @@ class FleetSim(Node):
         self._load(scenario)
         self.timer = self.create_timer(0.005, self._tick)
 
-    # -- scenario ----------------------------------------------------------------------
     def _load(self, scenario: Scenario) -> None:
         self.scenario = scenario
-        self.fleet = Fleet(scenario, flow_of(scenario))
+        self.fleet = Fleet(scenario)
         sim = scenario.simulation
-        self.real_time_factor = sim.real_time_factor if self.rtf < 0 else self.rtf
-        self.lockstep = sim.lockstep if self.lockstep_override is None else self.lockstep_override
         for sub in self.cmd_subs:
             self.destroy_subscription(sub)  # type: ignore[arg-type]
         self.cmd_subs = []
@@ -92,127 +75,68 @@ class FleetSim(Node):
                 self.cmd_subs.append(self.create_subscription(
                     Twist, common.cmd_vel_topic(vid),
                     lambda msg, vid=vid: self._on_cmd(vid, msg), common.RELIABLE))
-        self.commanded = {vid for vid, ext in zip(self.fleet.ids, self.fleet.external) if ext}
-        self.fresh: set[str] = set()
-        self.started = False
-        self.ready_since: float | None = None
-        self.finished_published = False
-        self.last_publish_wall = 0.0
-        self.next_step_wall = 0.0
+        pacing = PacingSettings.of(sim, real_time_factor=self.rtf,
+                                   lockstep=self.lockstep_override, start_delay=self.start_delay)
+        self.pacer = Pacer(pacing, [v for v, e in zip(self.fleet.ids, self.fleet.external) if e])
         self.get_logger().info(
             f"scenario '{scenario.name}': {len(scenario.pursuers)} pursuers, "
-            f"{len(scenario.evaders)} evaders, dt={sim.dt}, rtf={self.real_time_factor}, "
-            f"lockstep={self.lockstep}")
+            f"{len(scenario.evaders)} evaders, dt={sim.dt}, rtf={pacing.real_time_factor}, "
+            f"lockstep={pacing.lockstep}")
 
-    # -- commands ----------------------------------------------------------------------
     def _on_cmd(self, vid: str, msg: Twist) -> None:
-        u = np.array([msg.linear.x, msg.linear.y, msg.linear.z])
+        u = cv.xyz(msg.linear)
         try:
             applied = self.fleet.set_command(vid, u)
         except ValueError as exc:
             self.get_logger().warning(f"rejected command: {exc}")
             return
-        d = self.scenario.dimension
-        if np.linalg.norm(u[:d]) > np.linalg.norm(applied) + 1e-9:
+        if np.linalg.norm(u[:self.scenario.dimension]) > np.linalg.norm(applied) + 1e-9:
             self.get_logger().debug(f"{vid}: command clamped to max speed")
-        self.fresh.add(vid)
-        if self.started and self.real_time_factor == 0.0:
+        if self.pacer.command(vid):
             self._tick()
 
-    # -- stepping ----------------------------------------------------------------------
     def _tick(self) -> None:
-        now = time.monotonic()
-        if not self.started:
-            if self._everyone_there():
-                if self.ready_since is None:
-                    self.ready_since = now
-                if now - self.ready_since >= self.start_delay:
-                    self.started = True
-                    self._publish_status(False, "running")
-                    self._publish(self.fleet.captures)
-            return
-        if self.fleet.done:
-            if not self.finished_published:
-                reason = "all_captured" if self.fleet.evaders_left == 0 else "time_limit"
-                self._publish_status(True, reason)
-                self.finished_published = True
-                self.get_logger().info(
-                    f"run finished at t={self.fleet.time:.3f} s: {reason}")
-            return
-        if self.real_time_factor > 0 and now < self.next_step_wall:
-            return
-        if self.lockstep and not self.commanded <= self.fresh:
-            waited = now - self.last_publish_wall
-            if waited < self.scenario.simulation.lockstep_timeout:
-                if not self.fresh and waited > 0.5 and self.fleet.step_index == 0:
-                    self._publish([])     # nobody answered state 0 yet: send it again
-                return
-            missing = sorted(self.commanded - self.fresh)
-            self.get_logger().warning(
-                f"lockstep timeout at t={self.fleet.time:.3f}: no command from {missing}")
-        captures = self.fleet.step()
-        if self.real_time_factor > 0:
-            self.next_step_wall = max(now, self.next_step_wall) + \
-                self.scenario.simulation.dt / self.real_time_factor
-        self._publish(captures)
-
-    def _names(self, name: str, topic: str) -> tuple[str, ...]:
-        value = self.declare_parameter(name, Parameter.Type.STRING_ARRAY, common.describe(
-            f"start only when each of these nodes (name or /namespace/name) subscribes to "
-            f"{topic}")).value
-        return tuple(str(v).strip("/") for v in (value or ()) if str(v).strip("/"))
-
-    def _subscribed(self, topic: str, nodes: tuple[str, ...]) -> bool:
-        have = set()
-        for info in self.get_subscriptions_info_by_topic(topic):
-            ns = info.node_namespace.strip("/")
-            have.add(info.node_name)
-            have.add(f"{ns}/{info.node_name}" if ns else info.node_name)
-        return all(n in have for n in nodes)
+        tick = self.pacer.tick(time.monotonic(), ready=self._everyone_there,
+                               done=self.fleet.done, first_step=self.fleet.step_index == 0)
+        if tick.action == START:
+            self._publish_status(False, "running")
+            self._publish(self.fleet.captures)
+        elif tick.action == RESEND:
+            self._publish([])             # nobody answered state 0 yet: send it again
+        elif tick.action == STEP:
+            if tick.missing:
+                self.get_logger().warning(f"lockstep timeout at t={self.fleet.time:.3f}: "
+                                          f"no command from {list(tick.missing)}")
+            self._publish(self.fleet.step())
+        elif tick.action == FINISH:
+            reason = "all_captured" if self.fleet.evaders_left == 0 else "time_limit"
+            self._publish_status(True, reason)
+            self.get_logger().info(f"run finished at t={self.fleet.time:.3f} s: {reason}")
 
     def _everyone_there(self) -> bool:
         """Subscribers (so many, and the named nodes) and, in lockstep, a publisher on every
         commanded cmd_vel topic."""
-        if self.count_subscribers(common.FLEET_STATE) < self.wait_for_subscribers:
-            return False
-        if self.count_subscribers(common.ASSIGNMENTS) < self.wait_for_assignment_subscribers:
-            return False
-        if not (self._subscribed(common.FLEET_STATE, self.wait_for_nodes)
-                and self._subscribed(common.ASSIGNMENTS, self.wait_for_assignment_nodes)):
-            return False
-        return not self.lockstep or all(
-            self.count_publishers(common.cmd_vel_topic(v)) > 0 for v in self.commanded)
+        return all(there() for there in self.listeners_there) and (
+            not self.pacer.settings.lockstep or all(
+                self.count_publishers(common.cmd_vel_topic(v)) > 0 for v in self.pacer.commanded))
 
     def _publish(self, captures) -> None:  # type: ignore[no-untyped-def]
         snap = self.fleet.snapshot()
-        stamp = cv.stamp_from_seconds(snap.time)
-        self.fresh = set()
-        self.last_publish_wall = time.monotonic()
-        self.clock_pub.publish(Clock(clock=stamp))
+        self.pacer.published(time.monotonic())
+        self.clock_pub.publish(cv.clock_msg(cv.stamp_from_seconds(snap.time)))
         for c in captures:
             self.capture_pub.publish(cv.capture_msg(c, self.frame_id))
             self.get_logger().info(
                 f"capture: {c.pursuer_id} caught {c.evader_id} at t={c.time:.3f} s")
         for i, vid in enumerate(snap.ids):
-            odom = Odometry()
-            odom.header.stamp = stamp
-            odom.header.frame_id = self.frame_id
-            odom.child_frame_id = vid
-            odom.pose.pose.position = cv.point(snap.positions[i])
-            vel = snap.velocities[i]
-            yaw = math.atan2(vel[1], vel[0]) if np.linalg.norm(vel[:2]) > 0 else 0.0
-            odom.pose.pose.orientation.z = math.sin(yaw / 2)
-            odom.pose.pose.orientation.w = math.cos(yaw / 2)
-            odom.twist.twist.linear = cv.vector3(vel)
+            odom = cv.odometry_msg(snap, i, self.frame_id)
             self.odom_pubs[vid].publish(odom)  # type: ignore[attr-defined]
         self.state_pub.publish(cv.fleet_state_msg(snap, self.frame_id))
 
     def _publish_status(self, finished: bool, reason: str) -> None:
-        msg = RunStatus(finished=finished, reason=reason,
-                        evaders_left=self.fleet.evaders_left, steps=self.fleet.step_index)
-        msg.header.stamp = cv.stamp_from_seconds(self.fleet.time)
-        msg.header.frame_id = self.frame_id
-        self.status_pub.publish(msg)
+        self.status_pub.publish(cv.run_status_msg(
+            self.fleet.time, finished, reason, self.fleet.evaders_left, self.fleet.step_index,
+            self.frame_id))
 
     def _reset(self, scenario: Scenario) -> str:
         self._publish_status(True, "reset")

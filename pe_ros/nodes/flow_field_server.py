@@ -20,7 +20,6 @@ from .. import conversions as cv
 from ..core.flow.flow_field import FlowField
 from ..core.flow.flow_grid import sample_on_grid
 from ..core.sim.scenario import Scenario
-from ..scenario_file import flow_of
 from . import common
 
 
@@ -38,7 +37,7 @@ class FlowFieldServer(Node):
 
     def _load(self, scenario: Scenario) -> None:
         self.scenario = scenario
-        self.flow: FlowField = flow_of(scenario)
+        self.flow: FlowField = scenario.flow
         for v in scenario.vehicles:     # created up front so recorders see them at once
             self._vehicle_pub(v.id)
         self.next_publish = 0.0
@@ -66,10 +65,7 @@ class FlowFieldServer(Node):
             return
         w = self.flow.velocity(snap.positions, snap.time)
         for vid, wi in zip(snap.ids, w):
-            out = TwistStamped()
-            out.header = msg.header
-            out.twist.linear = cv.vector3(wi)
-            self._vehicle_pub(vid).publish(out)  # type: ignore[attr-defined]
+            self._vehicle_pub(vid).publish(cv.flow_twist_msg(msg.header, wi))  # type: ignore[attr-defined]
 
     def _vehicle_pub(self, vid: str):  # type: ignore[no-untyped-def]
         if vid not in self.vehicle_pubs:
@@ -79,7 +75,7 @@ class FlowFieldServer(Node):
 
     def _on_query(self, req: QueryFlow.Request, res: QueryFlow.Response) -> QueryFlow.Response:
         d = self.flow.dimension
-        pts = np.array([[p.x, p.y, p.z][:d] for p in req.points], dtype=float).reshape(-1, d)
+        pts = cv.points_array(req.points, d)
         if not np.isfinite(req.time) or not np.all(np.isfinite(pts)):
             res.status = QueryFlow.Response.STATUS_INVALID_INPUT
             res.message = "time and every point coordinate must be finite"

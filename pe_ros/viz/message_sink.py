@@ -7,10 +7,7 @@ the live bridge, rosbags-decoded messages when a bag is converted offline.
 from __future__ import annotations
 
 from .. import conversions as cv
-from ..core.sim.fleet import Capture
-from ..core.relay.relay_pursuit import AssignmentLog
-import numpy as np
-
+from ..core.sim.decision import AssignmentLog
 from ..topics import (
     ASSIGNMENTS, CAPTURES, ENCOUNTERS, FLEET_STATE, FLOW_GRID, REACHABILITY_PLAN, ZVD_CELLS,
 )
@@ -47,30 +44,23 @@ class MessageSink:
     def assignments(self, msg) -> None:  # type: ignore[no-untyped-def]
         t = cv.seconds_from_stamp(msg.header.stamp)
         active = cv.active_pursuers(msg)
-        predicted = {a.target_id: a.predicted_capture_time for a in msg.assignments
-                     if a.target_id}
-        self.logger.log_assignments(t, active, predicted)
+        self.logger.log_assignments(t, active, cv.predicted_capture_times(msg))
         self.logger.log_standby_roles(t, cv.standby_roles(msg))
         for time_, tgt, p in self.log.update(t, active):
             self.logger.log_assignment_change(time_, tgt, p)
 
     def capture(self, msg) -> None:  # type: ignore[no-untyped-def]
-        self.logger.log_capture(Capture(
-            cv.seconds_from_stamp(msg.header.stamp), 0, msg.pursuer_id, msg.evader_id,
-            (msg.position.x, msg.position.y, msg.position.z), msg.distance))
+        self.logger.log_capture(cv.capture_from_msg(msg))
 
     def encounters(self, msg) -> None:  # type: ignore[no-untyped-def]
-        self.logger.log_encounters(cv.seconds_from_stamp(msg.header.stamp), [
-            (e.pursuer_id, e.evader_id, e.capture, e.capture_time) for e in msg.encounters])
+        self.logger.log_encounters(cv.seconds_from_stamp(msg.header.stamp),
+                                   cv.encounters_from_msg(msg))
 
     def zvd_cells(self, msg) -> None:  # type: ignore[no-untyped-def]
-        cells = [np.array([[p.x, p.y] for p in poly.points], dtype=float).reshape(-1, 2)
-                 for poly in msg.cells]
-        self.logger.log_zvd(cv.seconds_from_stamp(msg.header.stamp), list(msg.pursuer_ids),
-                            cells, dict(zip(msg.target_ids, msg.target_cells)))
+        self.logger.log_zvd(cv.seconds_from_stamp(msg.header.stamp), *cv.zvd_cells_arrays(msg))
 
     def reachability_plan(self, msg) -> None:  # type: ignore[no-untyped-def]
         snapshots, paths = cv.reachability_plan_arrays(msg)
-        xf = np.array([msg.capture_point.x, msg.capture_point.y])
+        xf = cv.xyz(msg.capture_point, 2)
         self.logger.log_reachability_plan(cv.seconds_from_stamp(msg.header.stamp), snapshots,
                                           paths, xf, evader_id=msg.evader_id)
