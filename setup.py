@@ -1,12 +1,14 @@
 """pe_ros: ament_python package (colcon) that also installs with plain pip."""
 
+import runpy
 from pathlib import Path
 
 from setuptools import find_packages, setup
 
 PACKAGE = "pe_ros"
-NODES = ["flow_field_server", "fleet_sim", "planner", "rerun_bridge", "run_monitor",
-         "recorder", "replayer", "gtddp_controller"]
+# the node registry, run as a plain file: building must not import pe_ros (or rclpy)
+REGISTRY = runpy.run_path(str(Path(__file__).resolve().parent / PACKAGE / "nodes"
+                              / "registry.py"))
 
 
 def data_files():
@@ -34,7 +36,6 @@ setup(
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={
-        "console_scripts": [f"{n} = {PACKAGE}.nodes.{n}:main" for n in NODES]
-        + ["pe-ros = pe_ros.cli:main"],
+        "console_scripts": REGISTRY["console_scripts"]() + ["pe-ros = pe_ros.cli:main"],
     },
 )

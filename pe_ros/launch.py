@@ -19,10 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from .core.sim.scenario import Scenario
+from .nodes.registry import DRAINING_NODES, LAUNCH_ORDER, module_of, node_class, ros_arguments
 from .scenario_file import load, resolve
-
-#: node name -> parameters it takes from the launcher
-SYSTEM_NODES = ("flow_field_server", "planner", "rerun_bridge", "fleet_sim")
 
 
 @dataclass(frozen=True)
@@ -51,16 +49,23 @@ class LaunchResult:
     message: str
 
 
+def launched_nodes(scenario: Scenario, opts: LaunchOptions) -> list[str]:
+    """The nodes a launch starts, in start order (it hosts ``run_monitor`` itself)."""
+    optional = {"recorder": opts.record is not None, "rerun_bridge": opts.rerun,
+                "gtddp_controller": scenario.controller.kind == "gtddp"}
+    return [n for n in LAUNCH_ORDER if optional.get(n, True)]
+
+
 def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
                     ) -> dict[str, dict[str, Any]]:
     common = {"scenario": str(scenario_file)}
-    controlled = scenario.controller.kind != "none"
     rrd = opts.output_dir / f"{scenario.name}.rrd"
-    recorder = ["recorder"] if opts.record is not None else []
-    bridge = ["rerun_bridge"] if opts.rerun else []
-    state_listeners = ["flow_field_server", "planner", "run_monitor", *bridge, *recorder,
-                       *(["gtddp_controller"] if controlled else [])]
-    assignment_listeners = ["run_monitor", *bridge, *recorder]
+    nodes = launched_nodes(scenario, opts)
+    # every node started listens to the fleet state; the bridge and recorder also keep the
+    # assignments; the monitor hosted here listens to both
+    state_listeners = ["run_monitor", *(n for n in nodes if n != "fleet_sim")]
+    assignment_listeners = ["run_monitor", *(n for n in nodes
+                                             if n in ("rerun_bridge", "recorder"))]
     params: dict[str, dict[str, Any]] = {
         "flow_field_server": dict(common),
         "planner": dict(common),
@@ -85,24 +90,12 @@ def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
     return params
 
 
-def _ros_args(params: dict[str, Any], log_level: str) -> list[str]:
-    args = ["--ros-args", "--log-level", log_level]
-    for k, v in params.items():
-        val = str(v).lower() if isinstance(v, bool) else str(v)
-        args += ["-p", f"{k}:={val}"]
-    return args
-
-
 def launch(scenario_name: str, opts: LaunchOptions) -> LaunchResult:
     scenario_file = resolve(scenario_name).resolve()
     scenario = load(str(scenario_file))
     opts.output_dir.mkdir(parents=True, exist_ok=True)
     params = node_parameters(scenario_file, scenario, opts)
-    nodes = [n for n in SYSTEM_NODES if opts.rerun or n != "rerun_bridge"]
-    if opts.record is not None:
-        nodes.insert(0, "recorder")
-    if scenario.controller.kind == "gtddp":
-        nodes.insert(nodes.index("fleet_sim"), "gtddp_controller")
+    nodes = launched_nodes(scenario, opts)
     from .nodes.common import stop_on_signals
 
     # Ctrl-C / SIGTERM end the monitor loop; the nodes are then stopped in order
@@ -183,8 +176,8 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
     executor.add_node(monitor)
     try:
         for name in nodes:
-            cmd = [sys.executable, "-m", f"pe_ros.nodes.{name}",
-                   *_ros_args(params.get(name, {}), opts.log_level)]
+            cmd = [sys.executable, "-m", module_of(name),
+                   *ros_arguments(params.get(name, {}), log_level=opts.log_level)]
             log = (log_dir / f"{name}.log").open("w")
             procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
                                            env=dict(os.environ), start_new_session=True)
@@ -210,10 +203,6 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
     return _result(scenario, opts, monitor, reason)
 
 
-#: nodes that keep what they receive and drain their queues when stopped
-DRAINING_NODES = ("recorder", "rerun_bridge")
-
-
 def _stop_processes(procs: dict[str, subprocess.Popen]) -> None:
     """SIGINT each, then wait (10 s in all) and kill what is still running."""
     for p in procs.values():
@@ -230,22 +219,12 @@ def _stop_processes(procs: dict[str, subprocess.Popen]) -> None:
 
 def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, dict[str, Any]],
                        opts: LaunchOptions, stop) -> LaunchResult:  # type: ignore[no-untyped-def]
-    import importlib
-
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from .nodes.common import drain, init_ros
 
-    classes = {
-        "flow_field_server": ("pe_ros.nodes.flow_field_server", "FlowFieldServer"),
-        "planner": ("pe_ros.nodes.planner", "Planner"),
-        "rerun_bridge": ("pe_ros.nodes.rerun_bridge", "RerunBridge"),
-        "fleet_sim": ("pe_ros.nodes.fleet_sim", "FleetSim"),
-        "gtddp_controller": ("pe_ros.nodes.gtddp_controller", "GtddpController"),
-        "recorder": ("pe_ros.nodes.recorder", "Recorder"),
-    }
     init_ros([])
     executor = SingleThreadedExecutor()
     monitor = _make_monitor(scenario, opts)
@@ -253,9 +232,7 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
     created = []
     try:
         for name in nodes:
-            module, cls = classes[name]
-            node_cls = getattr(importlib.import_module(module), cls)
-            node = node_cls(parameter_overrides=[
+            node = node_class(name)(parameter_overrides=[
                 Parameter(k, value=v) for k, v in params.get(name, {}).items()])
             executor.add_node(node)
             created.append(node)
