@@ -1,0 +1,133 @@
+"""Bag commands: ``record`` (a rosbag2/MCAP bag of the live topics), ``replay`` (publish a
+bag back, or convert it to ``.rrd``) and ``bag info`` / ``bag recover``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..nodes.registry import ros_arguments
+from ..time_units import seconds_from_nanos
+from .skeleton import add_common_options, timestamped
+
+
+def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
+    p = sub.add_parser("record", help="record pe_ros topics into a rosbag2/MCAP bag")
+    p.add_argument("--topics", nargs="+", default=None, help="topics (default: all)")
+    p.add_argument("--flush-period", type=float, default=1.0,
+                   help="wall seconds between chunk flushes (bounds a SIGKILL's loss)")
+    add_common_options(p)
+    p.set_defaults(handler=record)
+    p = sub.add_parser("replay", help="replay a bag live, or convert it to .rrd")
+    p.add_argument("bag")
+    p.add_argument("--rate", type=float, default=1.0)
+    p.add_argument("--loop", action="store_true")
+    p.add_argument("--topics", nargs="+", default=None)
+    p.add_argument("--start-offset", type=float, default=0.0, help="bag seconds to skip")
+    p.add_argument("--start-paused", action="store_true",
+                   help="start paused; type p + Enter to play/pause, Enter to step")
+    p.add_argument("--to-rrd", type=Path, default=None,
+                   help="convert to a Rerun recording instead of publishing")
+    add_common_options(p)
+    p.set_defaults(handler=replay)
+    p = sub.add_parser("bag", help="inspect or recover a bag")
+    p.add_argument("action", choices=["info", "recover"])
+    p.add_argument("bag")
+    p.add_argument("--output", type=Path, default=None, help="recovered bag folder")
+    p.set_defaults(handler=bag)
+
+
+def record(args: argparse.Namespace) -> int:
+    from ..nodes.recorder import main as recorder_main
+
+    out = args.output or timestamped("bag")
+    print(f"recording to {out} (Ctrl-C to stop)", file=sys.stderr)
+    extra = {"topics": args.topics} if args.topics else {}
+    return recorder_main(["recorder", *ros_arguments(dict(
+        output=str(out), flush_period=args.flush_period, **extra))])
+
+
+def replay(args: argparse.Namespace) -> int:
+    if args.to_rrd is not None:
+        return _to_rrd(args)
+    import threading
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from ..nodes.common import init_ros, stop_on_signals
+    from ..nodes.replayer import Replayer
+
+    extra = {"topics": args.topics} if args.topics else {}
+    with stop_on_signals() as stop:
+        init_ros(ros_arguments(dict(bag=str(args.bag), rate=float(args.rate), loop=args.loop,
+                                    start_offset=float(args.start_offset),
+                                    start_paused=args.start_paused, **extra)))
+        node = Replayer()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        if sys.stdin is not None and sys.stdin.isatty():
+            def keys() -> None:
+                for line in sys.stdin:
+                    cmd = line.strip().lower()
+                    if cmd == "p":
+                        node.paused = not node.paused
+                    elif cmd in ("", "s") and node.paused and node.pending is not None:
+                        node._publish_pending()
+                    elif cmd == "q":
+                        node.finished = True
+            threading.Thread(target=keys, daemon=True).start()
+        try:
+            while not stop and rclpy.ok() and not node.finished:
+                executor.spin_once(timeout_sec=0.05)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            published = node.published
+            node.close()
+            node.destroy_node()
+            rclpy.try_shutdown()
+    print(f"replayed {published} messages from {args.bag}")
+    return 0
+
+
+def _to_rrd(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from ..bags.to_rrd import bag_to_rrd
+
+    bar = tqdm(unit="msg", disable=args.quiet, file=sys.stderr, desc="bag -> rrd")
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+
+    conv = bag_to_rrd(args.bag, args.to_rrd, progress=progress)
+    bar.close()
+    speed = conv.sim_duration / conv.wall_time if conv.wall_time > 0 else float("inf")
+    print(f"wrote {conv.output}: {conv.messages} messages, {conv.sim_duration:.2f} sim s "
+          f"in {conv.wall_time:.2f} s ({speed:.0f}x real time)")
+    return 0
+
+
+def bag(args: argparse.Namespace) -> int:
+    if args.action == "recover":
+        from ..bags.recover import recover
+
+        rec = recover(args.bag, args.output)
+        state = "complete" if rec.complete else "truncated; kept every complete record"
+        print(f"recovered {rec.messages} messages on {len(rec.topics)} topics into "
+              f"{rec.output} (source {state})")
+        return 0
+    from ..bags.bag_reader import BagReader
+
+    with BagReader(args.bag) as reader:
+        dur = seconds_from_nanos(reader.end_nanos - reader.start_nanos)
+        print(f"{args.bag}: {dur:.2f} s")
+        for t, i in sorted(reader.topics().items()):
+            latched = any(q.durability.name == "TRANSIENT_LOCAL" for q in i.qos)
+            print(f"  {t:32s} {i.msgtype:40s} {i.count:7d}"
+                  + ("  latched" if latched else "") + ("" if i.decodable else "  (unknown)")
+                  + ("" if i.same_definition else "  (older definition: not replayable)"))
+    return 0

@@ -1,0 +1,79 @@
+"""Live commands: ``demo``, ``launch`` (every node of a scenario), ``run`` (one node) and
+``scenarios`` (the bundled ones)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..nodes.registry import NODES, module_of
+from .skeleton import EXIT_BAD_INPUT, add_common_options, add_live_options, timestamped
+
+
+def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
+    p = sub.add_parser("demo", help="run the default live scenario headless")
+    add_common_options(p)
+    add_live_options(p)
+    p.set_defaults(handler=lambda args: launch_scenario(args, "demo"))
+    p = sub.add_parser("launch", help="run a scenario live, all nodes")
+    p.add_argument("scenario", help="bundled scenario name or YAML file")
+    add_common_options(p)
+    add_live_options(p)
+    p.set_defaults(handler=lambda args: launch_scenario(args, args.scenario))
+    p = sub.add_parser("run", help="run one node", add_help=False)
+    p.add_argument("node")
+    p.add_argument("ros_args", nargs=argparse.REMAINDER)
+    p.set_defaults(handler=lambda args: run_node(args.node, args.ros_args))
+
+
+def add_scenarios_command(sub) -> None:  # type: ignore[no-untyped-def]
+    sub.add_parser("scenarios", help="list bundled scenarios").set_defaults(
+        handler=lambda args: scenarios())
+
+
+def scenarios() -> int:
+    from ..resources import bundled_scenarios
+    from ..scenario_file import load
+
+    for name, path in bundled_scenarios().items():
+        sc = load(str(path))
+        print(f"{name:28s} {sc.description}")
+    return 0
+
+
+def run_node(node: str, ros_args: list[str]) -> int:
+    import importlib
+
+    if node not in NODES:
+        print(f"error: unknown node {node!r}; nodes: {', '.join(NODES)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    module = importlib.import_module(module_of(node))
+    return int(module.main([node, *ros_args]) or 0)
+
+
+def launch_scenario(args: argparse.Namespace, scenario: str) -> int:
+    from ..launch import LaunchOptions, launch
+    from ..scenario_file import load, resolve
+
+    sc = load(str(resolve(scenario)))
+    out = args.output or timestamped(sc.name)
+    opts = LaunchOptions(
+        output_dir=out, in_process=args.in_process, rerun=not args.no_rerun,
+        spawn_viewer=args.spawn_viewer, serve_viewer=args.serve_viewer,
+        bind_address=args.bind, web_port=args.web_port, grpc_port=args.grpc_port,
+        real_time_factor=args.rtf, wall_timeout=args.timeout, progress=not args.quiet,
+        log_level=args.log_level,
+        record=None if args.record is None else Path(args.record or out / "bag"),
+    )
+    result = launch(scenario, opts)
+    print(result.message)
+    if result.summary_path is not None:
+        summary = json.loads(result.summary_path.read_text())
+        for c in summary["captures"]:
+            print(f"  t = {c['time']:7.3f} s  {c['pursuer']} captured {c['evader']}")
+        print(f"  status: {summary['status']}, end time {summary['end_time']:.3f} s")
+    if result.rrd_path is not None:
+        print(f"  rerun recording: {result.rrd_path}  (view: rerun {result.rrd_path})")
+    return result.returncode
