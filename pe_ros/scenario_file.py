@@ -21,11 +21,10 @@ from .core.sim.scenario import (
     BEHAVIOURS, EVADER, PURSUER, Behaviour, ControllerSettings, GridSettings,
     LinearGameSettings, PlannerSettings, Scenario, SimulationSettings, VehicleSpec,
 )
+from .core.planners import MODES as PLANNER_MODES
+from .core.relay.multi_target_assignment import LAWS as PLANNER_LAWS
+from .core.relay.multi_target_assignment import METHODS as PLANNER_METHODS
 from .resources import bundled_scenarios
-
-PLANNER_MODES = ("relay", "zvd", "reachability")
-PLANNER_LAWS = ("zermelo", "rols")
-PLANNER_METHODS = ("I", "II")
 
 
 class ScenarioError(ValueError):
