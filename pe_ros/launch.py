@@ -199,6 +199,7 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
         _stop_processes({n: p for n, p in procs.items() if n not in first and n not in last})
         _stop_processes(last)
         monitor.destroy_node()
+        executor.shutdown()            # before the context goes (see common.run_node)
         rclpy.try_shutdown()
     return _result(scenario, opts, monitor, reason)
 
@@ -246,6 +247,7 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
                 close()
             node.destroy_node()
         monitor.destroy_node()
+        executor.shutdown()            # before the context goes (see common.run_node)
         rclpy.try_shutdown()
     return _result(scenario, opts, monitor, reason)
 

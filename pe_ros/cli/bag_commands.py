@@ -87,6 +87,7 @@ def replay(args: argparse.Namespace) -> int:
             published = node.published
             node.close()
             node.destroy_node()
+            executor.shutdown()        # before the context goes (see common.run_node)
             rclpy.try_shutdown()
     print(f"replayed {published} messages from {args.bag}")
     return 0

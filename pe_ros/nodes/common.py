@@ -207,7 +207,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Uniform main(): init, spin until Ctrl-C/SIGTERM or the node asks to stop, clean up."""
     with stop_on_signals() as stop:
         init_ros(args if args is not None else sys.argv)
-        node = None
+        node = executor = None
         try:
             try:
                 node = factory()
@@ -232,5 +232,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
                 if close is not None:
                     close()
                 node.destroy_node()
+            if executor is not None:
+                # before the context goes: an executor that a KeyboardInterrupt left in a
+                # reference cycle is otherwise collected later and fails in __del__
+                executor.shutdown()
             rclpy.try_shutdown()
     return 0
