@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from ..flow.flow_field import FlowField
 from ..level_set import LevelSetSettings
 from ..planners import Planner
-from ..sim.closed_loop import CANCELLED, EventHit, simulate
+from ..sim.closed_loop import CANCELLED, Event, EventHit, simulate
 from ..sim.decision import Decision
 from ..sim.fleet import FleetSnapshot
 from ..sim.scenario import EVADER, PURSUER, Behaviour, Scenario, SimulationSettings, VehicleSpec
@@ -159,20 +159,22 @@ def closed_loop_pursuit(problem: CaptureGameProblem, evader_heading: float | Hea
     settings = settings or LevelSetSettings.fast()
     if settings.history_interval is None:
         raise ValueError("closed loop: settings.history_interval must be set (paths)")
-    bearing = isinstance(evader_heading, (int, float))
-    behaviour = Behaviour("constant_bearing", bearing=float(evader_heading)) if bearing \
-        else Behaviour("external")
+    ev = problem.evader
+    chain: list[Planner] = []
+    if isinstance(evader_heading, (int, float)):
+        behaviour = Behaviour("constant_bearing", bearing=float(evader_heading))
+    else:
+        behaviour = Behaviour("external")
+        chain.append(_HeadingPolicy(ev.id, ev.max_speed, evader_heading))
     scenario = _scenario(problem, dt, behaviour)
     planner = _Recorded(ReachabilityPlanner(
         problem.domain, problem.capture_radius,
         ReachabilityPlannerSettings(replan_period=replan_every * dt * (1 - 1e-9),
                                     horizon=problem.horizon, intercept_within=dt),
         level_set=settings))
-    ev = problem.evader
-    chain: list[Planner] = [planner] if bearing else [
-        _HeadingPolicy(ev.id, ev.max_speed, evader_heading), planner]  # type: ignore[arg-type]
-    res = simulate(scenario, planner=chain,
-                   events=(_LeftDomain(problem), InterceptEvent(ev.id, problem.flow)),
+    chain.append(planner)
+    events: tuple[Event, ...] = (_LeftDomain(problem), InterceptEvent(ev.id, problem.flow))
+    res = simulate(scenario, planner=chain, events=events,
                    progress=None if progress is None else
                    lambda t: progress(t / problem.horizon, f"t={t:.3f} s"), cancel=cancel)
     status, msg, T, xf, who = res.status, res.message, None, None, None

@@ -29,6 +29,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ..flow.flow_field import FlowField
 from .decision import AssignmentLog, Decision
 from .fleet import Capture, Fleet, FleetSnapshot
 from .scenario import Scenario
@@ -39,7 +40,7 @@ CAPTURED, TIME_LIMIT, CANCELLED = "captured", "time_limit", "cancelled"
 class PlannerLike(Protocol):
     """What the loop needs of a planner (:class:`pe_ros.core.planners.Planner`)."""
 
-    def plan(self, snapshot: FleetSnapshot, flow: object, *,
+    def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
              upstream: Decision | None = None) -> Decision: ...
 
 
@@ -66,8 +67,11 @@ class Event(Protocol):
     ``decision`` is None for ``when == "state"`` events.
     """
 
-    terminal: bool
-    when: str                          # "state" | "step"
+    @property
+    def terminal(self) -> bool: ...
+
+    @property
+    def when(self) -> str: ...         # "state" | "step"
 
     def __call__(self, snapshot: FleetSnapshot, decision: Decision | None,
                  h: float) -> EventHit | None: ...
