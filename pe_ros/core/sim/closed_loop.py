@@ -73,8 +73,8 @@ class Event(Protocol):
     @property
     def when(self) -> str: ...         # "state" | "step"
 
-    def __call__(self, snapshot: FleetSnapshot, decision: Decision | None,
-                 h: float) -> EventHit | None: ...
+    def __call__(self, snapshot: FleetSnapshot, decision: Decision | None, h: float, /
+                 ) -> EventHit | None: ...
 
 
 @dataclass(frozen=True)
