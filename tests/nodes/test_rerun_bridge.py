@@ -9,11 +9,11 @@ from rclpy.parameter import Parameter
 
 from pe_ros import conversions as cv
 from pe_ros import scenario_file
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_grid import sample_on_grid
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.capture_game.front_snapshots import front_snapshots
-from pe_ros.core.level_set.solver import LevelSetSettings
+from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.capture_game.reachability_game import problem_from_arrays, solve_capture_game
 from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.core.sim.fleet import Fleet
@@ -89,7 +89,7 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
     bridge = ros.add(RerunBridge(context=ros.context,
                                  parameter_overrides=[Parameter("rrd_path", value=str(rrd))]))
     sc = scenario_file.load("chapter2_one_target")
-    flow = scenario_file.flow_of(sc)
+    flow = sc.flow
     node = ros.node("bridge_feeder")
     pubs = {
         "state": node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE),
@@ -111,7 +111,7 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
                  and all(s.get_publisher_count() > 0 for s in bridge.subscriptions
                          if s.topic_name in fed),
                  what="bridge subscriptions")
-    fleet = Fleet(sc, flow)
+    fleet = Fleet(sc)
     n_steps = 20
     for _ in range(n_steps):
         snap = fleet.snapshot()
@@ -129,7 +129,7 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
                                                capture_time=3.0, heading=0.0)])
     enc.header.stamp = cv.stamp_from_seconds(fleet.time)
     pubs["enc"].publish(enc)
-    result = simulate(sc, flow)
+    result = simulate(sc)
     pubs["cap"].publish(cv.capture_msg(result.captures[0]))
     res, snaps = game
     pubs["plan"].publish(cv.reachability_plan_msg(res, "E", fleet.time, snaps))
@@ -198,21 +198,21 @@ def test_guards_and_redundant_pursuers_are_labelled_and_logged(tmp_path) -> None
     """Chapter 4 roles from /pe/assignments: events on change, labels on the pursuers."""
     import rerun as rr
 
-    from pe_ros.core.relay.relay_pursuit import PursuerAssignment, RelayDecision
+    from pe_ros.core.sim.decision import Assignment, Decision, Role
     from pe_ros.viz.message_sink import MessageSink
     from pe_ros.viz.rerun_logger import RerunLogger
     from pe_ros.viz.rrd_reader import read_column
 
     sc = scenario_file.load("chapter4_rankine_three")
-    fleet = Fleet(sc, scenario_file.flow_of(sc))
+    fleet = Fleet(sc)
     rec = rr.RecordingStream("roles_test")
     rec.save(str(tmp_path / "roles.rrd"))
     sink = MessageSink(RerunLogger(rec))
     nan3 = (float("nan"),) * 2
 
     def assign(t, roles):  # type: ignore[no-untyped-def]
-        dec = RelayDecision(t, tuple(PursuerAssignment(p, "E", r, 1.0, nan3)
-                                     for p, r in roles.items()), {}, np.zeros((3, 1)), ("E",))
+        dec = Decision(t, tuple(Assignment(p, "E", Role(r), 1.0, nan3)
+                                for p, r in roles.items()), {}, ("E",))
         sink.handle(common.ASSIGNMENTS, cv.assignment_array_msg(
             dec, cv.stamp_from_seconds(t), "reachability"))
 
