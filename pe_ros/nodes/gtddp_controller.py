@@ -28,7 +28,6 @@ from ..core.gtddp.receding_horizon import (
     RecedingHorizonPursuit, RecedingHorizonSettings, flee_heading,
 )
 from ..core.gtddp.gtddp import GTDDPResult, GTDDPSettings, solve_gtddp
-from ..scenario_file import flow_of
 from . import common
 
 
@@ -55,7 +54,7 @@ class GtddpController(Node):
             solver=GTDDPSettings(n_steps=c.n_steps, gamma=param("gamma", c.gamma, "gamma"),
                                  max_iterations=iterations if iterations > 0 else c.iterations))
         self.assignment_wait = 0.5
-        flow = flow_of(sc)
+        flow = sc.flow
         self.core = RecedingHorizonPursuit(
             flow, self.settings, in_flow={v.id: v.affected_by_flow for v in sc.vehicles})
         self._warm_up(flow)

@@ -39,7 +39,7 @@ def test_commands_paths_and_nan_state(ros) -> None:
     ctrl = ros.add(GtddpController(context=ros.context, parameter_overrides=[
         Parameter("scenario", value="gtddp_pursuit")]))
     sc = scenario_file.load("gtddp_pursuit")
-    fleet = Fleet(sc, scenario_file.flow_of(sc))
+    fleet = Fleet(sc)
     pursuers = [v.id for v in sc.pursuers]
     commanded = pursuers + list(sc.controller.optimal_evaders)
     node = ros.node("gtddp_client")
