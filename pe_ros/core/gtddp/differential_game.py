@@ -80,6 +80,12 @@ def _steps(z: FloatArray) -> FloatArray:
     return _CENTRAL_STEP * (1.0 + np.abs(z))
 
 
+def _five_point(f: Callable[[Any], Any], z: FloatArray, step: FloatArray) -> FloatArray:
+    """``12 |step|`` times the fourth-order central derivative of ``f`` along ``step``."""
+    return (-np.asarray(f(z + 2 * step)) + 8 * np.asarray(f(z + step))
+            - 8 * np.asarray(f(z - step)) + np.asarray(f(z - 2 * step)))
+
+
 def numerical_jacobian(
     f: Callable[[Any], Any], z: ArrayLike, *, method: str = "complex_step"
 ) -> FloatArray:
@@ -99,12 +105,7 @@ def numerical_jacobian(
             columns.append(np.imag(f(z + 1j * _COMPLEX_STEP * e)) / _COMPLEX_STEP)
         elif method == "central":
             h = _steps(z[..., j])[..., None]
-            d = (
-                -np.asarray(f(z + 2 * h * e))
-                + 8 * np.asarray(f(z + h * e))
-                - 8 * np.asarray(f(z - h * e))
-                + np.asarray(f(z - 2 * h * e))
-            )
+            d = _five_point(f, z, h * e)
             hh = h[..., 0].reshape(h.shape[:-1] + (1,) * (d.ndim - h.ndim + 1))
             columns.append(d / (12.0 * hh))
         else:
@@ -130,8 +131,7 @@ def numerical_hessian(
         e = np.zeros(k)
         e[j] = 1.0
         h = _steps(z[..., j])[..., None]
-        d = -grad(z + 2 * h * e) + 8 * grad(z + h * e) - 8 * grad(z - h * e) + grad(z - 2 * h * e)
-        rows.append(d / (12.0 * h))
+        rows.append(_five_point(grad, z, h * e) / (12.0 * h))
     hess = np.stack(rows, axis=-2)
     return 0.5 * (hess + np.swapaxes(hess, -1, -2))
 
@@ -174,13 +174,9 @@ class DifferentialGame(abc.ABC):
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(F_x, F_u, F_v)`` used in the linearisation (146); numerical by default."""
         x, u, v, z = self._stack(x, u, v)
-        t = np.asarray(t, dtype=float)
-        nx, nu = self.n_x, self.n_u
-
-        def f(zz: Any) -> Any:
-            return self.dynamics(zz[..., :nx], zz[..., nx : nx + nu], zz[..., nx + nu :], t)
-
+        f = self._of_stacked(self.dynamics, np.asarray(t, dtype=float))
         jac = numerical_jacobian(f, z, method=self.derivative_method)
+        nx, nu = self.n_x, self.n_u
         return jac[..., :nx], jac[..., nx : nx + nu], jac[..., nx + nu :]
 
     def running_cost_derivatives(
@@ -189,14 +185,10 @@ class DifferentialGame(abc.ABC):
         """Value, gradient and Hessian blocks of ``L`` (eq. 153); numerical by default."""
         x, u, v, z = self._stack(x, u, v)
         t = np.asarray(t, dtype=float)
-        nx, nu = self.n_x, self.n_u
-
-        def f(zz: Any) -> Any:
-            return self.running_cost(zz[..., :nx], zz[..., nx : nx + nu], zz[..., nx + nu :], t)
-
+        f = self._of_stacked(self.running_cost, t)
         g = numerical_jacobian(f, z, method=self.derivative_method)
         h = numerical_hessian(f, z, method=self.derivative_method)
-        a, b = nx, nx + nu
+        a, b = self.n_x, self.n_x + self.n_u
         return CostDerivatives(
             L=np.asarray(self.running_cost(x, u, v, t), dtype=float),
             L_x=g[..., :a],
@@ -243,6 +235,11 @@ class DifferentialGame(abc.ABC):
         return None
 
     # ------------------------------------------------------------------ helpers
+    def _of_stacked(self, fn: Callable[..., Any], t: FloatArray) -> Callable[[Any], Any]:
+        """``fn(x, u, v, t)`` as a function of the stacked ``z = [x, u, v]`` (``(..., n)``)."""
+        nx, nu = self.n_x, self.n_u
+        return lambda z: fn(z[..., :nx], z[..., nx : nx + nu], z[..., nx + nu :], t)
+
     def _stack(
         self, x: ArrayLike, u: ArrayLike, v: ArrayLike
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
