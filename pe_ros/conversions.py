@@ -19,6 +19,7 @@ from pe_ros_interfaces.msg import (
 
 from .core.sim.fleet import Capture, FleetSnapshot
 from .core.capture_game.front_snapshots import FrontSnapshot
+from .core.sim.decision import Assignment as AssignmentCore
 from .core.sim.decision import Decision, Role
 from .core.sim.scenario import EVADER, PURSUER
 from .time_units import (  # noqa: F401 - NANOS_PER_SEC, seconds_from_nanos re-exported
@@ -244,6 +245,20 @@ def assignment_array_msg(decision: Decision, stamp: Time, mode: str) -> Assignme
             else Point(x=math.nan, y=math.nan, z=math.nan),
         ))
     return msg
+
+
+def decision_from_msg(msg: AssignmentArray) -> Decision:
+    """The assignments of ``msg`` as a :class:`Decision` without controls (the upstream
+    decision a controller refines)."""
+    assignments = []
+    for a in msg.assignments:
+        t, x = a.predicted_capture_time, a.predicted_capture_point
+        assignments.append(AssignmentCore(
+            a.pursuer_id, a.target_id, ROLE_FROM_MSG[a.role],
+            t - seconds_from_stamp(msg.header.stamp) if math.isfinite(t) else math.nan,
+            (x.x, x.y, x.z)))
+    targets = tuple(dict.fromkeys(a.target_id for a in msg.assignments if a.target_id))
+    return Decision(seconds_from_stamp(msg.header.stamp), tuple(assignments), {}, targets)
 
 
 def active_pursuers(msg: AssignmentArray) -> dict[str, str]:

@@ -21,6 +21,7 @@ from .core.sim.scenario import (
     BEHAVIOURS, EVADER, PURSUER, Behaviour, ControllerSettings, GridSettings,
     LinearGameSettings, PlannerSettings, Scenario, SimulationSettings, VehicleSpec,
 )
+from .core.planners import CONTROLLERS as CONTROLLER_TYPES
 from .core.planners import MODES as PLANNER_MODES
 from .core.relay.multi_target_assignment import LAWS as PLANNER_LAWS
 from .core.relay.multi_target_assignment import METHODS as PLANNER_METHODS
@@ -240,7 +241,7 @@ def _linear_game(r: _Reader, data: Any) -> LinearGameSettings:
     )
 
 
-CONTROLLERS = ("none", "gtddp")
+CONTROLLERS = ("none", *CONTROLLER_TYPES)
 
 
 def _controller(r: _Reader, data: Any, vehicles: tuple[VehicleSpec, ...]) -> ControllerSettings:

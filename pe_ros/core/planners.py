@@ -28,6 +28,13 @@ and the planner node get their planner here, so both run the same arithmetic.
   :class:`~pe_ros.core.relay.multi_target_assignment.SequentialPlanner`;
 * ``reachability`` - chapter 4: the receding-horizon level-set capture game,
   :class:`~pe_ros.core.capture_game.reachability_planner.ReachabilityPlanner`.
+
+The controllers a scenario can name in ``controller.type`` (besides ``none``) are
+:data:`CONTROLLERS`, built by :func:`controller_for`; a controller is a planner that runs
+after the mode's planner in a chain (contract item 5):
+
+* ``gtddp`` - chapters 7-8: GT-DDP in receding horizon for every assigned pair,
+  :class:`~pe_ros.core.gtddp.receding_horizon.GtddpSteering`.
 """
 
 from __future__ import annotations
@@ -77,6 +84,39 @@ def _reachability(scenario: Scenario, *, reachability: object = None,
 #: planner.mode -> factory(scenario, **options) (the one list of mode names)
 MODES: dict[str, Callable[..., Planner]] = {
     "relay": _relay, "zvd": _zvd, "reachability": _reachability}
+
+
+def _gtddp(scenario: Scenario, **overrides: float) -> Planner:
+    from .gtddp.gtddp import GTDDPSettings
+    from .gtddp.receding_horizon import GtddpSteering, RecedingHorizonSettings
+
+    c = scenario.controller
+    value = {k: overrides.get(k, getattr(c, k)) for k in ("horizon", "period", "gamma",
+                                                          "iterations")}
+    settings = RecedingHorizonSettings(
+        horizon=value["horizon"], period=value["period"],
+        solver=GTDDPSettings(n_steps=c.n_steps, gamma=value["gamma"],
+                             max_iterations=int(value["iterations"])))
+    return GtddpSteering(scenario.flow, settings,
+                         speeds={v.id: v.max_speed for v in scenario.vehicles},
+                         pursuers=tuple(v.id for v in scenario.pursuers),
+                         optimal_evaders=tuple(c.optimal_evaders),
+                         in_flow={v.id: v.affected_by_flow for v in scenario.vehicles})
+
+
+#: controller.type -> factory(scenario, **overrides) ("none" is no controller)
+CONTROLLERS: dict[str, Callable[..., Planner]] = {"gtddp": _gtddp}
+
+
+def controller_for(scenario: Scenario, **overrides: float) -> Planner | None:
+    """The scenario's controller (None for ``controller.type: none``); ``overrides``
+    replace controller settings (``horizon``, ``period``, ``gamma``, ``iterations``)."""
+    kind = scenario.controller.kind
+    if kind == "none":
+        return None
+    if kind not in CONTROLLERS:
+        raise ValueError(f"unknown controller {kind!r} (known: none, {', '.join(CONTROLLERS)})")
+    return CONTROLLERS[kind](scenario, **overrides)
 
 
 def planner_for(scenario: Scenario, *, mode: str | None = None,

@@ -12,6 +12,13 @@ without flow.
 
 Each pair plays :class:`~pe_ros.core.gtddp.flow_pursuit_game.FlowFieldPursuitGame` in the
 fleet's flow.
+
+:class:`GtddpSteering` is the controller ``gtddp`` of a scenario in the shape of every
+planner (:class:`pe_ros.core.planners.Planner`): it takes the assignment planner's decision
+as ``upstream``, steers each assigned pair and returns velocity commands for the pursuers
+(u = 0 when unassigned) and the evaders it plays optimally (the maximising heading; an
+unchased one flees its nearest pursuer), with the predicted trajectories of the pairs it
+re-solved as ``Decision.paths``.
 """
 
 from __future__ import annotations
@@ -20,9 +27,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import math
+
 import numpy as np
 
 from ..flow.flow_field import FlowField
+from ..planners import Planner
+from ..sim.decision import Decision, PredictedPath
 from ..sim.fleet import FleetSnapshot
 from ..sim.scenario import EVADER, PURSUER
 from .differential_game import FloatArray
@@ -155,3 +166,62 @@ def flee_heading(snapshot: FleetSnapshot, evader_id: str) -> float | None:
 def with_solver(settings: RecedingHorizonSettings, **solver: Any) -> RecedingHorizonSettings:
     """``settings`` with some GT-DDP solver fields replaced."""
     return replace(settings, solver=replace(settings.solver, **solver))
+
+
+class GtddpSteering(Planner):
+    """Controller ``gtddp``: :class:`RecedingHorizonPursuit` behind the planner contract.
+
+    ``speeds``: vehicle id -> max speed [m/s] (commands are ``speed [cos h, sin h]``);
+    ``pursuers``: the ids it always commands; ``optimal_evaders``: evader ids it steers with
+    the maximising control. ``in_flow``: vehicle id -> whether the flow acts on it.
+    """
+
+    def __init__(self, flow: FlowField, settings: RecedingHorizonSettings, *,
+                 speeds: Mapping[str, float], pursuers: tuple[str, ...],
+                 optimal_evaders: tuple[str, ...] = (),
+                 in_flow: Mapping[str, bool] | None = None) -> None:
+        self.settings = settings
+        self.core = RecedingHorizonPursuit(flow, settings, in_flow=in_flow)
+        self.speeds = dict(speeds)
+        self.pursuers = tuple(pursuers)
+        self.optimal_evaders = tuple(optimal_evaders)
+
+    def warm_up(self, flow: FlowField) -> GTDDPResult:
+        """Load (or compile) the numba kernels once, before the first real solve."""
+        game = FlowFieldPursuitGame(flow, pursuer_speed=1.0, evader_speed=0.5)
+        return solve_gtddp(game, [0.0, 0.0, 1.0, 1.0], 0.0, 0.5, u_init=0.78, v_init=0.78,
+                           settings=GTDDPSettings(n_steps=4, max_iterations=1))
+
+    def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
+             upstream: Decision | None = None) -> Decision:
+        active_of = upstream.active_pursuer_of() if upstream is not None else {}
+        error, notes = None, []
+        try:
+            commands = self.core.update(snapshot, active_of)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            error, commands = f"GT-DDP failed at t={snapshot.time:.3f}: {exc}; u = 0", []
+        headings: dict[str, float | None] = {p: None for p in self.pursuers}
+        for ev in self.optimal_evaders:
+            free = ev in snapshot.ids and not snapshot.captured[snapshot.ids.index(ev)]
+            headings[ev] = flee_heading(snapshot, ev) if free else None
+        paths: dict[str, PredictedPath] = {}
+        for pc in commands:
+            headings[pc.pursuer_id] = pc.u
+            if pc.evader_id in self.optimal_evaders:
+                headings[pc.evader_id] = pc.v
+            if pc.resolved and pc.plan is not None:
+                paths[pc.pursuer_id] = PredictedPath(pc.plan.t, pc.plan.x[:, :2],
+                                                     pc.plan.u[:, 0])
+            elif pc.resolved:
+                notes.append(f"{pc.pursuer_id}: no saddle point, line of sight")
+        controls = {vid: _velocity(self.speeds.get(vid, 0.0), h) for vid, h in headings.items()}
+        return Decision(snapshot.time, upstream.assignments if upstream is not None else (),
+                        controls, upstream.target_ids if upstream is not None else (),
+                        notes=tuple(notes), error=error, paths=paths)
+
+
+def _velocity(speed: float, heading: float | None) -> FloatArray:
+    """``speed [cos h, sin h]``; u = 0 without a (finite) heading."""
+    if heading is None or not math.isfinite(heading):
+        return np.zeros(2)
+    return np.array([speed * math.cos(heading), speed * math.sin(heading)])
