@@ -7,46 +7,33 @@ controller steers), ``/pe/assignments`` stamped with that state's time, and the 
 present - Zermelo-Voronoi cells (``diagram``) every ``cells_period``, a new capture-game
 plan (``plan``, ``new_plan``) - plus the decision's notes and error as log lines.
 
-Chapter 3 live check: ``~/assess_encounter`` judges a pair by the linear-flow game of the
-affine approximation of the flow around it; with ``assess_pairs`` every assigned pair is
-judged every ``assess_period`` sim seconds on ``/pe/encounters``. Action
-``~/solve_capture_game``: :mod:`.capture_game_action`.
+Chapter 3 live check (:mod:`.encounter_service`): ``~/assess_encounter`` judges a pair; with
+``assess_pairs`` every assigned pair is judged every ``assess_period`` sim seconds on
+``/pe/encounters``. Action ``~/solve_capture_game``: :mod:`.capture_game_action`.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
 
-from pe_ros_interfaces.msg import AssignmentArray, EncounterArray, FleetState, ReachabilityPlan
-from pe_ros_interfaces.msg import ZermeloVoronoiCells
-from pe_ros_interfaces.srv import AssessEncounter
+from pe_ros_interfaces.msg import (
+    AssignmentArray, FleetState, ReachabilityPlan, ZermeloVoronoiCells,
+)
 
 from .. import conversions as cv
 from ..core.capture_game.front_snapshots import front_snapshots
-from ..core.linear_game.encounter_assessment import assess_pair
-from ..core.planners import planner_for, reachability_settings
+from ..core.planners import planner_for
 from ..core.relay.capture_guarantee import check_scenario
 from ..core.sim.scenario import PURSUER, Scenario
 from ..scenario_file import ScenarioError
 from . import common
 from .capture_game_action import CaptureGameAction
+from .encounter_service import EncounterService
 from .parameters import at_least, parameters_of
+from .reach_parameters import ReachParameters
 
-#: planner parameter -> (ReachabilityPlannerSettings field, description)
-REACH_PARAMETERS = {
-    "replan_period": ("replan_period", "sim seconds between replans"),
-    "deviation_tolerance": ("deviation_tolerance",
-                            "evader off its predicted path [m] -> replan"),
-    "guards_join": ("guards_join", "guards intercept the evader too (else they hold)"),
-    "level_set_preset": ("preset", "fast | default | accurate"),
-    "horizon": ("horizon", "solve horizon [s]"),
-}
-
-
-class Planner(CaptureGameAction, Node):
+class Planner(CaptureGameAction, EncounterService, Node):
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("planner", **kwargs)
         scenario = common.declare_scenario(self)
@@ -60,15 +47,7 @@ class Planner(CaptureGameAction, Node):
                                             "sim seconds between assessments")
         self.cells_period = params.declare(
             "cells_period", 0.25, "sim seconds between Zermelo-Voronoi cell publications")
-        # reachability parameters: default = the scenario's value; one given another value
-        # (at start or by `ros2 param set`) is an override and survives ~/reset, the others
-        # follow the scenario loaded
-        d = reachability_settings(scenario)
-        for name, (field, text) in REACH_PARAMETERS.items():
-            params.declare(name, getattr(d, field), f"reachability: {text}", live=True)
-        self.reach_overrides = {
-            field: self.get_parameter(name).value for name, (field, _) in
-            REACH_PARAMETERS.items() if self.get_parameter(name).value != getattr(d, field)}
+        self.reach = ReachParameters(params, scenario)
         self.front_count = params.declare(
             "front_snapshots", 5, "reachability: number of predicted times (evenly from the "
             "fronts' start to capture) at which the plan carries every front and the usable "
@@ -77,13 +56,10 @@ class Planner(CaptureGameAction, Node):
         self.last_snapshot = None
         self.last_step = -1
         self.cmd_pubs: dict[str, object] = {}
-        self.encounter_pub = self.create_publisher(EncounterArray, common.ENCOUNTERS,
-                                                   common.RELIABLE)
         self.cells_pub = self.create_publisher(ZermeloVoronoiCells, common.ZVD_CELLS,
                                                common.RELIABLE)
         self.plan_pub = self.create_publisher(ReachabilityPlan, common.REACHABILITY_PLAN,
                                               common.LATCHED)
-        self.create_service(AssessEncounter, "~/assess_encounter", self._on_assess)
         # latched history: a listener whose match with us completes a few steps late (the
         # monitor, the bridge) still gets every decision from t = 0
         self.assign_pub = self.create_publisher(AssignmentArray, common.ASSIGNMENTS,
@@ -93,13 +69,14 @@ class Planner(CaptureGameAction, Node):
         common.serve_reset(self, self._reset)
         self._load(scenario)
         self.start_capture_game_action()
+        self.start_encounter_service()
 
     # -- scenario and settings ---------------------------------------------------------
     def _load(self, scenario: Scenario) -> None:
         """Take ``scenario``; raises ScenarioError with nothing changed if it cannot be."""
         mode = self.mode_override or scenario.planner.mode
         try:
-            settings = replace(reachability_settings(scenario), **self.reach_overrides)
+            settings = self.reach.settings_for(scenario)
         except ValueError as exc:
             raise ScenarioError(scenario.source, "planner", str(exc)) from None
         try:
@@ -109,8 +86,7 @@ class Planner(CaptureGameAction, Node):
         self.scenario, self.flow, self.mode = scenario, scenario.flow, mode
         self.reach_settings, self.policy = settings, policy
         self.last_step, self.next_cells = -1, 0.0
-        self.params.report({name: getattr(settings, field)
-                            for name, (field, _) in REACH_PARAMETERS.items()})
+        self.reach.report(settings)
         for v in scenario.pursuers:
             if v.id not in self.cmd_pubs:
                 self.cmd_pubs[v.id] = self.create_publisher(
@@ -123,17 +99,11 @@ class Planner(CaptureGameAction, Node):
     def _apply_live(self, changes: dict[str, object]) -> str | None:
         """``ros2 param set`` (values already checked): reachability settings and
         ``front_snapshots`` apply from the next fleet state, by a new planner."""
-        overrides = dict(self.reach_overrides)
-        for name, value in changes.items():
-            if name in REACH_PARAMETERS:
-                overrides[REACH_PARAMETERS[name][0]] = value
         try:
-            settings = replace(reachability_settings(self.scenario), **overrides)
+            settings = self.reach.change(self.scenario, changes)
         except (ValueError, TypeError) as exc:
             self.get_logger().error(f"parameter change refused: {exc}")
             return str(exc)
-        default = reachability_settings(self.scenario)
-        self.reach_overrides = {k: v for k, v in overrides.items() if v != getattr(default, k)}
         self.front_count = int(changes.get("front_snapshots", self.front_count))  # type: ignore[call-overload]
         if settings != self.reach_settings:
             self.policy = planner_for(self.scenario, mode=self.mode, reachability=settings)
@@ -178,32 +148,6 @@ class Planner(CaptureGameAction, Node):
         if self.assess_pairs and snap.time >= self.next_assessment - 1e-9:
             self.next_assessment = snap.time + self.assess_period
             self._publish_encounters(snap, decision.active_pursuer_of(), msg.header)
-
-    def _publish_encounters(self, snap, active: dict[str, str], header) -> None:  # type: ignore[no-untyped-def]
-        found = []
-        for target, pursuer in sorted(active.items()):
-            try:
-                found.append((pursuer, target, assess_pair(snap, self.flow, pursuer, target)))
-            except (KeyError, ValueError) as exc:
-                self.get_logger().warning(f"cannot assess {pursuer}->{target}: {exc}",
-                                          throttle_duration_sec=10.0)
-        self.encounter_pub.publish(cv.encounter_array_msg(header, found))
-
-    def _on_assess(self, req: AssessEncounter.Request,
-                   res: AssessEncounter.Response) -> AssessEncounter.Response:
-        if self.last_snapshot is None:
-            return cv.assess_response(res, error="no fleet state received yet")
-        try:
-            a = assess_pair(self.last_snapshot, self.flow, req.pursuer_id, req.evader_id)
-        except KeyError as exc:
-            cv.assess_response(res, error=f"unknown vehicle {exc}")
-        except ValueError as exc:
-            cv.assess_response(res, error=str(exc))
-        else:
-            cv.assess_response(res, a)
-        if not res.success:
-            self.get_logger().warning(f"assess_encounter rejected: {res.message}")
-        return res
 
 
 def main(args: list[str] | None = None) -> int:
