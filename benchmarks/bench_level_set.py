@@ -21,11 +21,11 @@ import numpy as np
 
 from pe_ros.core.capture_game import reachability_examples as ex
 from pe_ros.core.flow.channel_flow import ChannelFlow
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
-from pe_ros.core.level_set.solver import LevelSetSettings, propagate
+from pe_ros.core.level_set import LevelSetSettings, propagate
 from pe_ros.core.capture_game.reachability_game import problem_from_arrays, solve_capture_game
 from pe_ros.solvers.reach import grid_shape
 
@@ -173,7 +173,7 @@ def main() -> None:
     # band only (flow_on_band, the default) against the whole grid at every RK stage
     cf = ChannelFlow()
     cprob = problem_from_arrays(cf, cf.domain, [(1, 2), (3, 1)], [4.5, 3.0], (6, 1), 1.0,
-                                horizon=4.0, obstacles=cf.obstacles)
+                                horizon=4.0)
     cs = LevelSetSettings.fast(grid_shape=grid_shape((0, 0), (10, 3), 201))
     timed = {}
     for on_band in (False, True):

@@ -9,18 +9,28 @@ One numerical stage per module, in the order of the pipeline (after hj_reachabil
   form) or local Lax-Friedrichs, plus the fused 2D kernel.
 * :mod:`.time_integration` - TVD Runge-Kutta (RK1/RK2/RK3) and the CFL time step.
 * :mod:`.reinitialization` - restoring the signed-distance property (eq. 93).
-* :mod:`.obstacles` - obstacle masks and their signed distance.
+* :mod:`.obstacles` - projecting obstacle interiors out of the reachable set.
 * :mod:`.narrow_band` - the band of nodes near the zero level and its fused RK stage.
-* :mod:`.solver` - :class:`LevelSetSettings` and :class:`FrontPropagator`.
+* :mod:`.settings` - :class:`LevelSetSettings`, its presets and their registry
+  :data:`PRESETS`.
+* :mod:`.initial_front` - the small-time solution the fronts start from (a drifted disk).
+* :mod:`.front_propagator` - :class:`FrontPropagator`, all fronts one common step at a time.
+* :mod:`.solver` - :func:`propagate`, the front door: one reachable set at a given time.
+
+Read-outs of a solve: :mod:`.contour` (the zero level as segments) and :mod:`.accuracy`
+(front errors against the exact constant-flow solution).
 
 Array code is dimension-generic wherever that is cheap (numpy reference path, tested on
 3D balls); the fast numba kernels exist for 2D (dense and narrow band), so a 3D kernel can
-be added next to the 2D ones without touching the solver. In 3D the solver runs the numpy
-path (:attr:`FrontPropagator.backend`) and a requested narrow band falls back to dense
-with a :class:`LevelSetFallbackWarning`.
+be added next to the 2D ones without touching the propagator. In 3D the propagator runs the
+numpy path (:attr:`FrontPropagator.backend`) and a requested narrow band falls back to
+dense with a :class:`LevelSetFallbackWarning`.
 """
 
+from .front_propagator import FrontPropagator
 from .grid import Grid
-from .solver import FrontPropagator, LevelSetFallbackWarning, LevelSetSettings
+from .settings import PRESETS, LevelSetFallbackWarning, LevelSetSettings, preset
+from .solver import propagate
 
-__all__ = ["FrontPropagator", "Grid", "LevelSetFallbackWarning", "LevelSetSettings"]
+__all__ = ["PRESETS", "FrontPropagator", "Grid", "LevelSetFallbackWarning", "LevelSetSettings",
+           "preset", "propagate"]

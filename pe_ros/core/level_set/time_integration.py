@@ -1,8 +1,11 @@
 """TVD (strong-stability-preserving) Runge-Kutta steps of Shu & Osher (1988).
 
 ``rhs(phi, t)`` returns ``d phi / dt``; the step is a pure function of ``(phi, t, dt)``.
-Orders 1 (forward Euler), 2 (Heun) and 3 (SSP-RK3). The solver chooses ``dt`` from the CFL
-condition ``dt = cfl / max_rate`` (:func:`cfl_time_step`), re-evaluated every step.
+Orders 1 (forward Euler), 2 (Heun) and 3 (SSP-RK3). The propagator chooses ``dt`` from the
+CFL condition ``dt = cfl / max_rate`` (:func:`cfl_time_step`), re-evaluated every step, and
+evaluates the flow once per :func:`stage_times` entry for all fronts. The dense path steps
+with :func:`tvd_rk_step`; the narrow band fuses the same stages, in the Shu-Osher form
+``a phi^n + (1 - a) (phi^(i) + dt L)``, into one kernel (:func:`.narrow_band.band_stage`).
 """
 
 from __future__ import annotations
@@ -24,6 +27,11 @@ def cfl_time_step(max_rate: float, cfl: float, *, remaining: float | None = None
     if not np.isfinite(dt):
         raise ValueError("time step: no motion anywhere and no end time given")
     return float(dt)
+
+
+def stage_times(t: float, dt: float, order: int) -> tuple[float, ...]:
+    """The times at which :func:`tvd_rk_step` of ``order`` from ``t`` evaluates ``rhs``."""
+    return ((t,), (t, t + dt), (t, t + dt, t + 0.5 * dt))[ORDERS.index(order)]
 
 
 def tvd_rk_step(rhs: Rhs, phi: NDArray[np.float64], t: float, dt: float,

@@ -5,15 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pe_ros.core.flow.flow_field import Box
+from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.boundary import pad, pad_2d
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.hamiltonian import numerical_hamiltonian, rhs_2d
-from pe_ros.core.level_set.obstacles import DiskObstacle, obstacle_distance
+from pe_ros.core.domain import DiskObstacle, obstacle_distance
 from pe_ros.core.level_set.reinitialization import reinit_2d, reinitialize
-from pe_ros.core.level_set.solver import LevelSetSettings, propagate
+from pe_ros.core.level_set import (
+    FrontPropagator, LevelSetFallbackWarning, LevelSetSettings, propagate,
+)
 from pe_ros.core.level_set.upwind import SCHEME_CODE, one_sided
 
 BOX = Box((0.0, 0.0), (25.0, 25.0))
@@ -164,8 +166,6 @@ def test_3d_rigid_rotation_carries_the_ball_without_deforming_it() -> None:
 
 
 def test_3d_numba_request_runs_the_numpy_path_and_the_band_falls_back_loudly() -> None:
-    from pe_ros.core.level_set.solver import FrontPropagator, LevelSetFallbackWarning
-
     g = Grid.from_box(BOX3, 17)
     flow = UniformFlow([0.2, 0.0, -0.1])
     dense = LevelSetSettings(grid_shape=17, scheme="eno2", rk_order=2)
@@ -267,7 +267,6 @@ def test_reinit_2d_on_a_band_matches_the_reference_and_leaves_the_rest() -> None
 def test_sign_change_box_holds_every_new_inside_node_of_the_band() -> None:
     """Nodes that enter a band front's set in a step lie in :meth:`sign_change_box` (the
     game's arrival times scan only that box)."""
-    from pe_ros.core.level_set.solver import FrontPropagator
     from pe_ros.core.capture_game.reachability_examples import rankine_flow
 
     g = Grid.from_box(BOX, 101)

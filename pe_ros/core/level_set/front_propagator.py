@@ -1,0 +1,277 @@
+"""The propagator that advances several reachability fronts together (eq. 94).
+
+:class:`FrontPropagator` advances a stack of level-set functions ``phi[k]`` (one per agent)
+under eq. (94) with a common CFL-limited time step, so a game can test capture after every
+step (section 4.4.1) without storing the history. Each front has its own speed
+``u_bar`` - a number, or a grid-shaped field for the modified evader equation (96)-(97).
+The flow is evaluated once per RK stage time for all fronts.
+
+The 2D fast path runs fused numba kernels (:func:`.hamiltonian.rhs_2d`); with
+``use_numba=False`` (or in 3D) the dimension-generic numpy path is used, which is also the
+reference the tests compare the kernels against. A finite ``band_cells`` runs the 2D
+narrow band (:mod:`.narrow_band`) instead of the dense stages of :func:`.tvd_rk_step`.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..flow.flow_field import FlowField
+from .boundary import BC_CODE, pad, pad_2d
+from .grid import Grid
+from .hamiltonian import HAMILTONIAN_CODE, numerical_hamiltonian, rhs_2d
+from .initial_front import disk_sdf
+from .narrow_band import Band, band_rate, band_stage, copy_band, copy_clamp
+from .obstacles import apply_obstacles
+from .reinitialization import reinit_2d, reinitialize
+from .settings import LevelSetFallbackWarning, LevelSetSettings
+from .time_integration import cfl_time_step, stage_times, tvd_rk_step
+from .upwind import SCHEME_CODE, one_sided
+
+
+class FrontPropagator:
+    """Advance ``phi`` stacks under eq. (94) on ``grid`` in ``flow``.
+
+    ``obstacle_distance``: signed distance to the obstacles on the nodes (or ``None``).
+    """
+
+    def __init__(self, grid: Grid, flow: FlowField, settings: LevelSetSettings,
+                 obstacle_distance: NDArray[np.float64] | None = None) -> None:
+        if flow.dimension != grid.dimension:
+            raise ValueError("flow and grid dimensions differ")
+        self.grid = grid
+        self.flow = flow
+        self.settings = settings
+        self.obstacle = obstacle_distance
+        self.mask = None if obstacle_distance is None else obstacle_distance <= 0.0
+        self.band = settings.band_cells * grid.min_spacing
+        self._numba = settings.use_numba and grid.dimension == 2
+        self._narrow = self._numba and np.isfinite(settings.band_cells)
+        #: ``"numba-2d-band"`` | ``"numba-2d"`` | ``"numpy"``: the kernels in use
+        self.backend = ("numba-2d-band" if self._narrow else
+                        "numba-2d" if self._numba else "numpy")
+        if np.isfinite(settings.band_cells) and not self._narrow:
+            why = (f"a {grid.dimension}D grid" if grid.dimension != 2 else "use_numba=False")
+            warnings.warn(f"level set: the narrow band exists for the 2D numba kernels only; "
+                          f"with {why} the fronts are advanced dense on the numpy path "
+                          f"(band_cells={settings.band_cells:g} ignored; pass "
+                          "band_cells=float('inf') to silence)", LevelSetFallbackWarning,
+                          stacklevel=2)
+        self._bands: list[Band] = []
+        self._all_active = np.ones(grid.shape, bool)
+        self._w_cache: tuple[float, NDArray[np.float64]] | None = None
+        self._w_pool: list[list] = []   # band-only flow (unsteady): [t, w, evaluated]
+        self._buf = np.empty(tuple(n + 6 for n in grid.shape)) if self._numba else None
+        self._h = tuple(float(v) for v in grid.spacing)
+        self._codes = (SCHEME_CODE[settings.scheme], HAMILTONIAN_CODE[settings.hamiltonian],
+                       BC_CODE[settings.boundary])
+        self.steps = 0
+        self.flow_evaluations = 0
+        #: per front of the last :meth:`step`: a box ``(slice, ...)`` outside which no node
+        #: changed sign, or ``None`` (anywhere); see :meth:`sign_change_box`
+        self._sign_boxes: list[tuple[slice, ...] | None] = []
+
+    # --- flow on the grid -------------------------------------------------------------
+    def flow_on_grid(self, t: float) -> NDArray[np.float64]:
+        """w at the nodes, shape ``grid + (d,)``; evaluated once for a steady flow."""
+        if self._w_cache is not None and (self.flow.is_steady or self._w_cache[0] == t):
+            return self._w_cache[1]
+        w = np.asarray(self.flow.velocity(self.grid.points, t), dtype=float)
+        if self.mask is not None:
+            w = np.where(self.mask[..., None], 0.0, w)
+        self.flow_evaluations += 1
+        self._w_cache = (t, np.ascontiguousarray(w))
+        return self._w_cache[1]
+
+    def _flow_on_nodes(self, nodes: NDArray[np.int64], t: float) -> NDArray[np.float64]:
+        """w at time ``t`` at the flat node indices ``nodes`` (zero in obstacles), in a
+        grid-shaped buffer kept per time: a later call for the same ``t`` (the next step's
+        first stage is this step's last) evaluates only the nodes not yet in it. Nodes
+        outside ``nodes`` hold stale values; the band kernels never read them."""
+        pool = self._w_pool
+        entry = next((e for e in pool if e[0] == t), None)
+        if entry is None:
+            entry = (pool.pop(0) if len(pool) >= 4 else
+                     [t, np.zeros((*self.grid.shape, 2)), np.zeros(self.grid.shape, bool)])
+            entry[0] = t
+            entry[2][...] = False
+        else:
+            pool.remove(entry)
+        pool.append(entry)               # least recently used first
+        _, buf, have = entry
+        have = have.reshape(-1)
+        need = nodes[~have[nodes]]
+        if need.size:
+            pts = self.grid.points.reshape(-1, 2)[need]
+            w = np.asarray(self.flow.velocity(pts, t), dtype=float)
+            if self.mask is not None:
+                w = np.where(self.mask.reshape(-1)[need, None], 0.0, w)
+            buf.reshape(-1, 2)[need] = w
+            have[need] = True
+            self.flow_evaluations += 1
+        return buf
+
+    # --- right-hand side -------------------------------------------------------------
+    def active(self, phi: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Nodes updated by the dense path: all (the band has its own path, :meth:`step`)."""
+        return self._all_active
+
+    def rhs(self, phi: NDArray[np.float64], speed: NDArray[np.float64],
+            w: NDArray[np.float64], active: NDArray[np.bool_]
+            ) -> tuple[NDArray[np.float64], float]:
+        """(-H(X, grad phi) on the nodes, max CFL rate) for one front."""
+        s = self.settings
+        h = self.grid.spacing
+        if self._numba:
+            pad_2d(phi, BC_CODE[s.boundary], self._buf)
+            out = np.empty_like(phi)
+            rate = rhs_2d(self._buf, speed, w[..., 0], w[..., 1], h[0], h[1],
+                          SCHEME_CODE[s.scheme], HAMILTONIAN_CODE[s.hamiltonian],
+                          active, out)
+            return out, float(rate)
+        padded = pad(phi, s.boundary)
+        dm, dp = [], []
+        for ax in range(phi.ndim):
+            a, b = one_sided(padded, ax, float(h[ax]), s.scheme)
+            dm.append(a)
+            dp.append(b)
+        ham = numerical_hamiltonian(dm, dp, speed, w, s.hamiltonian)
+        rate_field = sum((speed + np.abs(w[..., i])) / h[i] for i in range(phi.ndim))
+        if active is self._all_active:     # the dense path: no masking needed
+            return -ham, float(np.max(rate_field))
+        rate = float(np.max(np.where(active, rate_field, 0.0)))
+        return np.where(active, -ham, 0.0), rate
+
+    # --- one step of every front -----------------------------------------------------
+    def step(self, phis: list[NDArray[np.float64]], speeds: list[NDArray[np.float64]],
+             t: float, t_end: float) -> tuple[list[NDArray[np.float64]], float]:
+        """Advance every front by one common TVD-RK step; returns (new phis, dt)."""
+        if self._narrow:
+            return self._step_band(phis, speeds, t, t_end)
+        s = self.settings
+        w0 = self.flow_on_grid(t)
+        act = [self.active(p) for p in phis]
+        first = [self.rhs(p, u, w0, a) for p, u, a in zip(phis, speeds, act)]
+        dt = cfl_time_step(max(r for _, r in first), s.cfl, remaining=t_end - t)
+        # w once per stage time for all fronts (the flow cache holds one time only)
+        w_at = {t: w0}
+        for tt in stage_times(t, dt, s.rk_order)[1:]:
+            w_at[tt] = self.flow_on_grid(tt)
+        new = [tvd_rk_step(lambda q, tt, u=u, a=a: self.rhs(q, u, w_at[tt], a)[0],
+                           p, t, dt, s.rk_order, first_rhs=k)
+               for p, u, a, (k, _) in zip(phis, speeds, act, first)]
+        self.steps += 1
+        self._sign_boxes = [None] * len(new)
+        out = []
+        do_reinit = s.reinit_every > 0 and self.steps % s.reinit_every == 0
+        for p in new:
+            p = apply_obstacles(p, self.obstacle)
+            if do_reinit:
+                p = self.reinitialize(p)
+            out.append(p)
+        return out, dt
+
+    def _step_band(self, phis: list[NDArray[np.float64]], speeds: list[NDArray[np.float64]],
+                   t: float, t_end: float) -> tuple[list[NDArray[np.float64]], float]:
+        """:meth:`step` on the narrow band (:mod:`.narrow_band`); the same stages."""
+        s = self.settings
+        hx, hy = self._h
+        k = int(np.ceil(s.band_cells))
+        beta = k * self.grid.min_spacing
+        while len(self._bands) < len(phis):
+            self._bands.append(Band(self.grid.shape, k))
+        bands = self._bands[:len(phis)]
+        for p, b in zip(phis, bands):
+            if p is not b.last:   # not the array returned last step: scratch is stale
+                q = np.empty(p.shape)
+                copy_clamp(p, beta, q)
+                b.scratch[...] = q
+                p = q
+            b.rebuild(p)
+            b.last = p
+        if self.flow.is_steady or not s.flow_on_band:
+            flow_at = self.flow_on_grid
+        else:                     # unsteady: w only where the band kernels read it
+            union = np.zeros(self.grid.shape, bool)
+            for b in bands:
+                union[b.ii[:b.n], b.jj[:b.n]] = True
+            nodes = np.flatnonzero(union)
+
+            def flow_at(tt: float) -> NDArray[np.float64]:
+                return self._flow_on_nodes(nodes, tt)
+        w0 = flow_at(t)
+        max_rate = 0.0
+        for u, b in zip(speeds, bands):
+            max_rate = max(max_rate, band_rate(u, w0[..., 0], w0[..., 1], hx, hy,
+                                               b.ii, b.jj, b.n))
+        dt = cfl_time_step(max_rate, s.cfl, remaining=t_end - t)
+        times = stage_times(t, dt, s.rk_order)[1:]
+        ws = [(w[..., 0], w[..., 1]) for w in [w0] + [flow_at(tt) for tt in times]]
+        stage = self._band_stage
+        out = []
+        for u, b in zip(speeds, bands):
+            p = b.last
+            new = p.copy()
+            if s.rk_order == 1:
+                stage(b, u, p, p, 0.0, ws[0], dt, beta, new)
+            elif s.rk_order == 2:
+                stage(b, u, p, p, 0.0, ws[0], dt, beta, b.scratch)
+                stage(b, u, b.scratch, p, 0.5, ws[1], dt, beta, new)
+                copy_band(new, b.ii, b.jj, b.n, b.scratch)
+            else:
+                stage(b, u, p, p, 0.0, ws[0], dt, beta, b.scratch)
+                stage(b, u, b.scratch, p, 0.75, ws[1], dt, beta, new)
+                stage(b, u, new, p, 1.0 / 3.0, ws[2], dt, beta, b.scratch)
+                new, b.scratch = b.scratch, new
+                copy_band(new, b.ii, b.jj, b.n, b.scratch)
+            b.last = new
+            out.append(new)
+        self.steps += 1
+        do_reinit = s.reinit_every > 0 and self.steps % s.reinit_every == 0
+        # off the band a step only clamps (sign kept) and the obstacle projection only
+        # raises phi; re-initialisation may touch any node
+        self._sign_boxes = [None if do_reinit else
+                            (slice(int(b.box[0]), int(b.box[1])),
+                             slice(int(b.box[2]), int(b.box[3]))) for b in bands]
+        if self.obstacle is not None or do_reinit:
+            for idx, b in enumerate(bands):
+                p = apply_obstacles(out[idx], self.obstacle)
+                out[idx] = self.reinitialize(p) if do_reinit else p
+                b.last = None   # changed off the band too: resynchronise next step
+        return out, dt
+
+    def sign_change_box(self, k: int) -> tuple[slice, ...] | None:
+        """Nodes of front ``k`` that can have become ``phi <= 0`` in the last :meth:`step`
+        lie in this box of index slices (``None``: anywhere). Lets a caller that tracks
+        first-arrival times scan only the band's bounding box."""
+        return self._sign_boxes[k] if k < len(self._sign_boxes) else None
+
+    def _band_stage(self, b: Band, u: NDArray[np.float64], cur: NDArray[np.float64],
+                    base: NDArray[np.float64], a: float,
+                    w: tuple[NDArray[np.float64], NDArray[np.float64]], dt: float,
+                    beta: float, dst: NDArray[np.float64]) -> None:
+        hx, hy = self._h
+        scheme, ham, bc = self._codes
+        band_stage(cur, base, a, dt, u, w[0], w[1], hx, hy, scheme, ham, bc, beta, b.ii, b.jj,
+                   b.n, dst)
+
+    def reinitialize(self, phi: NDArray[np.float64], iterations: int | None = None
+                     ) -> NDArray[np.float64]:
+        h = self.grid.spacing
+        it = self.settings.reinit_iterations if iterations is None else iterations
+        if self._numba:
+            return reinit_2d(np.ascontiguousarray(phi), h[0], h[1], it, self.band)
+        return reinitialize(phi, h, it, self.band)
+
+    def initial(self, center: NDArray[np.float64], radius: float) -> NDArray[np.float64]:
+        phi = apply_obstacles(disk_sdf(self.grid, center, radius), self.obstacle)
+        return np.ascontiguousarray(phi)
+
+    def speed_field(self, u_bar: float) -> NDArray[np.float64]:
+        u = np.full(self.grid.shape, float(u_bar))
+        if self.mask is not None:
+            u[self.mask] = 0.0
+        return u

@@ -1,0 +1,115 @@
+"""Numerical settings of the level-set solver, its presets and the one registry of them.
+
+:class:`LevelSetSettings` is frozen and validated; a preset is a classmethod that takes
+field overrides (``LevelSetSettings.fast(grid_shape=201)``). :data:`PRESETS` names the
+presets for every edge that picks one by name (the ``reach`` solver's ``--preset``, the
+reachability planner, the capture-game action); :func:`preset` builds one by name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+
+from .boundary import BOUNDARY_CONDITIONS
+from .hamiltonian import HAMILTONIANS
+from .time_integration import ORDERS
+from .upwind import SCHEMES
+
+
+@dataclass(frozen=True)
+class LevelSetSettings:
+    """Numerical settings of the level-set solver. Use a preset and ``replace`` fields.
+
+    * ``grid_shape``: nodes per axis (int: the same on every axis).
+    * ``scheme``: ``"weno5"`` | ``"eno2"`` | ``"first"`` spatial derivatives.
+    * ``hamiltonian``: ``"upwind"`` (closed-form monotone flux) | ``"lax_friedrichs"``.
+    * ``rk_order``: TVD Runge-Kutta order 1, 2 or 3; ``cfl``: Courant number.
+    * ``boundary``: ghost-cell rule (:mod:`.boundary`), default state-constrained walls.
+    * ``band_cells``: narrow-band half width in cells; ``inf`` (default) is dense. A
+      finite band (2D numba path) updates only the nodes within that many cells of the
+      zero level, clamps phi to ``+-band_cells h`` and takes the CFL step on the band
+      (:mod:`.narrow_band`); the front agrees with the dense solver within a fraction
+      of a cell (tests, benchmark). The numpy path (3D, or ``use_numba=False``) has no
+      band: it runs dense and :class:`.FrontPropagator` says so with a
+      :class:`LevelSetFallbackWarning`.
+    * ``reinit_every`` / ``reinit_iterations``: re-initialisation cadence (0: never).
+    * ``initial_radius_cells``: the fastest agent's initial disk radius in cells; fixes the
+      start time ``t_init`` of the exact small-time solution (see the game module).
+    * ``history_interval``: seconds between stored snapshots for path backtracking
+      (eqs. 99-102); ``None`` stores none (no paths, lowest memory).
+    * ``flow_on_band``: with a band and a time-varying flow, evaluate w only at the band's
+      nodes (the only ones the band kernels read) instead of the whole grid at every RK
+      stage; False evaluates on the whole grid (the reference; same result, tests).
+    * ``use_numba``: 2D numba kernels (True) or the numpy reference path. The kernels
+      exist for 2D only; other dimensions always use the (dimension-generic) numpy path,
+      which computes the same scheme (:attr:`.FrontPropagator.backend` names the path).
+    """
+
+    grid_shape: int | tuple[int, ...] = 151
+    scheme: str = "weno5"
+    hamiltonian: str = "upwind"
+    rk_order: int = 3
+    cfl: float = 0.5
+    boundary: str = "state_constraint"
+    band_cells: float = float("inf")
+    reinit_every: int = 10
+    reinit_iterations: int = 3
+    initial_radius_cells: float = 1.5
+    history_interval: float | None = 0.05
+    flow_on_band: bool = True
+    use_numba: bool = True
+
+    def __post_init__(self) -> None:
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"settings: scheme {self.scheme!r} not in {SCHEMES}")
+        if self.hamiltonian not in HAMILTONIANS:
+            raise ValueError(f"settings: hamiltonian {self.hamiltonian!r} not in {HAMILTONIANS}")
+        if self.rk_order not in ORDERS:
+            raise ValueError(f"settings: rk_order must be one of {ORDERS}")
+        if self.boundary not in BOUNDARY_CONDITIONS:
+            raise ValueError(f"settings: boundary {self.boundary!r} not in {BOUNDARY_CONDITIONS}")
+        if not 0 < self.cfl <= 1.0:
+            raise ValueError("settings: cfl must be in (0, 1]")
+        if not self.band_cells >= 5:
+            raise ValueError("settings: band_cells must be >= 5 (WENO5 stencil + cutoff)")
+        if self.initial_radius_cells <= 0:
+            raise ValueError("settings: initial_radius_cells must be > 0")
+
+    @classmethod
+    def fast(cls, **kw: object) -> LevelSetSettings:
+        """101 nodes per axis, ENO2 + TVD-RK2 on a 6-cell narrow band: receding-horizon
+        replanning (the band agrees with the dense solver within 0.3 cell, benchmark)."""
+        return replace(cls(grid_shape=101, scheme="eno2", rk_order=2, cfl=0.6,
+                           band_cells=6.0, history_interval=0.1),
+                       **kw)  # type: ignore[arg-type]
+
+    @classmethod
+    def default(cls, **kw: object) -> LevelSetSettings:
+        return replace(cls(), **kw)  # type: ignore[arg-type]
+
+    @classmethod
+    def accurate(cls, **kw: object) -> LevelSetSettings:
+        """201 nodes per axis, WENO5 + TVD-RK3."""
+        return replace(cls(grid_shape=201, cfl=0.5, history_interval=0.025),
+                       **kw)  # type: ignore[arg-type]
+
+
+#: preset name -> the classmethod that builds it (it takes field overrides); read-only
+PRESETS: Mapping[str, Callable[..., LevelSetSettings]] = MappingProxyType({
+    "fast": LevelSetSettings.fast,
+    "default": LevelSetSettings.default,
+    "accurate": LevelSetSettings.accurate,
+})
+
+
+def preset(name: str, **overrides: object) -> LevelSetSettings:
+    """The preset called ``name`` with ``overrides`` applied; ValueError for an unknown name."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r} (known: {', '.join(PRESETS)})")
+    return PRESETS[name](**overrides)
+
+
+class LevelSetFallbackWarning(UserWarning):
+    """A requested option is not available on this grid: the solve runs without it."""
