@@ -21,6 +21,7 @@ from .core.sim.scenario import (
     BEHAVIOURS, EVADER, PURSUER, Behaviour, ControllerSettings, GridSettings,
     LinearGameSettings, PlannerSettings, Scenario, SimulationSettings, VehicleSpec,
 )
+from .core.level_set.settings import PRESETS as LEVEL_SET_PRESETS
 from .core.planners import CONTROLLERS as CONTROLLER_TYPES
 from .core.planners import MODES as PLANNER_MODES
 from .core.relay.multi_target_assignment import LAWS as PLANNER_LAWS
@@ -139,8 +140,9 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
         raise r.fail(f"planner.{sorted(unknown)[0]}", "unknown field")
     dp = PlannerSettings()
     preset = planner.get("level_set_preset", dp.level_set_preset)
-    if preset not in ("fast", "default", "accurate"):
-        raise r.fail("planner.level_set_preset", f"must be fast, default or accurate, "
+    if preset not in LEVEL_SET_PRESETS:
+        *rest, last = LEVEL_SET_PRESETS
+        raise r.fail("planner.level_set_preset", f"must be {', '.join(rest)} or {last}, "
                      f"got {preset!r}")
     guards_join = planner.get("guards_join", dp.guards_join)
     if not isinstance(guards_join, bool):

@@ -13,7 +13,8 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from pe_ros_interfaces.action import SolveCaptureGame
 
 from .. import conversions as cv
-from ..core.capture_game.reachability_planner import PRESETS, ReachabilityPlanner
+from ..core.capture_game.reachability_planner import ReachabilityPlanner
+from ..core.level_set.settings import preset as level_set_preset
 from ..core.sim.scenario import EVADER
 
 class CaptureGameAction:
@@ -35,8 +36,7 @@ class CaptureGameAction:
             if snap is None:
                 raise ValueError("no fleet state received yet")
             preset = goal.preset or self.reach_settings.preset
-            if preset not in PRESETS:
-                raise ValueError(f"unknown preset {preset!r} (known: {', '.join(PRESETS)})")
+            level_set_preset(preset)      # an unknown name: ValueError with the known ones
             evader = goal.evader_id or next(
                 (snap.ids[i] for i in snap.index(EVADER) if not snap.captured[i]), "")
             if evader not in snap.ids:

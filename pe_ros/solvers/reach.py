@@ -33,13 +33,11 @@ from typing import Any
 import numpy as np
 
 from ..core.capture_game.closed_loop_pursuit import closed_loop_pursuit
-from ..core.level_set import LevelSetSettings
+from ..core.level_set import PRESETS, LevelSetSettings
 from ..core.capture_game.reachability_game import CaptureGameProblem, CaptureGameResult, Player
 from ..core.capture_game.reachability_game import solve_capture_game
 from ..scenario_file import ScenarioError, load
 
-PRESETS = {"fast": LevelSetSettings.fast, "default": LevelSetSettings.default,
-           "accurate": LevelSetSettings.accurate}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -7,7 +7,7 @@ grid-converged values and the agreement with the extremal method
 
 from __future__ import annotations
 
-from ..flow.flow_field import Box
+from ..domain import Box
 from ..flow.flow_models import AffineFlow, RankineFlow, Singularity
 from .reachability_game import CaptureGameProblem, problem_from_arrays
 

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from ..domain import Box, Domain
 from ..flow.flow_field import FlowField
-from ..level_set import LevelSetSettings
+from ..level_set.settings import PRESETS, LevelSetSettings, preset
 from ..planners import Planner
 from ..sim.decision import Assignment, Decision, Role
 from ..sim.fleet import FleetSnapshot
@@ -45,8 +45,6 @@ from ..sim.scenario import EVADER, PURSUER
 from .interception import FrozenFlowIntercept, frozen_flow_intercept
 from .reachability_game import CaptureGameProblem, CaptureGameResult, Player, solve_capture_game
 
-PRESETS = {"fast": LevelSetSettings.fast, "default": LevelSetSettings.default,
-           "accurate": LevelSetSettings.accurate}
 
 
 @dataclass(frozen=True)
@@ -61,7 +59,7 @@ class ReachabilityPlannerSettings:
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:
-            raise ValueError(f"unknown preset {self.preset!r} (known: {', '.join(PRESETS)})")
+            preset(self.preset)           # raises the registry's "unknown preset" error
         if not (self.replan_period > 0 and self.deviation_tolerance > 0 and self.horizon > 0):
             raise ValueError("replan_period, deviation_tolerance and horizon must be > 0")
         if not (self.end_game_cells >= 0 and self.intercept_within >= 0):
@@ -110,7 +108,7 @@ class ReachabilityPlanner(Planner):
         self.domain = Domain.of(domain)
         self.capture_radius = capture_radius
         self.settings = settings
-        self.level_set = level_set or PRESETS[settings.preset]()
+        self.level_set = level_set or preset(settings.preset)
         self.progress = progress
         self.current: Plan | None = None
         self.solves = 0
