@@ -26,7 +26,8 @@ from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set import LevelSetSettings, propagate
-from pe_ros.core.capture_game.reachability_game import problem_from_arrays, solve_capture_game
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.solvers.reach import grid_shape
 
 BOX = Box((0.0, 0.0), (25.0, 25.0))

@@ -23,7 +23,8 @@ from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.linear_game.linear_flow_game import LinearGameProblem
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
 from pe_ros.core.capture_game.reachability_examples import one_on_one_107, rankine_three_pursuers
-from pe_ros.core.capture_game.reachability_game import problem_from_arrays, solve_capture_game
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.solvers.reach import grid_shape
 
 A107 = np.array([[0.0, 0.3], [-0.15, 0.0]])

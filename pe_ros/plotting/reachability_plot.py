@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.capture_game.front_snapshots import front_snapshots
-from ..core.capture_game.reachability_game import CaptureGameProblem, CaptureGameResult
+from ..core.capture_game.problem import CaptureGameProblem, CaptureGameResult
 
 COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:brown")
 

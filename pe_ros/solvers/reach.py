@@ -1,6 +1,6 @@
 """Chapter 4 capture game by level-set reachable sets: pe-ros solve reach <scenario>.
 
-Builds a :class:`~pe_ros.core.capture_game.reachability_game.CaptureGameProblem` from the scenario
+Builds a :class:`~pe_ros.core.capture_game.problem.CaptureGameProblem` from the scenario
 (its
 flow, domain, pursuers, first evader and capture radius; obstacles from the flow model if
 it has any, e.g. the channel's island) and reports the capture time ``T`` (Theorem 4.1),
@@ -34,8 +34,8 @@ import numpy as np
 
 from ..core.capture_game.closed_loop_pursuit import closed_loop_pursuit
 from ..core.level_set import PRESETS, LevelSetSettings
-from ..core.capture_game.reachability_game import CaptureGameProblem, CaptureGameResult, Player
-from ..core.capture_game.reachability_game import solve_capture_game
+from ..core.capture_game.problem import CaptureGameProblem, CaptureGameResult, Player
+from ..core.capture_game.solve import solve_capture_game
 from ..scenario_file import ScenarioError, load
 
 

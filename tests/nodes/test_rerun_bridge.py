@@ -14,7 +14,8 @@ from pe_ros.core.flow.flow_grid import sample_on_grid
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.capture_game.front_snapshots import front_snapshots
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.capture_game.reachability_game import problem_from_arrays, solve_capture_game
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.core.sim.fleet import Fleet
 from pe_ros.core.relay.relay_pursuit import relay_assignment

@@ -112,7 +112,7 @@ def _core_reach(scenario: str) -> dict[str, Any]:
     args = argparse.Namespace(without=[], preset="fast", grid=None, capture_radius=None,
                               horizon=None)
     problem, settings, _ = reach.build_problem(sc, args)
-    from pe_ros.core.capture_game.reachability_game import solve_capture_game
+    from pe_ros.core.capture_game.solve import solve_capture_game
 
     res = solve_capture_game(problem, settings)
     return {"capture_time": res.capture_time,

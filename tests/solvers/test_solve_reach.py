@@ -1,6 +1,6 @@
 """`pe-ros solve reach`: the chapter 4 capture game from the shipped section 4.5 scenarios.
 
-Values are the core's business (tests/core/test_reachability_game.py); here the command's
+Values are the core's business (tests/core/capture_game/test_solve.py); here the command's
 contract: JSON structure, roles, paths from the start to X_f, escape = exit 1 with a null
 capture time, reduced games with --without, closed loop, plots, one-line errors."""
 

@@ -1,7 +1,7 @@
 """Fronts over time of a solved capture game: nested zero level sets, as in Figs. 21-31.
 
 Chapter 4, sections 4.4-4.5 of the dissertation. For ``count`` times evenly spread over a
-solve of :func:`pe_ros.core.capture_game.reachability_game.solve_capture_game` (from ``t_init``,
+solve of :func:`pe_ros.core.capture_game.solve.solve_capture_game` (from ``t_init``,
 where
 the fronts start, to the capture time ``T``, or to the end of the solve on escape) this
 gives
@@ -10,7 +10,7 @@ gives
   ``t``, the modified evader set of eqs. 96-97 when Proposition 4.1 does not apply), and
 * the boundary of the evader's usable reachable set (Definition 4.3, eq. 86), the zero
   level of ``psi = max(phi_E, r - min_i phi_P^i)`` (the form after eq. 97 that
-  :func:`~pe_ros.core.capture_game.reachability_game.usable_margin` tests), ``r`` the capture
+  :func:`~pe_ros.core.capture_game.usable_set.usable_margin` tests), ``r`` the capture
 radius.
 
 Fields between the stored snapshots of
@@ -34,7 +34,7 @@ from ..level_set.contour import zero_contour
 
 if TYPE_CHECKING:   # FrontSnapshot alone (message conversion) needs no solver imports
     from .optimal_paths import FieldHistory
-    from .reachability_game import CaptureGameResult
+    from .problem import CaptureGameResult
 
 _NO_SEGMENTS = np.zeros((0, 2, 2))
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ..domain import Box
 from ..flow.flow_models import AffineFlow, RankineFlow, Singularity
-from .reachability_game import CaptureGameProblem, problem_from_arrays
+from .problem import CaptureGameProblem, problem_from_arrays
 
 DOMAIN = Box((0.0, 0.0), (25.0, 25.0))
 

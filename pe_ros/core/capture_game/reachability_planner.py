@@ -6,7 +6,7 @@ point-capture study of Fig. 31 (:mod:`.closed_loop_pursuit`) all run
 :class:`ReachabilityPlanner`.
 
 At a replan the capture game of the current fleet state is solved
-(:func:`~.reachability_game.solve_capture_game`): capture time T, capture point X_f, roles,
+(:func:`~.solve.solve_capture_game`): capture time T, capture point X_f, roles,
 and the backtracked optimal paths (eqs. 99-102). Between replans every active pursuer
 follows the control of its path at the current time at full speed,
 ``u* = u_bar grad(phi) / |grad(phi)|`` (eqs. 100, 102); redundant pursuers hold u = 0, and so
@@ -43,7 +43,8 @@ from ..sim.decision import Assignment, Decision, Role
 from ..sim.fleet import FleetSnapshot
 from ..sim.scenario import EVADER, PURSUER
 from .interception import FrozenFlowIntercept, frozen_flow_intercept
-from .reachability_game import CaptureGameProblem, CaptureGameResult, Player, solve_capture_game
+from .problem import CaptureGameProblem, CaptureGameResult, Player
+from .solve import solve_capture_game
 
 
 

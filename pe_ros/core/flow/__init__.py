@@ -1,0 +1,17 @@
+"""Flow fields: the known flow w(X, t) that pushes every vehicle, dX/dt = u + w (eq. 1).
+
+* :mod:`.flow_field` - the :class:`FlowField` contract (velocity, Jacobian, bound, flags).
+* :mod:`.flow_models` - the dissertation's analytic models (uniform, w(t) of section 2.7,
+  affine eqs. 37-38/98, Rankine vortices eqs. 104-105, hurricane eqs. 123-124) and
+  :func:`build_flow` with :data:`FLOW_MODELS`, the one list of model names.
+* :mod:`.expression` - safe expressions (a whitelist compiled to closures, never eval'd).
+* :mod:`.expression_flow` - w(X, t) given by expressions (section 7.4.3's field).
+* :mod:`.channel_flow` - section 4.5's channel with an island (potential flow + vortices).
+* :mod:`.flow_grid` - sampling a field on a grid (what the flow server publishes).
+* :mod:`.flow_integrator` - one step of dX/dt = u + w with u held (exact or DOP853).
+"""
+
+from .flow_field import FlowField
+from .flow_models import FLOW_MODELS, build_flow
+
+__all__ = ["FLOW_MODELS", "FlowField", "build_flow"]

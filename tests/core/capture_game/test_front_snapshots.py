@@ -13,9 +13,8 @@ from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.capture_game.front_snapshots import FrontSnapshot, front_snapshots, usable_field
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.capture_game.reachability_game import (
-    CaptureGameResult, problem_from_arrays, solve_capture_game,
-)
+from pe_ros.core.capture_game.problem import CaptureGameResult, problem_from_arrays
+from pe_ros.core.capture_game.solve import solve_capture_game
 
 SETTINGS = LevelSetSettings.fast(grid_shape=61)
 BOX = Box((0.0, 0.0), (14.0, 14.0))

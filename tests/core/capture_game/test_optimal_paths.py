@@ -7,9 +7,8 @@ import numpy as np
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.capture_game.reachability_game import (
-    optimal_control, problem_from_arrays, solve_capture_game,
-)
+from pe_ros.core.capture_game.solve import optimal_control, solve_capture_game
+from pe_ros.core.capture_game.problem import problem_from_arrays
 
 
 def test_one_on_one_paths_are_straight_lines_in_still_water() -> None:

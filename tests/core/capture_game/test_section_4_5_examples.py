@@ -19,7 +19,7 @@ refinement and against its own sub-games (adding a pursuer cannot delay capture;
 redundant P3 leaves T within the "equal times" tolerance, Definition 4.5).
 
 Not covered here (already asserted elsewhere, or too slow for this file's ~60 s budget):
-Rankine u3 = 2 against extremals and the flow (106) roles (test_reachability_game.py),
+Rankine u3 = 2 against extremals and the flow (106) roles (test_solve.py),
 the channel flow (Fig. 30) and the closed loop (test_closed_loop_pursuit.py).
 """
 
@@ -34,7 +34,8 @@ import pytest
 from pe_ros.core.capture_game import reachability_examples as ex
 from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue
-from pe_ros.core.capture_game.reachability_game import CaptureGameProblem, solve_capture_game
+from pe_ros.core.capture_game.problem import CaptureGameProblem
+from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.capture_game.zermelo_extremals import extremal_capture_time
 
 N_COARSE, N_FINE = 81, 121

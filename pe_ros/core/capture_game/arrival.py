@@ -1,0 +1,38 @@
+"""First-arrival times of the fronts (``arrival[node]``: when ``phi`` first became <= 0).
+
+Recorded during a solve for the viewer and for the tests that compare the level set with an
+arrival-time method where one applies.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+
+
+@nb.njit(cache=True)
+def _update_arrival(arrival, prev, cur, t, dt):  # pragma: no cover - compiled
+    """First time ``cur <= 0``, linear in time between ``prev`` and ``cur`` (2D arrays,
+    possibly views of a box of the grid)."""
+    for i in range(arrival.shape[0]):
+        for j in range(arrival.shape[1]):
+            if arrival[i, j] == np.inf and cur[i, j] <= 0.0:
+                a = prev[i, j] / max(prev[i, j] - cur[i, j], 1e-300)
+                arrival[i, j] = t + dt * min(max(a, 0.0), 1.0)
+
+
+def arrival_step(arrival: NDArray[np.float64], prev: NDArray[np.float64],
+                  cur: NDArray[np.float64], t: float, dt: float,
+                  box: tuple[slice, ...] | None) -> None:
+    """Record first-arrival times ``arrival`` (inf: not reached yet) of the step from
+    ``(t, prev)`` to ``(t + dt, cur)``. Only nodes with ``cur <= 0`` and no arrival yet
+    change, i.e. nodes that were outside before; those lie in ``box``
+    (:meth:`.FrontPropagator.sign_change_box`) - elsewhere ``phi <= 0`` already held."""
+    if box is not None:
+        arrival, prev, cur = arrival[box], prev[box], cur[box]
+    if arrival.size == 0:
+        return
+    n0 = arrival.shape[0]
+    _update_arrival(arrival.reshape(n0, -1), prev.reshape(n0, -1), cur.reshape(n0, -1),
+                    t, dt)

@@ -1,0 +1,141 @@
+"""Front door of the chapter 4 game: :func:`solve_capture_game` (Theorem 4.1).
+
+The stages, each in its own module: the fronts of all players until the usable set is empty
+(:mod:`.propagation`, :mod:`.usable_set`), signed distances restored at ``T`` (eq. 93), the
+roles (:mod:`.classification`, section 4.4.2), and the optimal paths by backtracking
+(:mod:`.optimal_paths`, eqs. 99-103). Times are absolute simulation seconds.
+"""
+
+from __future__ import annotations
+
+import time as _time
+import warnings
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..level_set.grid import Grid
+from ..level_set.settings import LevelSetSettings
+from ..sim.decision import Role
+from .classification import classify as classify_roles
+from .optimal_paths import AgentPath, backtrack
+from .problem import (
+    CANCELLED, CAPTURED, ESCAPED, Cancel, CaptureGameProblem, CaptureGameResult,
+    CaptureOnDomainBoundaryWarning, Progress,
+)
+from .propagation import run_fronts
+
+
+def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings | None = None,
+                       *, classify: bool = True, paths: bool = True,
+                       time_tolerance: float | None = None,
+                       progress: Progress | None = None,
+                       cancel: Cancel | None = None) -> CaptureGameResult:
+    """Solve the game of chapter 4 (Theorem 4.1) by level sets.
+
+    ``classify``: redundant / active / guard roles (section 4.4.2; removing redundant
+    pursuers one at a time, Definition 4.5). ``paths``: optimal paths (eqs. 99-103).
+    ``time_tolerance``: two capture times closer than this are equal in Definition 4.5
+    (default: 1 % of T plus a quarter of the evader's cell-crossing time).
+    ``progress(fraction, message)`` is called as the solve advances; ``cancel()``
+    returning True stops it (status ``"cancelled"``).
+    """
+    settings = settings or LevelSetSettings()
+    tic = _time.perf_counter()
+    t_stop = problem.t0 + problem.horizon
+    clock: dict[str, float] = {}
+    run = run_fronts(problem, settings, t_stop=t_stop, store_history=paths and
+               settings.history_interval is not None, progress=progress, cancel=cancel,
+               progress_span=(0.0, 0.6 if classify else 0.9), clock=clock)
+    timings = {"fronts_secs": _time.perf_counter() - tic, **clock}
+    grid = run.grid
+    base = dict(t_init=run.t_init, t_end=run.t_end, steps=run.steps, grid=grid,
+                fields=run.fields_T, arrival_times=run.arrival, history=run.history)
+    if run.status == CANCELLED:
+        return CaptureGameResult(False, CANCELLED, "cancelled", None, None, timings=timings,
+                                 **base)
+    if run.status == ESCAPED:
+        msg = (f"escape: the evader's usable reachable set is not empty at "
+               f"t={run.t_end:.3f} s (horizon)")
+        return CaptureGameResult(True, ESCAPED, msg, None, None, timings=timings, **base)
+    T, X_f = float(run.T), run.X_f  # type: ignore[arg-type]
+    r = problem.capture_radius
+    h = grid.min_spacing
+    pids = [p.id for p in problem.pursuers]
+    # the HJ solution is flat inside a set (not a distance); the magnitude-based tests
+    # below (redundancy margin, fronts through X_f) need signed distances (eq. 93)
+    tic1 = _time.perf_counter()
+    run.fields_T = {k: run.prop.reinitialize(v.copy(), 30) for k, v in run.fields_T.items()}
+    timings["reinit_secs"] = _time.perf_counter() - tic1
+    front = {i: float(grid.interpolate(run.fields_T[i], X_f)) - r for i in pids}
+    front[problem.evader.id] = float(grid.interpolate(run.fields_T[problem.evader.id], X_f))
+    tic2 = _time.perf_counter()
+    c = classify_roles(problem, settings, grid, run.fields_T, T, front, t_stop=t_stop,
+                       redundancy=classify, time_tolerance=time_tolerance, cancel=cancel)
+    roles, subgames = c.roles, c.subgames
+    if classify:
+        timings["classification_secs"] = _time.perf_counter() - tic2
+    active_tol = 0.75 * h
+    path_dict: dict[str, AgentPath] = {}
+    unique = abs(front[problem.evader.id]) <= active_tol
+    if paths and run.history is not None and len(run.history.times) >= 2:
+        tic3 = _time.perf_counter()
+        hist = run.history
+        for p in problem.pursuers:
+            if roles.get(p.id) == Role.REDUNDANT:
+                continue
+            target = X_f if roles.get(p.id) == Role.ACTIVE else _nearest_front_point(
+                grid, run.fields_T[p.id], X_f, r)
+            path_dict[p.id] = backtrack(hist, problem.flow, p.id, p.max_speed, target, T,
+                                        run.t_init, np.array(p.position), problem.t0)
+        if unique:
+            ev = problem.evader
+            path_dict[ev.id] = backtrack(hist, problem.flow, ev.id, ev.max_speed, X_f, T,
+                                         run.t_init, np.array(ev.position), problem.t0)
+        timings["paths_secs"] = _time.perf_counter() - tic3
+    timings["total_secs"] = _time.perf_counter() - tic
+    act = sorted(k for k, v in roles.items() if v == Role.ACTIVE)
+    msg = (f"capture at T={T:.3f} s at X_f={np.round(X_f, 3).tolist()}; active: "
+           f"{', '.join(act)}")
+    if not unique:
+        msg += "; evader's optimal control not unique (eq. 103): X_f inside its set"
+    lo, hi = np.asarray(grid.lower, float), np.asarray(grid.upper, float)
+    if float(np.min(np.minimum(X_f - lo, hi - X_f))) <= h:
+        # the sets were stopped by the domain's walls there: a capture the open water
+        # need not have (e.g. both players swept against the edge by a strong flow)
+        note = ("X_f is on the domain boundary: the game is cut by the walls there; "
+                "enlarge the domain unless the edge is a real wall")
+        msg += "; " + note
+        warnings.warn(note, CaptureOnDomainBoundaryWarning, stacklevel=2)
+    if progress is not None:
+        progress(1.0, msg)
+    return CaptureGameResult(True, CAPTURED, msg, T, X_f, roles, path_dict, unique, subgames,
+                             timings=timings, front_values_at_capture=front, **base)
+
+
+def _nearest_front_point(grid: Grid, phi: NDArray[np.float64], x: NDArray[np.float64],
+                         r: float) -> NDArray[np.float64]:
+    """Project ``x`` onto ``{phi = r}`` along grad phi (a few Newton steps)."""
+    y = np.asarray(x, float).copy()
+    g = grid.gradient(phi)
+    for _ in range(5):
+        v = float(grid.interpolate(phi, y)) - r
+        gy = grid.interpolate(g, y)
+        n2 = float(gy @ gy)
+        if n2 < 1e-12:
+            break
+        y = y - v * gy / n2
+    return y
+
+
+def optimal_control(result: CaptureGameResult, agent_id: str) -> NDArray[np.float64] | None:
+    """The control to apply now (``u*(t0)``, eq. 100/102) for receding-horizon use.
+
+    Active pursuers and guards head along their backtracked time-optimal paths; redundant
+    pursuers stand by (zero); ``None`` if no path is known (escape, or the evader's
+    non-unique case of eq. 103).
+    """
+    if result.roles.get(agent_id) == Role.REDUNDANT and result.grid is not None:
+        return np.zeros(result.grid.dimension)
+    path = result.paths.get(agent_id)
+    return None if path is None else path.initial_control

@@ -1,0 +1,145 @@
+"""The evader's usable reachable set and the capture test (Definition 4.3, Theorem 4.1).
+
+The usable set is ``{phi_E <= 0, min_i phi_P^i >= r}`` (eq. 86; eq. 88 by Prop. 4.1 when
+``v_bar <= min_i u_bar_i``, the modified evader fronts of eqs. 96-97 otherwise). Capture
+happens when it becomes empty: :func:`usable_margin` is ``min_X max(phi_E, r - min_i
+phi_P^i)``, negative while the set is not empty, and where that minimum is attained
+(the capture point X_f, eq. 87, at the last instant).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+
+from ..level_set.grid import Grid, cell_scratch, corner_weights, strides, weighted
+
+
+def usable_margin(grid: Grid, phi_e: NDArray[np.float64], phi_ps: list[NDArray[np.float64]],
+                  r: float) -> tuple[float, NDArray[np.float64]]:
+    """``min_X max(phi_E, r - min_i phi_P^i)`` and where it is attained.
+
+    Negative: the usable set ``{phi_E <= 0, min_i phi_P^i >= r}`` is non-empty (eq. after
+    97). The minimum over the nodes is refined by multilinear interpolation of each field
+    on a 9^d sub-lattice (spacing h / 4) of the cells around the five best nodes, so the
+    value is accurate to O(h^2) for smooth fields even when the usable set is thinner than
+    a cell. Compiled (:func:`_usable_field`, :func:`_refine_margin`); the numpy
+    formulation it reproduces bit for bit is :func:`usable_margin_reference`.
+    """
+    fe, fps = _flat(phi_e), tuple(_flat(p) for p in phi_ps)
+    psi = np.empty(fe.size)
+    _usable_field(fe, fps, float(r), psi)
+    cand = np.argpartition(psi, 4)[:5]
+    shape, lower, spacing = grid.kernel_args
+    x = np.empty(grid.dimension)
+    val = _refine_margin(fe, fps, float(r), psi, cand, shape, lower,
+                         np.array(grid.upper, float), spacing, grid.axes_array,
+                         _sub_lattice(tuple(grid.spacing)), x)
+    return float(val), x
+
+
+def usable_margin_reference(grid: Grid, phi_e: NDArray[np.float64],
+                            phi_ps: list[NDArray[np.float64]], r: float
+                            ) -> tuple[float, NDArray[np.float64]]:
+    """Numpy formulation of :func:`usable_margin` (the reference the tests compare with)."""
+    cover = np.minimum.reduce(phi_ps) if len(phi_ps) > 1 else phi_ps[0]
+    psi = np.maximum(phi_e, r - cover)
+    flat = np.argpartition(psi.ravel(), 4)[:5]
+    best_val = float(psi.ravel()[flat].min())
+    best_x = grid.points.reshape(-1, grid.dimension)[flat[np.argmin(psi.ravel()[flat])]]
+    offs = _sub_lattice(tuple(grid.spacing))
+    x = (grid.points.reshape(-1, grid.dimension)[flat][:, None, :] + offs[None]).reshape(
+        -1, grid.dimension)
+    x = x[grid.contains(x)]
+    fe = grid.interpolate(phi_e, x)
+    fp = np.min([grid.interpolate(p, x) for p in phi_ps], axis=0)
+    v = np.maximum(fe, r - fp)
+    j = int(np.argmin(v))
+    if v[j] < best_val:
+        best_val, best_x = float(v[j]), x[j]
+    return best_val, np.asarray(best_x, float)
+
+
+@functools.lru_cache(maxsize=8)
+def _sub_lattice(spacing: tuple[float, ...]) -> NDArray[np.float64]:
+    """Offsets of the 9^d sub-lattice of :func:`usable_margin`, shape ``(9^d, d)`` [m]."""
+    d = len(spacing)
+    sub = np.linspace(-1.0, 1.0, 9)
+    offs = np.stack(np.meshgrid(*([sub] * d), indexing="ij"), -1).reshape(-1, d) * np.array(
+        spacing)
+    offs.flags.writeable = False
+    return offs
+
+
+def _flat(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.ascontiguousarray(phi, dtype=float).reshape(-1)
+
+
+@nb.njit(cache=True)
+def _usable_field(phi_e, phi_ps, r, out):  # pragma: no cover - compiled
+    """``out = max(phi_E, r - min_i phi_P^i)`` on flat arrays (``phi_ps``: a tuple)."""
+    first = phi_ps[0]
+    for i in range(out.size):
+        out[i] = first[i]
+    for k in range(1, len(phi_ps)):
+        p = phi_ps[k]
+        for i in range(out.size):
+            out[i] = min(out[i], p[i])
+    for i in range(out.size):
+        out[i] = max(phi_e[i], r - out[i])
+
+
+@nb.njit(cache=True)
+def _refine_margin(phi_e, phi_ps, r, psi, cand, shape, lower, upper, spacing, axes, offs,
+                   x_out):  # pragma: no cover - compiled
+    """Best candidate node, then the first sub-lattice point (candidates in order, points
+    inside the box) of least interpolated ``max(phi_E, r - min_i phi_P^i)`` if it is
+    strictly lower; writes the point to ``x_out`` and returns the value."""
+    d = len(shape)
+    stride = strides(shape)
+    i0, f, w, idx = cell_scratch(d)
+    best = cand[0]
+    for c in cand[1:]:
+        if psi[c] < psi[best]:
+            best = c
+    best_val = psi[best]
+    rem = best
+    for k in range(d - 1, -1, -1):
+        x_out[k] = axes[k, rem % shape[k]]
+        rem //= shape[k]
+    node = np.empty(d)
+    x = np.empty((len(cand) * offs.shape[0], d))
+    n = 0
+    for c in cand:
+        rem = c
+        for k in range(d - 1, -1, -1):
+            node[k] = axes[k, rem % shape[k]]
+            rem //= shape[k]
+        for q in range(offs.shape[0]):
+            inside = True
+            for k in range(d):
+                x[n, k] = node[k] + offs[q, k]
+                if not (x[n, k] >= lower[k] - 1e-12 and x[n, k] <= upper[k] + 1e-12):
+                    inside = False
+            if inside:
+                n += 1
+    v_min = np.inf
+    j = -1
+    for q in range(n):
+        # one cell and weight computation serves every field
+        corner_weights(x[q], shape, lower, spacing, stride, i0, f, w, idx)
+        cover = weighted(phi_ps[0], w, idx)
+        for m in range(1, len(phi_ps)):
+            cover = min(cover, weighted(phi_ps[m], w, idx))
+        v = max(weighted(phi_e, w, idx), r - cover)
+        if j < 0 or v < v_min:
+            v_min = v
+            j = q
+    if j >= 0 and v_min < best_val:
+        for k in range(d):
+            x_out[k] = x[j, k]
+        return v_min
+    return best_val
