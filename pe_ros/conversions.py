@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Point32, Polygon, PoseStamped, Quaternion, TwistStamped, \
-    Vector3
+from geometry_msgs.msg import (
+    Point, Point32, Polygon, PoseStamped, Quaternion, Twist, TwistStamped, Vector3,
+)
 from nav_msgs.msg import Odometry, Path
 from numpy.typing import ArrayLike, NDArray
 from rosgraph_msgs.msg import Clock
@@ -225,6 +226,23 @@ def assess_response(res, assessment=None, *, error: str | None = None):  # type:
 def encounters_from_msg(msg) -> list[tuple[str, str, bool, float]]:  # type: ignore[no-untyped-def]
     """(pursuer, evader, capture zone?, predicted time to capture) of each assessed pair."""
     return [(e.pursuer_id, e.evader_id, e.capture, e.capture_time) for e in msg.encounters]
+
+
+def twist_msg(u: NDArray[np.float64] | None) -> Twist:
+    """A velocity command (u relative to the flow); u = 0 for None."""
+    return Twist(linear=vector3(u)) if u is not None else Twist()
+
+
+def capture_game_result(msg, res, *, solve_secs: float):  # type: ignore[no-untyped-def]
+    """Fill a ``SolveCaptureGame.Result`` from a ``CaptureGameResult``."""
+    msg.solve_secs = solve_secs
+    msg.success, msg.status, msg.message = res.success, res.status, res.message
+    if res.capture_time is not None:
+        msg.capture_time = res.capture_time
+        msg.capture_point = point(res.capture_point)
+    msg.pursuer_ids = list(res.roles)
+    msg.roles = [role_msg(r) for r in res.roles.values()]
+    return msg
 
 
 def role_msg(role: str) -> int:

@@ -46,7 +46,7 @@ class CaptureGameAction:
                 if unknown:
                     raise ValueError(f"unknown pursuer(s) {sorted(unknown)}")
                 keep = {*goal.pursuer_ids, *(snap.ids[i] for i in snap.index(EVADER))}
-                snap = _restrict(snap, keep)
+                snap = snap.restricted(keep)
 
             def progress(fraction: float, message: str) -> None:
                 handle.publish_feedback(SolveCaptureGame.Feedback(
@@ -59,14 +59,7 @@ class CaptureGameAction:
             tic = time.perf_counter()
             res = planner.solve(snap, self.flow, evader,
                                 cancel=lambda: handle.is_cancel_requested)
-            result.solve_secs = time.perf_counter() - tic
-            result.success, result.status, result.message = res.success, res.status, \
-                res.message
-            if res.capture_time is not None:
-                result.capture_time = res.capture_time
-                result.capture_point = cv.point(res.capture_point)
-            result.pursuer_ids = list(res.roles)
-            result.roles = [cv.role_msg(r) for r in res.roles.values()]
+            cv.capture_game_result(result, res, solve_secs=time.perf_counter() - tic)
         except ValueError as exc:
             result.success, result.message = False, str(exc)
             self.get_logger().warning(f"solve_capture_game rejected: {exc}")
@@ -77,17 +70,3 @@ class CaptureGameAction:
         else:
             handle.succeed()
         return result
-
-
-def _restrict(snap, keep):  # type: ignore[no-untyped-def]
-    import numpy as np
-
-    from ..core.sim.fleet import FleetSnapshot
-
-    m = np.array([vid in keep for vid in snap.ids])
-    return FleetSnapshot(
-        time=snap.time, step=snap.step, ids=tuple(np.array(snap.ids)[m]),
-        roles=tuple(np.array(snap.roles)[m]), positions=snap.positions[m],
-        velocities=snap.velocities[m], controls=snap.controls[m],
-        max_speeds=snap.max_speeds[m], captured=snap.captured[m],
-        capture_radius=snap.capture_radius)

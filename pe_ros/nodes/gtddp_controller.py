@@ -107,8 +107,7 @@ class GtddpController(Node):
             self.path_pubs[pid].publish(cv.path_msg(path.times, path.positions,
                                                     path.headings, frame))
         for vid, pub in self.cmd_pubs.items():
-            u = decision.controls.get(vid)
-            pub.publish(Twist(linear=cv.vector3(u)) if u is not None else Twist())
+            pub.publish(cv.twist_msg(decision.controls.get(vid)))
 
 
 def _same_stamp(state: FleetState, assignments: AssignmentArray) -> bool:

@@ -132,7 +132,7 @@ class Planner(CaptureGameAction, EncounterService, Node):
             for vid, role in zip(snap.ids, snap.roles):
                 if role == PURSUER and vid in self.cmd_pubs and vid in decision.controls:
                     self.cmd_pubs[vid].publish(  # type: ignore[attr-defined]
-                        Twist(linear=cv.vector3(decision.controls[vid])))
+                        cv.twist_msg(decision.controls[vid]))
         self.assign_pub.publish(cv.assignment_array_msg(decision, msg.header.stamp, self.mode))
         self.last_snapshot = snap
         if decision.new_plan and decision.plan is not None:

@@ -52,6 +52,16 @@ class FleetSnapshot:
     def index(self, role: str) -> NDArray[np.intp]:
         return np.array([i for i, r in enumerate(self.roles) if r == role], dtype=np.intp)
 
+    def restricted(self, keep: set[str] | frozenset[str]) -> FleetSnapshot:
+        """The same state with only the vehicles whose ids are in ``keep`` (order kept)."""
+        m = np.array([vid in keep for vid in self.ids], dtype=bool)
+        return FleetSnapshot(
+            time=self.time, step=self.step, ids=tuple(np.array(self.ids)[m]),
+            roles=tuple(np.array(self.roles)[m]), positions=self.positions[m],
+            velocities=self.velocities[m], controls=self.controls[m],
+            max_speeds=self.max_speeds[m], captured=self.captured[m],
+            capture_radius=self.capture_radius)
+
 
 def clamp_speed(u: NDArray[np.float64], max_speed: float) -> NDArray[np.float64]:
     """Scale u down to |u| <= max_speed."""

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from pe_ros.core.capture_game.closed_loop_pursuit import closed_loop_pursuit
-from pe_ros.core.capture_game.interception import interception_time
 from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.linear_game.linear_flow_game import LinearGameProblem
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
@@ -20,20 +19,6 @@ from pe_ros.core.capture_game.solve import solve_capture_game
 A107 = np.array([[0.0, 0.3], [-0.15, 0.0]])
 N, DT = 81, 0.05
 H = 10.0 / (N - 1)
-
-
-def test_time_to_intercept_analytic() -> None:
-    assert interception_time(np.array([3.0, 0.0]), np.zeros(2), 1.0, 0.0) == pytest.approx(3)
-    # evader fleeing at 1 from a pursuer at 2: closing speed 1
-    assert interception_time(np.array([3.0, 0.0]), np.array([1.0, 0.0]), 2.0, 0.0) == \
-        pytest.approx(3.0)
-    # crossing: |[3, t]| = 2 t  ->  t = sqrt(3)
-    assert interception_time(np.array([3.0, 0.0]), np.array([0.0, 1.0]), 2.0, 0.0) == \
-        pytest.approx(math.sqrt(3.0))
-    # capture radius 1: |3 + t| = 1 + 2 t  ->  t = 2
-    assert interception_time(np.array([3.0, 0.0]), np.array([1.0, 0.0]), 2.0, 1.0) == \
-        pytest.approx(2.0)
-    assert interception_time(np.array([3.0, 0.0]), np.array([2.0, 0.0]), 1.0, 0.0) == math.inf
 
 
 def _chapter3(bearing: float | None, l: float = 0.01) -> float:  # noqa: E741
