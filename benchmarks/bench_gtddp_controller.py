@@ -15,9 +15,9 @@ import time
 import numpy as np
 
 from pe_ros.core.flow.expression_flow import ExpressionFlow
-from pe_ros.core.sim.fleet import FleetSnapshot
-from pe_ros.core.gtddp.receding_horizon import RecedingHorizonPursuit, RecedingHorizonSettings
 from pe_ros.core.gtddp.gtddp import GTDDPSettings
+from pe_ros.core.gtddp.receding_horizon import RecedingHorizonPursuit, RecedingHorizonSettings
+from pe_ros.core.sim.fleet import FleetSnapshot
 
 BUDGET_MS = 50.0
 FLOW = ("0.1*sin(t)*x - 0.2*y", "-0.1*x + 0.4*cos(t)*y")   # section 7.4.3

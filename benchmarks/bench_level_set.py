@@ -20,14 +20,14 @@ from dataclasses import replace
 import numpy as np
 
 from pe_ros.core.capture_game import reachability_examples as ex
-from pe_ros.core.flow.channel_flow import ChannelFlow
-from pe_ros.core.domain import Box
-from pe_ros.core.flow.flow_models import UniformFlow
-from pe_ros.core.level_set.accuracy import front_error
-from pe_ros.core.level_set.grid import Grid
-from pe_ros.core.level_set import LevelSetSettings, propagate
 from pe_ros.core.capture_game.problem import problem_from_arrays
 from pe_ros.core.capture_game.solve import solve_capture_game
+from pe_ros.core.domain import Box
+from pe_ros.core.flow.channel_flow import ChannelFlow
+from pe_ros.core.flow.flow_models import UniformFlow
+from pe_ros.core.level_set import LevelSetSettings, propagate
+from pe_ros.core.level_set.accuracy import front_error
+from pe_ros.core.level_set.grid import Grid
 from pe_ros.solvers.reach import grid_shape
 
 BOX = Box((0.0, 0.0), (25.0, 25.0))
@@ -59,8 +59,8 @@ def front_gap(grid: Grid, a: np.ndarray, b: np.ndarray) -> float:
 
 
 def hj_solve(flow_kind: str) -> tuple[float, float, np.ndarray]:
-    import jax.numpy as jnp
     import hj_reachability as hj
+    import jax.numpy as jnp
 
     grid = hj.Grid.from_lattice_parameters_and_boundary_conditions(
         hj.sets.Box(np.array([0.0, 0.0]), np.array([25.0, 25.0])), (N, N))

@@ -17,14 +17,14 @@ import time
 
 import numpy as np
 
-from pe_ros.core.flow.channel_flow import ChannelFlow
 from pe_ros.core.capture_game.closed_loop_pursuit import closed_loop_pursuit
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.reachability_examples import one_on_one_107, rankine_three_pursuers
+from pe_ros.core.capture_game.solve import solve_capture_game
+from pe_ros.core.flow.channel_flow import ChannelFlow
 from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.linear_game.linear_flow_game import LinearGameProblem
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
-from pe_ros.core.capture_game.reachability_examples import one_on_one_107, rankine_three_pursuers
-from pe_ros.core.capture_game.problem import problem_from_arrays
-from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.solvers.reach import grid_shape
 
 A107 = np.array([[0.0, 0.3], [-0.15, 0.0]])

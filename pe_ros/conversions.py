@@ -7,24 +7,43 @@ import math
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import (
-    Point, Point32, Polygon, PoseStamped, Quaternion, Twist, TwistStamped, Vector3,
+    Point,
+    Point32,
+    Polygon,
+    PoseStamped,
+    Quaternion,
+    Twist,
+    TwistStamped,
+    Vector3,
 )
 from nav_msgs.msg import Odometry, Path
 from numpy.typing import ArrayLike, NDArray
+from pe_ros_interfaces.msg import (
+    Assignment,
+    AssignmentArray,
+    CaptureEvent,
+    Encounter,
+    EncounterArray,
+    FleetState,
+    FlowGrid,
+    ReachabilityPlan,
+    RunStatus,
+    VehicleState,
+    ZermeloVoronoiCells,
+)
 from rosgraph_msgs.msg import Clock
 
-from pe_ros_interfaces.msg import (
-    Assignment, AssignmentArray, CaptureEvent, Encounter, EncounterArray, FleetState, FlowGrid,
-    ReachabilityPlan, RunStatus, VehicleState, ZermeloVoronoiCells,
-)
-
-from .core.sim.fleet import Capture, FleetSnapshot
 from .core.capture_game.front_snapshots import FrontSnapshot
 from .core.sim.decision import Assignment as AssignmentCore
 from .core.sim.decision import Decision, Role
+from .core.sim.fleet import Capture, FleetSnapshot
 from .core.sim.scenario import EVADER, PURSUER
 from .time_units import (  # noqa: F401 - NANOS_PER_SEC, seconds_from_nanos re-exported
-    NANOS_PER_SEC, join_nanos, nanos_from_seconds, seconds_from_nanos, split_nanos,
+    NANOS_PER_SEC,
+    join_nanos,
+    nanos_from_seconds,
+    seconds_from_nanos,
+    split_nanos,
 )
 
 #: the one map between core roles and message role constants

@@ -144,11 +144,10 @@ def _monitor_and_wait(scenario: Scenario, opts: LaunchOptions, executor, monitor
 
 
 def _make_monitor(scenario: Scenario, opts: LaunchOptions):  # type: ignore[no-untyped-def]
+    import rclpy.logging
     from rclpy.parameter import Parameter
 
     from .nodes.run_monitor import RunMonitor
-
-    import rclpy.logging
 
     node = RunMonitor(parameter_overrides=[
         Parameter("output_dir", value=str(opts.output_dir)),

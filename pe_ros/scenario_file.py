@@ -17,15 +17,24 @@ from .core.domain import Box, Domain
 from .core.flow.expression import ExpressionError
 from .core.flow.flow_field import FlowField
 from .core.flow.flow_models import FLOW_MODELS, build_flow
-from .core.sim.scenario import (
-    BEHAVIOURS, EVADER, PURSUER, Behaviour, ControllerSettings, GridSettings,
-    LinearGameSettings, PlannerSettings, Scenario, SimulationSettings, VehicleSpec,
-)
 from .core.level_set.settings import PRESETS as LEVEL_SET_PRESETS
 from .core.planners import CONTROLLERS as CONTROLLER_TYPES
 from .core.planners import MODES as PLANNER_MODES
 from .core.relay.multi_target_assignment import LAWS as PLANNER_LAWS
 from .core.relay.multi_target_assignment import METHODS as PLANNER_METHODS
+from .core.sim.scenario import (
+    BEHAVIOURS,
+    EVADER,
+    PURSUER,
+    Behaviour,
+    ControllerSettings,
+    GridSettings,
+    LinearGameSettings,
+    PlannerSettings,
+    Scenario,
+    SimulationSettings,
+    VehicleSpec,
+)
 from .resources import bundled_scenarios
 
 

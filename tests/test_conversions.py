@@ -15,7 +15,11 @@ from std_msgs.msg import Header
 from pe_ros import conversions as cv
 from pe_ros.core.sim.fleet import Capture, FleetSnapshot
 from pe_ros.time_units import (
-    NANOS_PER_SEC, join_nanos, nanos_from_seconds, seconds_from_nanos, split_nanos,
+    NANOS_PER_SEC,
+    join_nanos,
+    nanos_from_seconds,
+    seconds_from_nanos,
+    split_nanos,
 )
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,10 +6,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from pe_ros_interfaces.msg import FleetState
 
 from pe_ros.nodes import common
 from pe_ros.viz.rrd_reader import read_rrd
-from pe_ros_interfaces.msg import FleetState
 
 pytestmark = pytest.mark.ros
 

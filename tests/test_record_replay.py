@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from pe_ros_interfaces.msg import AssignmentArray, FlowGrid
 from rclpy.parameter import Parameter
 
 from pe_ros.bags import BagError
@@ -18,7 +19,6 @@ from pe_ros.nodes import common
 from pe_ros.nodes.planner import Planner
 from pe_ros.nodes.replayer import Replayer
 from pe_ros.viz.rrd_reader import read_rrd
-from pe_ros_interfaces.msg import AssignmentArray, FlowGrid
 
 pytestmark = pytest.mark.ros
 

@@ -7,15 +7,15 @@ import math
 import time
 from dataclasses import replace
 
+from pe_ros_interfaces.action import SolveCaptureGame
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-
-from pe_ros_interfaces.action import SolveCaptureGame
 
 from .. import conversions as cv
 from ..core.capture_game.reachability_planner import ReachabilityPlanner
 from ..core.level_set.settings import preset as level_set_preset
 from ..core.sim.scenario import EVADER
+
 
 class CaptureGameAction:
     """Mixin for the planner node: needs ``self.last_snapshot``, ``self.flow``,

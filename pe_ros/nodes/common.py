@@ -10,25 +10,38 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import (
-    ExternalShutdownException, MultiThreadedExecutor, ShutdownException, TimeoutException,
+    ExternalShutdownException,
+    MultiThreadedExecutor,
+    ShutdownException,
+    TimeoutException,
 )
-from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.signals import SignalHandlerOptions
 
 from ..bags import BagError
 from ..core.sim.scenario import Scenario
 from ..scenario_file import ScenarioError, load, parse
 from ..time_units import nanos_from_seconds
-from .parameters import parameters_of
-
 from ..topics import (  # noqa: F401 - re-exported for the nodes
-    ASSIGNMENTS, CAPTURES, CLOCK, ENCOUNTERS, FLEET_STATE, FLOW_GRID, FLOW_QUERY, RUN_STATUS,
-    REACHABILITY_PLAN, ZVD_CELLS, cmd_vel_topic, flow_topic, odom_topic,
+    ASSIGNMENTS,
+    CAPTURES,
+    CLOCK,
+    ENCOUNTERS,
+    FLEET_STATE,
+    FLOW_GRID,
+    FLOW_QUERY,
+    REACHABILITY_PLAN,
+    RUN_STATUS,
+    ZVD_CELLS,
+    cmd_vel_topic,
+    flow_topic,
+    odom_topic,
 )
+from .parameters import parameters_of
 
 #: every step matters (lockstep, summaries): reliable, deep queue
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,

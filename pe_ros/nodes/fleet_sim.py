@@ -14,10 +14,9 @@ import time
 import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-
-from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
 
 from .. import conversions as cv
 from ..core.sim.fleet import Fleet

@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
-
 from pe_ros_interfaces.msg import FleetState, FlowGrid
 from pe_ros_interfaces.srv import QueryFlow
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 
 from .. import conversions as cv
 from ..core.flow.flow_field import FlowField

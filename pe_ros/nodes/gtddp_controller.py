@@ -17,9 +17,8 @@ import time
 import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Path
-from rclpy.node import Node
-
 from pe_ros_interfaces.msg import AssignmentArray, FleetState
+from rclpy.node import Node
 
 from .. import conversions as cv
 from ..core.planners import controller_for

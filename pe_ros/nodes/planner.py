@@ -15,11 +15,13 @@ Chapter 3 live check (:mod:`.encounter_service`): ``~/assess_encounter`` judges 
 from __future__ import annotations
 
 from geometry_msgs.msg import Twist
-from rclpy.node import Node
-
 from pe_ros_interfaces.msg import (
-    AssignmentArray, FleetState, ReachabilityPlan, ZermeloVoronoiCells,
+    AssignmentArray,
+    FleetState,
+    ReachabilityPlan,
+    ZermeloVoronoiCells,
 )
+from rclpy.node import Node
 
 from .. import conversions as cv
 from ..core.capture_game.front_snapshots import front_snapshots
@@ -32,6 +34,7 @@ from .capture_game_action import CaptureGameAction
 from .encounter_service import EncounterService
 from .parameters import at_least, parameters_of
 from .reach_parameters import ReachParameters
+
 
 class Planner(CaptureGameAction, EncounterService, Node):
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]

@@ -17,8 +17,8 @@ from ..bags import BagError
 from ..bags.bag_writer import BagWriter
 from ..bags.typestore import known
 from . import common
-from .parameters import parameters_of
 from .bag_qos import for_recording, to_rosbags
+from .parameters import parameters_of
 
 IGNORED = ("/rosout", "/parameter_events")
 

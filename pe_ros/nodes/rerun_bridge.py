@@ -15,12 +15,16 @@ from __future__ import annotations
 
 import time
 
-from rclpy.node import Node
-
 from pe_ros_interfaces.msg import (
-    AssignmentArray, CaptureEvent, EncounterArray, FleetState, FlowGrid, ReachabilityPlan,
+    AssignmentArray,
+    CaptureEvent,
+    EncounterArray,
+    FleetState,
+    FlowGrid,
+    ReachabilityPlan,
     ZermeloVoronoiCells,
 )
+from rclpy.node import Node
 
 from ..viz.message_sink import MessageSink
 from ..viz.rerun_logger import RerunLogger, default_blueprint

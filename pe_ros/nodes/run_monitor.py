@@ -10,9 +10,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from rclpy.node import Node
-
 from pe_ros_interfaces.msg import AssignmentArray, CaptureEvent, FleetState, RunStatus
+from rclpy.node import Node
 
 from .. import conversions as cv
 from ..core.sim.decision import AssignmentLog

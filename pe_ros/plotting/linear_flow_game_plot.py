@@ -11,7 +11,9 @@ from matplotlib.figure import Figure
 
 from pe_ros.core.linear_game.linear_flow_barrier import BarrierSet, CaptureZones, CharacteristicFan
 from pe_ros.core.linear_game.linear_flow_game import (
-    LinearGameProblem, RetrogressivePaths, UsablePart,
+    LinearGameProblem,
+    RetrogressivePaths,
+    UsablePart,
 )
 from pe_ros.core.linear_game.linear_flow_value import GameTrajectory
 

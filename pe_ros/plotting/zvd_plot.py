@@ -13,8 +13,8 @@ import numpy as np
 
 from ..core.flow.flow_field import FlowField
 from ..core.relay.multi_target_assignment import SequentialPursuitReport
-from ..core.sim.scenario import PURSUER, Scenario
 from ..core.relay.zermelo_voronoi import ZermeloVoronoiDiagram
+from ..core.sim.scenario import PURSUER, Scenario
 
 
 def draw_zermelo_voronoi(ax, diagram: ZermeloVoronoiDiagram, *, color: str = "red",

@@ -33,11 +33,10 @@ from typing import Any
 import numpy as np
 
 from ..core.capture_game.closed_loop_pursuit import closed_loop_pursuit
-from ..core.level_set import PRESETS, LevelSetSettings
 from ..core.capture_game.problem import CaptureGameProblem, CaptureGameResult, Player
 from ..core.capture_game.solve import solve_capture_game
+from ..core.level_set import PRESETS, LevelSetSettings
 from ..scenario_file import ScenarioError, load
-
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -9,7 +9,13 @@ from __future__ import annotations
 from .. import conversions as cv
 from ..core.sim.decision import AssignmentLog
 from ..topics import (
-    ASSIGNMENTS, CAPTURES, ENCOUNTERS, FLEET_STATE, FLOW_GRID, REACHABILITY_PLAN, ZVD_CELLS,
+    ASSIGNMENTS,
+    CAPTURES,
+    ENCOUNTERS,
+    FLEET_STATE,
+    FLOW_GRID,
+    REACHABILITY_PLAN,
+    ZVD_CELLS,
 )
 from .rerun_logger import RerunLogger
 

@@ -36,8 +36,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
-from ..core.sim.fleet import Capture, FleetSnapshot
 from ..core.capture_game.front_snapshots import FrontSnapshot
+from ..core.sim.fleet import Capture, FleetSnapshot
 from ..core.sim.scenario import EVADER, PURSUER
 
 TIMELINE = "sim_time"

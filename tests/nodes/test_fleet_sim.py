@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from pe_ros.conversions import seconds_from_stamp
 from pe_ros.nodes import common
 from pe_ros.nodes.fleet_sim import FleetSim
-from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
 
 pytestmark = pytest.mark.ros
 

@@ -5,15 +5,14 @@ import math
 import numpy as np
 import pytest
 from geometry_msgs.msg import Point
+from pe_ros_interfaces.msg import FlowGrid
+from pe_ros_interfaces.srv import QueryFlow
 from rclpy.parameter import Parameter
-
 from rosgraph_msgs.msg import Clock
 
 from pe_ros.conversions import flow_grid_arrays, seconds_from_stamp, stamp_from_seconds
 from pe_ros.nodes import common
 from pe_ros.nodes.flow_field_server import FlowFieldServer
-from pe_ros_interfaces.msg import FlowGrid
-from pe_ros_interfaces.srv import QueryFlow
 
 pytestmark = pytest.mark.ros
 

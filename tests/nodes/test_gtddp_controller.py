@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Path
+from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState
 from rclpy.parameter import Parameter
 
 from pe_ros import conversions as cv
@@ -15,7 +16,6 @@ from pe_ros import scenario_file
 from pe_ros.core.sim.fleet import Fleet
 from pe_ros.nodes import common
 from pe_ros.nodes.gtddp_controller import GtddpController, path_topic
-from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState
 
 pytestmark = pytest.mark.ros
 

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 from geometry_msgs.msg import Twist
+from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState
 from rclpy.parameter import Parameter
 
 from pe_ros import scenario_file
 from pe_ros.conversions import fleet_state_msg
-from pe_ros.core.sim.fleet import Fleet
 from pe_ros.core.relay.relay_pursuit import relay_assignment
+from pe_ros.core.sim.fleet import Fleet
 from pe_ros.nodes import common
 from pe_ros.nodes.planner import Planner
-from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState
 
 pytestmark = pytest.mark.ros
 
@@ -50,9 +50,10 @@ def test_relay_commands_and_assignments(ros) -> None:
 
 
 def test_assess_encounter_service_and_published_encounters(ros) -> None:
-    from pe_ros.core.linear_game.encounter_assessment import assess_pair
     from pe_ros_interfaces.msg import EncounterArray
     from pe_ros_interfaces.srv import AssessEncounter
+
+    from pe_ros.core.linear_game.encounter_assessment import assess_pair
 
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
         Parameter("scenario", value="chapter3_case2"), Parameter("assess_pairs", value=True)]))
@@ -90,10 +91,11 @@ def test_assess_encounter_service_and_published_encounters(ros) -> None:
 def test_reachability_plan_carries_fronts_over_time_and_the_usable_set(ros) -> None:
     """The chapter 4 plan on /pe/reachability/plan: `front_snapshots` times from the fronts'
     start to the predicted capture, the same as the core's snapshots of the same solve."""
+    from pe_ros_interfaces.msg import ReachabilityPlan
+
     from pe_ros.conversions import reachability_plan_arrays
     from pe_ros.core.capture_game.front_snapshots import front_snapshots
     from pe_ros.core.planners import planner_for
-    from pe_ros_interfaces.msg import ReachabilityPlan
 
     scenario = "chapter4_flow107_bearing_pi2"
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[

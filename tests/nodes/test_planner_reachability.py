@@ -4,17 +4,17 @@ gives progress feedback, a result that matches the core solve, and can be cancel
 import math
 
 import pytest
+from pe_ros_interfaces.action import SolveCaptureGame
+from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState
 from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 
 from pe_ros import scenario_file
 from pe_ros.conversions import fleet_state_msg
-from pe_ros.core.sim.fleet import Fleet
 from pe_ros.core.planners import planner_for
+from pe_ros.core.sim.fleet import Fleet
 from pe_ros.nodes import common
 from pe_ros.nodes.planner import Planner
-from pe_ros_interfaces.action import SolveCaptureGame
-from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState
 
 pytestmark = pytest.mark.ros
 SCENARIO = "chapter4_flow107_bearing_pi2"
@@ -88,9 +88,9 @@ def _set(ros, client, **values):  # type: ignore[no-untyped-def]
 
 
 def test_parameters_follow_the_scenario_unless_overridden_and_can_be_set(ros) -> None:
+    from pe_ros_interfaces.srv import ResetScenario
     from rcl_interfaces.msg import Parameter as ParameterMsg
     from rcl_interfaces.srv import GetParameters, SetParameters
-    from pe_ros_interfaces.srv import ResetScenario
 
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
         Parameter("scenario", value=SCENARIO), Parameter("horizon", value=4.0)]))

@@ -9,7 +9,12 @@ import pytest
 from rclpy.parameter import Parameter
 
 from pe_ros.nodes.registry import (
-    DRAINING_NODES, LAUNCH_ORDER, NODES, console_scripts, module_of, node_class,
+    DRAINING_NODES,
+    LAUNCH_ORDER,
+    NODES,
+    console_scripts,
+    module_of,
+    node_class,
     ros_arguments,
 )
 

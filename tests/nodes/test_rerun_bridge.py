@@ -5,30 +5,35 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from pe_ros_interfaces.msg import (
+    AssignmentArray,
+    CaptureEvent,
+    Encounter,
+    EncounterArray,
+    FleetState,
+    FlowGrid,
+    ReachabilityPlan,
+)
 from rclpy.parameter import Parameter
 
 from pe_ros import conversions as cv
 from pe_ros import scenario_file
+from pe_ros.core.capture_game.front_snapshots import front_snapshots
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_grid import sample_on_grid
 from pe_ros.core.flow.flow_models import UniformFlow
-from pe_ros.core.capture_game.front_snapshots import front_snapshots
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.capture_game.problem import problem_from_arrays
-from pe_ros.core.capture_game.solve import solve_capture_game
+from pe_ros.core.relay.relay_pursuit import relay_assignment
 from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.core.sim.fleet import Fleet
-from pe_ros.core.relay.relay_pursuit import relay_assignment
 from pe_ros.nodes import common
 from pe_ros.nodes.rerun_bridge import RerunBridge
 from pe_ros.viz.message_sink import MessageSink
 from pe_ros.viz.rerun_logger import RerunLogger
 from pe_ros.viz.rerun_sinks import SinkSettings, open_recording
 from pe_ros.viz.rrd_reader import read_rrd
-from pe_ros_interfaces.msg import (
-    AssignmentArray, CaptureEvent, Encounter, EncounterArray, FleetState, FlowGrid,
-    ReachabilityPlan,
-)
 
 pytestmark = pytest.mark.ros
 PLAN_ENTITIES = ("/world/fronts/P1", "/world/fronts/E", "/world/usable_set",

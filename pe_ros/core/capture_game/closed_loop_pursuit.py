@@ -33,7 +33,7 @@ from ..sim.decision import Decision
 from ..sim.fleet import FleetSnapshot
 from ..sim.scenario import EVADER, PURSUER, Behaviour, Scenario, SimulationSettings, VehicleSpec
 from .interception import InterceptEvent
-from .problem import CAPTURED, ESCAPED, CaptureGameProblem, Cancel, Progress
+from .problem import CAPTURED, ESCAPED, Cancel, CaptureGameProblem, Progress
 from .reachability_planner import ReachabilityPlanner, ReachabilityPlannerSettings
 
 __all__ = ["ClosedLoopResult", "closed_loop_pursuit", "constant_bearing"]

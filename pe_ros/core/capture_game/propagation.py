@@ -26,7 +26,12 @@ from ..level_set.settings import LevelSetSettings
 from .arrival import arrival_step
 from .optimal_paths import FieldHistory
 from .problem import (
-    CANCELLED, CAPTURED, ESCAPED, Cancel, CaptureGameProblem, FlowFasterThanVehicleWarning,
+    CANCELLED,
+    CAPTURED,
+    ESCAPED,
+    Cancel,
+    CaptureGameProblem,
+    FlowFasterThanVehicleWarning,
     Progress,
 )
 from .usable_set import usable_margin

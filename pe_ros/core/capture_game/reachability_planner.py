@@ -47,7 +47,6 @@ from .problem import CaptureGameProblem, CaptureGameResult, Player
 from .solve import solve_capture_game
 
 
-
 @dataclass(frozen=True)
 class ReachabilityPlannerSettings:
     replan_period: float = 0.5          # sim seconds between replans

@@ -20,8 +20,14 @@ from ..sim.decision import Role
 from .classification import classify as classify_roles
 from .optimal_paths import AgentPath, backtrack
 from .problem import (
-    CANCELLED, CAPTURED, ESCAPED, Cancel, CaptureGameProblem, CaptureGameResult,
-    CaptureOnDomainBoundaryWarning, Progress,
+    CANCELLED,
+    CAPTURED,
+    ESCAPED,
+    Cancel,
+    CaptureGameProblem,
+    CaptureGameResult,
+    CaptureOnDomainBoundaryWarning,
+    Progress,
 )
 from .propagation import run_fronts
 

@@ -40,9 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..domain import Box
+from ..domain import Box, DiskObstacle
 from .flow_field import FlowField
-from ..domain import DiskObstacle
 
 KARMAN_RATIO = 0.281   # b / l of von Karman's stable street
 

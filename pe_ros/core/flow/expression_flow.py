@@ -20,8 +20,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
 
-from .expression import Expression
 from ..domain import Box
+from .expression import Expression
 from .flow_field import FlowField
 
 _NOT_COMPLEX_SAFE = {"abs", "sign", "min", "max", "arctan2", "atan2"}

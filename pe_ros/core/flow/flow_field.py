@@ -9,6 +9,7 @@ simulation time in seconds and is always passed explicitly (the core never reads
 from __future__ import annotations
 
 import abc
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 

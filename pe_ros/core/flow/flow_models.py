@@ -20,8 +20,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
 
-from .expression_flow import ExpressionFlow
 from ..domain import Box
+from .expression_flow import ExpressionFlow
 from .flow_field import FlowField
 
 _QUAD_OPTS = {"epsabs": 1e-13, "epsrel": 1e-12, "limit": 200}

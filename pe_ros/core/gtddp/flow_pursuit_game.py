@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from .differential_game import CostDerivatives, DifferentialGame, FloatArray
 from ..flow.expression_flow import ExpressionFlow
 from ..flow.flow_field import FlowField
+from .differential_game import CostDerivatives, DifferentialGame, FloatArray
 from .gtddp_kernels import njit
 
 _HESSIAN_STEP = 1e-4

@@ -23,11 +23,10 @@ re-solved as ``Decision.paths``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
-
-import math
 
 import numpy as np
 

@@ -10,9 +10,8 @@ and the time to capture.
 
 from __future__ import annotations
 
-
-from ..sim.fleet import FleetSnapshot
 from ..flow.flow_field import FlowField
+from ..sim.fleet import FleetSnapshot
 from .linear_flow_value import EncounterAssessment, assess_encounter
 
 

@@ -19,7 +19,12 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from pe_ros.core.linear_game.linear_flow_game import (
-    TWO_PI, LinearGameProblem, UsablePart, boundary_curvature, retrogressive_paths, usable_part,
+    TWO_PI,
+    LinearGameProblem,
+    UsablePart,
+    boundary_curvature,
+    retrogressive_paths,
+    usable_part,
 )
 
 

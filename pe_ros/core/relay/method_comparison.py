@@ -14,8 +14,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from .multi_target_assignment import run_sequential_pursuit
 from ..sim.scenario import EVADER, PURSUER, Behaviour, Scenario, VehicleSpec
+from .multi_target_assignment import run_sequential_pursuit
 
 
 @dataclass(frozen=True)

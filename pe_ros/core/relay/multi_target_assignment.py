@@ -29,14 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..sim.fleet import FleetSnapshot
 from ..flow.flow_field import FlowField
 from ..planners import Planner
 from ..sim.closed_loop import PursuitResult, simulate
 from ..sim.decision import Assignment, Decision, Role
+from ..sim.fleet import FleetSnapshot
+from ..sim.scenario import EVADER, PURSUER, Scenario
 from .relay_pursuit import time_to_intercept_matrix
 from .rols import rols_control
-from ..sim.scenario import EVADER, PURSUER, Scenario
 from .zermelo import solve_intercept_pairs
 from .zermelo_voronoi import ZermeloVoronoiDiagram
 

@@ -16,13 +16,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..flow.flow_field import FlowField
+from ..flow.flow_models import FrozenPointFlow
 from ..planners import Planner
 from ..sim.decision import Assignment, Decision, Role
 from ..sim.fleet import FleetSnapshot
-from ..flow.flow_field import FlowField
-from ..flow.flow_models import FrozenPointFlow
 from ..sim.scenario import EVADER, PURSUER
 from .zermelo import time_to_intercept, time_to_intercept_batch
+
 
 def time_to_intercept_matrix(
     pursuers: NDArray[np.float64], max_speeds: NDArray[np.float64],

@@ -9,9 +9,7 @@ problem.
 
 from __future__ import annotations
 
-
 import numpy as np
-
 from numba import njit, prange
 
 

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from pe_ros.core.capture_game.closed_loop_pursuit import closed_loop_pursuit
+from pe_ros.core.capture_game.reachability_examples import one_on_one_107
+from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.linear_game.linear_flow_game import LinearGameProblem
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue, optimal_strategy, simulate_game
-from pe_ros.core.capture_game.reachability_examples import one_on_one_107
-from pe_ros.core.capture_game.solve import solve_capture_game
 
 A107 = np.array([[0.0, 0.3], [-0.15, 0.0]])
 N, DT = 81, 0.05
@@ -66,9 +66,9 @@ def test_same_policy_as_the_live_planner() -> None:
     trajectories step for step; only the capture instant differs (inside the step here,
     at the step end in the fleet)."""
     from pe_ros import scenario_file
+    from pe_ros.core.capture_game.problem import CaptureGameProblem, Player
     from pe_ros.core.planners import planner_for
     from pe_ros.core.sim.closed_loop import simulate
-    from pe_ros.core.capture_game.problem import CaptureGameProblem, Player
 
     sc = scenario_file.load("chapter4_flow107_bearing_pi2")
     flow = sc.flow

@@ -7,14 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pe_ros.core.level_set.contour import zero_contour
-from pe_ros.core.domain import Box
-from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.capture_game.front_snapshots import FrontSnapshot, front_snapshots, usable_field
-from pe_ros.core.level_set.grid import Grid
-from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.capture_game.problem import CaptureGameResult, problem_from_arrays
 from pe_ros.core.capture_game.solve import solve_capture_game
+from pe_ros.core.domain import Box
+from pe_ros.core.flow.flow_models import UniformFlow
+from pe_ros.core.level_set import LevelSetSettings
+from pe_ros.core.level_set.contour import zero_contour
+from pe_ros.core.level_set.grid import Grid
 
 SETTINGS = LevelSetSettings.fast(grid_shape=61)
 BOX = Box((0.0, 0.0), (14.0, 14.0))

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.solve import optimal_control, solve_capture_game
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.capture_game.solve import optimal_control, solve_capture_game
-from pe_ros.core.capture_game.problem import problem_from_arrays
 
 
 def test_one_on_one_paths_are_straight_lines_in_still_water() -> None:
@@ -28,8 +28,8 @@ def test_one_on_one_paths_are_straight_lines_in_still_water() -> None:
 def test_history_gradient_is_the_interpolated_grid_gradient_linear_in_time() -> None:
     """The local gradient of the snapshots (only the point's cell is differentiated)
     equals interpolating the full-grid second-order gradient, bit for bit, in 2D and 3D."""
-    from pe_ros.core.level_set.grid import Grid
     from pe_ros.core.capture_game.optimal_paths import FieldHistory
+    from pe_ros.core.level_set.grid import Grid
 
     rng = np.random.default_rng(4)
     for shape in ((15, 12), (9, 10, 11)):

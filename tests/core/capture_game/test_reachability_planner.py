@@ -7,16 +7,22 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pe_ros.core.sim.fleet import Fleet
+from pe_ros.core.capture_game.interception import interception_time
+from pe_ros.core.capture_game.reachability_planner import (
+    ReachabilityPlanner,
+    ReachabilityPlannerSettings,
+)
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.capture_game.interception import interception_time
-from pe_ros.core.capture_game.reachability_planner import (
-    ReachabilityPlanner, ReachabilityPlannerSettings,
-)
+from pe_ros.core.sim.fleet import Fleet
 from pe_ros.core.sim.scenario import (
-    EVADER, PURSUER, Behaviour, Scenario, SimulationSettings, VehicleSpec,
+    EVADER,
+    PURSUER,
+    Behaviour,
+    Scenario,
+    SimulationSettings,
+    VehicleSpec,
 )
 
 BOX = Box((0.0, 0.0), (10.0, 10.0))

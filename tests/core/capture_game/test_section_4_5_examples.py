@@ -32,11 +32,11 @@ import numpy as np
 import pytest
 
 from pe_ros.core.capture_game import reachability_examples as ex
-from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.linear_game.linear_flow_value import MinTimeValue
 from pe_ros.core.capture_game.problem import CaptureGameProblem
 from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.capture_game.zermelo_extremals import extremal_capture_time
+from pe_ros.core.level_set import LevelSetSettings
+from pe_ros.core.linear_game.linear_flow_value import MinTimeValue
 
 N_COARSE, N_FINE = 81, 121
 

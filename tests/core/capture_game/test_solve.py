@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 
 from pe_ros.core.capture_game import reachability_examples as ex
-from pe_ros.core.domain import Box, Domain
-from pe_ros.core.flow.flow_models import UniformFlow
-from pe_ros.core.domain import DiskObstacle
-from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.capture_game.problem import (
-    CaptureOnDomainBoundaryWarning, FlowFasterThanVehicleWarning, problem_from_arrays,
+    CaptureOnDomainBoundaryWarning,
+    FlowFasterThanVehicleWarning,
+    problem_from_arrays,
 )
 from pe_ros.core.capture_game.solve import optimal_control, solve_capture_game
 from pe_ros.core.capture_game.zermelo_extremals import extremal_capture_time
+from pe_ros.core.domain import Box, DiskObstacle, Domain
+from pe_ros.core.flow.flow_models import UniformFlow
+from pe_ros.core.level_set import LevelSetSettings
 
 FAST = LevelSetSettings(grid_shape=101, reinit_every=0)
 
@@ -100,8 +101,8 @@ def test_bad_input_gives_clear_errors() -> None:
 def test_usable_margin_is_bit_identical_to_the_numpy_reference(d) -> None:
     """The compiled capture test reproduces the numpy formulation exactly (value and
     point), also with flat (clamped, tied) fields as the narrow band makes them."""
-    from pe_ros.core.level_set.grid import Grid
     from pe_ros.core.capture_game.usable_set import usable_margin, usable_margin_reference
+    from pe_ros.core.level_set.grid import Grid
 
     rng = np.random.default_rng(11)
     for trial in range(40):

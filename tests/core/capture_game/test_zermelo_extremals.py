@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from pe_ros.core.domain import Box
-from pe_ros.core.flow.flow_models import UniformFlow
-from pe_ros.core.level_set.grid import Grid
-from pe_ros.core.level_set import LevelSetSettings, propagate
 from pe_ros.core.capture_game.reachability_examples import rankine_flow
 from pe_ros.core.capture_game.zermelo_extremals import inside_polygon, shoot_extremals
+from pe_ros.core.domain import Box
+from pe_ros.core.flow.flow_models import UniformFlow
+from pe_ros.core.level_set import LevelSetSettings, propagate
+from pe_ros.core.level_set.grid import Grid
 
 
 def test_uniform_flow_extremals_are_translated_circle() -> None:

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.domain import Domain
 from pe_ros.core.flow.channel_flow import ChannelFlow, ChannelParameters, channel_flow
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.capture_game.problem import problem_from_arrays
-from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.solvers.reach import grid_shape
 
 ISLAND, RADIUS = np.array([4.5, 1.5]), 0.5

@@ -6,8 +6,14 @@ import pytest
 
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import (
-    AffineFlow, FrozenPointFlow, HurricaneFlow, RankineFlow, Singularity, UniformFlow,
-    UniformTimeVaryingFlow, build_flow,
+    AffineFlow,
+    FrozenPointFlow,
+    HurricaneFlow,
+    RankineFlow,
+    Singularity,
+    UniformFlow,
+    UniformTimeVaryingFlow,
+    build_flow,
 )
 
 RANKINE_45 = RankineFlow([0.2, -0.3], [  # section 4.5

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from pe_ros.core.gtddp.differential_game import (
-    DifferentialGame, numerical_hessian, numerical_jacobian,
+    DifferentialGame,
+    numerical_hessian,
+    numerical_jacobian,
 )
 from pe_ros.core.gtddp.game_problems import InvertedPendulumGame, LinearQuadraticGame, ScalarGame
 

@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 
 from pe_ros.core.gtddp.game_problems import (
-    cartpole_scenario, pursuit_evasion_scenario, scalar_scenario, sgtddp_pendulum_scenario,
+    cartpole_scenario,
+    pursuit_evasion_scenario,
+    scalar_scenario,
+    sgtddp_pendulum_scenario,
 )
 from pe_ros.core.gtddp.monte_carlo import simulate_policy
 

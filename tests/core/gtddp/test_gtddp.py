@@ -11,7 +11,9 @@ from scipy.integrate import solve_ivp
 
 from pe_ros.core.gtddp.differential_game import DifferentialGame
 from pe_ros.core.gtddp.game_problems import (
-    InvertedPendulumGame, LinearQuadraticGame, pendulum_scenario,
+    InvertedPendulumGame,
+    LinearQuadraticGame,
+    pendulum_scenario,
 )
 from pe_ros.core.gtddp.gtddp import GTDDPSettings, solve_gtddp, warm_start
 from pe_ros.core.gtddp.sgtddp import solve_sgtddp

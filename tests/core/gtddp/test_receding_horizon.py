@@ -10,7 +10,10 @@ import pytest
 from pe_ros.core.flow.flow_models import UniformFlow
 from pe_ros.core.gtddp.flow_pursuit_game import line_of_sight
 from pe_ros.core.gtddp.receding_horizon import (
-    RecedingHorizonPursuit, RecedingHorizonSettings, flee_heading, with_solver,
+    RecedingHorizonPursuit,
+    RecedingHorizonSettings,
+    flee_heading,
+    with_solver,
 )
 from pe_ros.core.sim.fleet import FleetSnapshot
 

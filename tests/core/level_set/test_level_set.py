@@ -5,17 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pe_ros.core.domain import Box
+from pe_ros.core.domain import Box, DiskObstacle, obstacle_distance
 from pe_ros.core.flow.flow_models import UniformFlow
+from pe_ros.core.level_set import (
+    FrontPropagator,
+    LevelSetFallbackWarning,
+    LevelSetSettings,
+    propagate,
+)
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.boundary import pad, pad_2d
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.level_set.hamiltonian import numerical_hamiltonian, rhs_2d
-from pe_ros.core.domain import DiskObstacle, obstacle_distance
 from pe_ros.core.level_set.reinitialization import reinit_2d, reinitialize
-from pe_ros.core.level_set import (
-    FrontPropagator, LevelSetFallbackWarning, LevelSetSettings, propagate,
-)
 from pe_ros.core.level_set.upwind import SCHEME_CODE, one_sided
 
 BOX = Box((0.0, 0.0), (25.0, 25.0))
@@ -102,8 +104,8 @@ def test_obstacle_blocks_front_and_wall_invents_no_inflow() -> None:
 @pytest.mark.parametrize("scheme,order,band", [("eno2", 2, 6.0), ("weno5", 3, 8.0)])
 def test_narrow_band_front_agrees_with_the_dense_solver_in_the_rankine_flow(scheme, order,
                                                                             band) -> None:
-    from pe_ros.core.level_set.grid import Grid as G
     from pe_ros.core.capture_game.reachability_examples import rankine_flow
+    from pe_ros.core.level_set.grid import Grid as G
 
     flow = rankine_flow()
     g = G.from_box(BOX, 101)

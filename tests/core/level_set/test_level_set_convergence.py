@@ -16,9 +16,9 @@ import pytest
 
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import UniformFlow
+from pe_ros.core.level_set import LevelSetSettings, propagate
 from pe_ros.core.level_set.accuracy import front_error
 from pe_ros.core.level_set.grid import Grid
-from pe_ros.core.level_set import LevelSetSettings, propagate
 
 BOX = Box((0.0, 0.0), (25.0, 25.0))
 C, W = np.array([12.5, 12.5]), np.array([0.3, -0.2])

@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 
 from pe_ros.core.level_set.time_integration import (
-    ORDERS, cfl_time_step, stage_times, tvd_rk_step,
+    ORDERS,
+    cfl_time_step,
+    stage_times,
+    tvd_rk_step,
 )
 
 

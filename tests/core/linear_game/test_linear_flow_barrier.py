@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from pe_ros.core.linear_game.linear_flow_barrier import (
-    capture_zones, compute_barriers, relative_grid,
+    capture_zones,
+    compute_barriers,
+    relative_grid,
 )
 from pe_ros.core.linear_game.linear_flow_game import LinearGameProblem
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue

@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 from pe_ros.core.linear_game.linear_flow_game import (
-    LinearGameProblem, boundary_curvature, delta, min_max_rdot, optimal_hamiltonian,
-    optimal_headings, retrogressive_paths, rpe_closed_form, sigma_zeta_theta, usable_part,
+    LinearGameProblem,
+    boundary_curvature,
+    delta,
+    min_max_rdot,
+    optimal_hamiltonian,
+    optimal_headings,
+    retrogressive_paths,
+    rpe_closed_form,
+    sigma_zeta_theta,
+    usable_part,
 )
 
 # Section 3.4: l = 0.1, v_P = 1.0, v_E = 0.9, gamma = 0, four flow matrices.

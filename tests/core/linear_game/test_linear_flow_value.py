@@ -10,10 +10,17 @@ import pytest
 
 from pe_ros.core.linear_game.linear_flow_barrier import capture_zones
 from pe_ros.core.linear_game.linear_flow_game import (
-    optimal_hamiltonian, retrogressive_paths, usable_part,
+    optimal_hamiltonian,
+    retrogressive_paths,
+    usable_part,
 )
 from pe_ros.core.linear_game.linear_flow_value import (
-    MinTimeValue, assess_encounter, optimal_strategy, pure_pursuit, random_heading, simulate_game,
+    MinTimeValue,
+    assess_encounter,
+    optimal_strategy,
+    pure_pursuit,
+    random_heading,
+    simulate_game,
 )
 from tests.core.linear_game.test_linear_flow_game import paper_problem
 

@@ -4,15 +4,18 @@ import numpy as np
 import pytest
 
 from pe_ros import scenario_file
-from pe_ros.core.sim.fleet import Fleet
 from pe_ros.core.flow.flow_models import UniformTimeVaryingFlow
 from pe_ros.core.relay.method_comparison import compare_methods
 from pe_ros.core.relay.multi_target_assignment import (
-    AssignmentSettings, assign_targets, make_planner, run_sequential_pursuit,
+    AssignmentSettings,
+    assign_targets,
+    make_planner,
+    run_sequential_pursuit,
 )
-from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.core.relay.relay_pursuit import relay_assignment
 from pe_ros.core.relay.zermelo import time_to_intercept
+from pe_ros.core.sim.closed_loop import simulate
+from pe_ros.core.sim.fleet import Fleet
 
 CH2_WIND = UniformTimeVaryingFlow(["-0.2 - 0.2*cos(t)", "0.3"], speed_bound=0.5)
 

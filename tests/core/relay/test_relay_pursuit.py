@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from pe_ros import scenario_file
-from pe_ros.core.sim.fleet import Fleet
-from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.core.relay.relay_pursuit import relay_assignment
-from pe_ros.core.sim.decision import Role
 from pe_ros.core.relay.zermelo import time_to_intercept_brute_force
+from pe_ros.core.sim.closed_loop import simulate
+from pe_ros.core.sim.decision import Role
+from pe_ros.core.sim.fleet import Fleet
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,9 @@ import pytest
 
 from pe_ros import scenario_file
 from pe_ros.core.relay.capture_guarantee import (
-    capture_guarantee, check_scenario, rols_condition_along,
+    capture_guarantee,
+    check_scenario,
+    rols_condition_along,
 )
 from pe_ros.core.relay.rols import closing_speed, rols_control
 

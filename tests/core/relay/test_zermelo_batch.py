@@ -6,7 +6,9 @@ import pytest
 
 from pe_ros.core.flow.flow_models import AffineFlow, UniformFlow, UniformTimeVaryingFlow
 from pe_ros.core.relay.zermelo import (
-    flow_integral_table, time_to_intercept, time_to_intercept_batch,
+    flow_integral_table,
+    time_to_intercept,
+    time_to_intercept_batch,
     time_to_intercept_brute_force,
 )
 

@@ -6,7 +6,10 @@ import pytest
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import AffineFlow, UniformFlow, UniformTimeVaryingFlow
 from pe_ros.core.relay.zermelo_voronoi import (
-    ZermeloVoronoiDiagram, arrival_time_labels, polygon_area, voronoi_neighbours,
+    ZermeloVoronoiDiagram,
+    arrival_time_labels,
+    polygon_area,
+    voronoi_neighbours,
 )
 
 CH2_WIND = UniformTimeVaryingFlow(["-0.2 - 0.2*cos(t)", "0.3"], speed_bound=0.5)

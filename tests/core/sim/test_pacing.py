@@ -4,7 +4,13 @@ the re-sent state 0, driven with explicit wall times (the pacer reads no clock).
 import pytest
 
 from pe_ros.core.sim.pacing import (
-    FINISH, RESEND, START, STEP, WAIT, Pacer, PacingSettings,
+    FINISH,
+    RESEND,
+    START,
+    STEP,
+    WAIT,
+    Pacer,
+    PacingSettings,
 )
 from pe_ros.core.sim.scenario import SimulationSettings
 
