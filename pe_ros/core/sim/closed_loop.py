@@ -10,13 +10,20 @@ before it already set (so it sees their current velocities) and gets the previou
 as ``upstream``; the last decision is the one logged. Fig. 31's study puts an evader
 strategy first and the pursuers' planner second.
 
-Events (scipy ``solve_ivp`` style) find instants the step-end tests miss. An
-:class:`Event` is called with the state, the decision and the coming step length ``h``
-and returns ``None`` or an :class:`EventHit` at ``t + tau`` (``0 <= tau <= h``); a
-``terminal`` event ends the run there. Events with ``when = "state"`` are checked before
-anyone decides (stop conditions such as "the evader left the domain", ``tau = 0``), the
-others after the decision (an interception inside the step, which point capture needs:
-the step-end test with a capture radius never fires for r = 0).
+Events (scipy ``solve_ivp`` style) find instants the step-end tests miss; a ``terminal``
+event ends the run there, the others are recorded. Two kinds:
+
+* :class:`Crossing` - scipy's own kind: ``g(positions, t) -> float`` with ``direction``
+  (+1: g rising through zero, -1: falling, 0: either). ``g`` is evaluated at both ends of
+  every step; where its sign changes, the instant is located by Brent's method on the
+  fleet's own motion inside the step (:meth:`Fleet.preview`, the held controls and the
+  exact flow integration), to ``xtol``.
+* :class:`Event` - a locator for what a sign change cannot see: called with the state,
+  the decision and the coming step length ``h``, it returns ``None`` or an
+  :class:`EventHit` at ``t + tau`` (``0 <= tau <= h``). With ``when = "state"`` it is
+  checked before anyone decides (stop conditions such as "the evader left the domain",
+  ``tau = 0``), otherwise after the decision (an interception inside the step, which
+  point capture needs: a distance touches zero without changing sign).
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq
 
 from ..flow.flow_field import FlowField
 from .decision import AssignmentLog, Decision
@@ -78,6 +86,29 @@ class Event(Protocol):
 
 
 @dataclass(frozen=True)
+class Crossing:
+    """A scipy-style event: fires where ``g(positions (n, d), t)`` crosses zero in a step.
+
+    ``direction``: +1 only when g rises through zero, -1 only when it falls, 0 both.
+    ``status``/``message`` describe the hit (``{time}`` in the message is replaced by the
+    instant); ``xtol`` [s] is the accuracy of the located instant.
+    """
+
+    g: Callable[[NDArray[np.float64], float], float]
+    status: str
+    message: str
+    direction: int = 0
+    terminal: bool = True
+    xtol: float = 1e-12
+
+    def fires(self, g0: float, g1: float) -> bool:
+        """Does a change from ``g0`` to ``g1`` count (sign change in the direction)?"""
+        if self.direction >= 0 and g0 < 0.0 <= g1:
+            return True
+        return self.direction <= 0 and g0 > 0.0 >= g1
+
+
+@dataclass(frozen=True)
 class PursuitResult:
     """Outcome of :func:`simulate`.
 
@@ -111,13 +142,15 @@ def simulate(
     *,
     planner: PlannerLike | Sequence[PlannerLike] | None = None,
     events: Sequence[Event] = (),
+    crossings: Sequence[Crossing] = (),
     progress: Callable[[float], None] | None = None,
     cancel: Callable[[], bool] | None = None,
 ) -> PursuitResult:
     """Run the scenario to capture of all evaders, ``t_max`` or a terminal event.
 
     ``planner``: one planner or a chain (module docstring); default the relay of
-    section 2.3. ``progress(t)`` is called after every step, ``cancel()`` before it.
+    section 2.3. ``events``, ``crossings``: the two kinds of events of the module
+    docstring. ``progress(t)`` is called after every step, ``cancel()`` before it.
     To let a subset of pursuers play alone, pass ``scenario.with_pursuers(ids)``.
     """
     start = _time.perf_counter()
@@ -175,6 +208,26 @@ def simulate(
                 if hit is not None and (out := at_event(snap, hit, event)) is not None:
                     return out
         controls.append(fleet.controls())
+        if crossings:
+            t0, dt = fleet.time, scenario.simulation.dt
+            g0 = [c.g(fleet.positions, t0) for c in crossings]
+            end = fleet.preview(dt)
+            found = []
+            for c, a in zip(crossings, g0):
+                if c.fires(a, c.g(end, t0 + dt)):
+                    tau = brentq(lambda s, c=c, t0=t0: c.g(fleet.preview(s), t0 + s),
+                                 0.0, dt,
+                                 xtol=c.xtol)
+                    found.append((tau, c))
+            for tau, c in sorted(found, key=lambda f: f[0]):
+                at = fleet.preview(tau)
+                hit = EventHit(tau, c.status, c.message.replace("{time}", f"{t0 + tau:.6f}"),
+                               dict(zip(fleet.ids, at)), None, t0 + tau)
+                hits.append(hit)
+                if c.terminal:
+                    times.append(hit.time)
+                    positions.append(at)
+                    return result(hit.status, hit.message, hit.status == CAPTURED)
         fleet.step()
         times.append(fleet.time)
         positions.append(fleet.positions.copy())

@@ -170,13 +170,18 @@ class Fleet:
         )
 
     # -- dynamics ----------------------------------------------------------------------
-    def step(self) -> list[Capture]:
-        """Advance one dt; returns the captures detected at the new time."""
+    def preview(self, tau: float) -> NDArray[np.float64]:
+        """Positions (n, d) ``tau`` seconds ahead with the current controls held, exactly as
+        :meth:`step` moves them; the fleet does not change."""
         u = self.controls()
         moving = ~(self.captured | self.frozen)
-        new = advance(self.positions, u, self.time, self.sim.dt, self.flow,
+        new = advance(self.positions, u, self.time, tau, self.flow,
                       in_flow=self.in_flow & moving)
-        self.positions = np.where(moving[:, None], new, self.positions)
+        return np.where(moving[:, None], new, self.positions)
+
+    def step(self) -> list[Capture]:
+        """Advance one dt; returns the captures detected at the new time."""
+        self.positions = self.preview(self.sim.dt)
         self.step_index += 1
         return self._detect_captures()
 
