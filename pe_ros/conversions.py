@@ -56,37 +56,48 @@ _ROLE_FROM_MSG = {v: k for k, v in _ROLE_TO_MSG.items()}
 
 
 def stamp_from_seconds(t: float) -> Time:
+    """``builtin_interfaces/Time`` of ``t`` [s], rounded to the nearest nanosecond."""
     return stamp_from_nanos(nanos_from_seconds(t))
 
 
 def stamp_from_nanos(nanos: int) -> Time:
+    """``builtin_interfaces/Time`` of ``nanos`` [ns]: ``sec`` and ``0 <= nanosec < 1e9``."""
     sec, nanosec = split_nanos(nanos)
     return Time(sec=sec, nanosec=nanosec)
 
 
 def seconds_from_stamp(stamp: Time) -> float:
+    """A ``builtin_interfaces/Time`` stamp -> seconds [s] (float; compare stamps with
+    :func:`stamp_nanos`)."""
     return stamp.sec + stamp.nanosec / NANOS_PER_SEC
 
 
 def stamp_nanos(stamp: Time) -> int:
+    """A ``builtin_interfaces/Time`` stamp -> integer nanoseconds, exact: how stamps are compared
+    (e.g. a fleet state with the assignments made for it)."""
     return join_nanos(stamp.sec, stamp.nanosec)
 
 
 def clock_msg(stamp: Time) -> Clock:
+    """``rosgraph_msgs/Clock`` for ``/clock``: simulation time ``stamp``."""
     return Clock(clock=stamp)
 
 
 def point(p: NDArray[np.float64] | tuple[float, ...]) -> Point:
+    """``geometry_msgs/Point`` [m] of a 2- or 3-vector ``p`` (z = 0 in 2D)."""
     q = [float(v) for v in p] + [0.0] * (3 - len(p))
     return Point(x=q[0], y=q[1], z=q[2])
 
 
 def vector3(v: NDArray[np.float64] | tuple[float, ...]) -> Vector3:
+    """``geometry_msgs/Vector3`` of a 2- or 3-vector ``v`` (a velocity [m/s] here; z = 0 in 2D)."""
     q = [float(x) for x in v] + [0.0] * (3 - len(v))
     return Vector3(x=q[0], y=q[1], z=q[2])
 
 
 def xyz(msg: Point | Vector3, dim: int = 3) -> NDArray[np.float64]:
+    """The first ``dim`` components of a Point or Vector3 as a (dim,) array; the inverse of
+    :func:`point` and :func:`vector3`."""
     return np.array([msg.x, msg.y, msg.z][:dim])
 
 
@@ -101,6 +112,10 @@ def yaw_quaternion(yaw: float) -> Quaternion:
 
 
 def fleet_state_msg(snap: FleetSnapshot, frame_id: str = "world") -> FleetState:
+    """``pe_ros_interfaces/FleetState`` (``/pe/fleet/state``) of ``snap``: stamp = simulation time,
+    ``step``, ``capture_radius`` [m], and one VehicleState per vehicle with ``position`` [m] in
+    ``frame_id``, ground ``velocity`` and ``control`` (relative to the flow) [m/s], ``max_speed``
+    [m/s] and ``captured``."""
     msg = FleetState()
     msg.header.stamp = stamp_from_seconds(snap.time)
     msg.header.frame_id = frame_id
@@ -117,6 +132,9 @@ def fleet_state_msg(snap: FleetSnapshot, frame_id: str = "world") -> FleetState:
 
 
 def snapshot_from_msg(msg: FleetState) -> FleetSnapshot:
+    """The :class:`FleetSnapshot` of a FleetState message (rclpy or rosbags-decoded), the inverse
+    of :func:`fleet_state_msg`: time [s] from the stamp, positions, velocities and controls (n,
+    dimension). KeyError for an unknown role."""
     d = msg.dimension
     vs = msg.vehicles
     return FleetSnapshot(
@@ -147,6 +165,9 @@ def odometry_msg(snap: FleetSnapshot, index: int, frame_id: str = "world") -> Od
 
 def run_status_msg(t: float, finished: bool, reason: str, evaders_left: int, steps: int,
                    frame_id: str = "world") -> RunStatus:
+    """``pe_ros_interfaces/RunStatus`` (``/pe/run/status``) at simulation time ``t`` [s]:
+    ``finished``, ``reason`` (``"running"`` | ``"all_captured"`` | ``"time_limit"`` | ``"reset"``),
+    evaders still free and steps taken."""
     msg = RunStatus(finished=finished, reason=reason, evaders_left=evaders_left, steps=steps)
     msg.header.stamp = stamp_from_seconds(t)
     msg.header.frame_id = frame_id
@@ -154,6 +175,8 @@ def run_status_msg(t: float, finished: bool, reason: str, evaders_left: int, ste
 
 
 def capture_msg(c: Capture, frame_id: str = "world") -> CaptureEvent:
+    """``pe_ros_interfaces/CaptureEvent`` (``/pe/captures``) of ``c``: stamp = capture time, the
+    evader's ``position`` [m] and the pursuer-evader ``distance`` [m] at capture."""
     msg = CaptureEvent(pursuer_id=c.pursuer_id, evader_id=c.evader_id,
                        position=point(c.position), distance=c.distance)
     msg.header.stamp = stamp_from_seconds(c.time)
@@ -270,6 +293,10 @@ def role_msg(role: str) -> int:
 
 
 def assignment_array_msg(decision: Decision, stamp: Time, mode: str) -> AssignmentArray:
+    """``pe_ros_interfaces/AssignmentArray`` (``/pe/assignments``) of ``decision`` for planner
+    ``mode``, stamped ``stamp`` (the fleet state's, so that a controller can pair them), frame
+    ``world``: per pursuer its target, role, predicted capture time (absolute simulation time [s])
+    and point [m], both NaN when unknown."""
     msg = AssignmentArray(mode=mode)
     msg.header.stamp = stamp
     msg.header.frame_id = "world"

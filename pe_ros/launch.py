@@ -25,6 +25,18 @@ from .scenario_file import load, resolve
 
 @dataclass(frozen=True)
 class LaunchOptions:
+    """How :func:`launch` runs a scenario; the command line's options (``pe-ros launch``).
+
+    * ``output_dir``: where summary.json, ``<scenario>.rrd`` and ``logs/<node>.log`` go.
+    * ``in_process``: every node on one executor in this process, not one process each.
+    * ``rerun``: start rerun_bridge; ``spawn_viewer`` / ``serve_viewer``: open the native
+      viewer / serve a web viewer on ``bind_address``:``web_port`` (gRPC on ``grpc_port``).
+    * ``real_time_factor``: sim s per wall s, 0 = as fast as possible, None = the scenario's.
+    * ``wall_timeout``: wall-clock limit of the run [s]; ``progress``: bar on stderr;
+      ``log_level``: ROS log level of the nodes.
+    * ``record``: bag folder, None = do not record; ``extra``: node -> parameter overrides.
+    """
+
     output_dir: Path
     in_process: bool = False
     rerun: bool = True
@@ -43,6 +55,10 @@ class LaunchOptions:
 
 @dataclass(frozen=True)
 class LaunchResult:
+    """How a launch ended: ``returncode`` 0 when the run finished and its summary was written, else
+    1; ``summary_path`` and ``rrd_path`` (None when not written); ``message``: one line for the
+    user."""
+
     returncode: int
     summary_path: Path | None
     rrd_path: Path | None
@@ -58,6 +74,9 @@ def launched_nodes(scenario: Scenario, opts: LaunchOptions) -> list[str]:
 
 def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
                     ) -> dict[str, dict[str, Any]]:
+    """ROS parameters of each node a launch may start (node -> name -> value), ``opts.extra``
+    merged in: the scenario file, the bridge's .rrd and viewer settings, the recorder's bag folder,
+    and the listeners (by node name) that fleet_sim waits for before step 0."""
     common = {"scenario": str(scenario_file)}
     rrd = opts.output_dir / f"{scenario.name}.rrd"
     nodes = launched_nodes(scenario, opts)
@@ -91,6 +110,10 @@ def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
 
 
 def launch(scenario_name: str, opts: LaunchOptions) -> LaunchResult:
+    """Run ``scenario_name`` (bundled name or YAML path) with every node of :func:`launched_nodes`
+    until the run ends, a node exits, ``opts.wall_timeout`` passes or Ctrl-C / SIGTERM comes; then
+    stop the nodes (fleet_sim first, recorder and bridge last). Raises :class:`ScenarioError` for a
+    bad scenario."""
     scenario_file = resolve(scenario_name).resolve()
     scenario = load(str(scenario_file))
     opts.output_dir.mkdir(parents=True, exist_ok=True)

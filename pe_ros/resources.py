@@ -15,6 +15,9 @@ PACKAGE = "pe_ros"
 
 
 def config_dir() -> Path:
+    """The package's ``config/`` folder: the first with a ``scenarios/`` folder of the source tree,
+    ``<sys.prefix>/share/pe_ros/config`` and the ament index. Raises FileNotFoundError naming every
+    place it looked."""
     candidates = [Path(__file__).resolve().parents[1] / "config",
                   Path(sys.prefix) / "share" / PACKAGE / "config"]
     if os.environ.get("AMENT_PREFIX_PATH"):
@@ -32,6 +35,7 @@ def config_dir() -> Path:
 
 
 def scenario_dir() -> Path:
+    """``config/scenarios``, the folder of the bundled scenario files (see :func:`config_dir`)."""
     return config_dir() / "scenarios"
 
 

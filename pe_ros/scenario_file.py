@@ -39,6 +39,9 @@ from .resources import bundled_scenarios
 
 
 class ScenarioError(ValueError):
+    """A scenario that cannot be used: ``source`` (file), dotted ``field`` path and ``problem``,
+    printed as ``"<source>: <field>: <problem>"``."""
+
     def __init__(self, source: str, field: str, problem: str) -> None:
         self.source, self.field, self.problem = source, field, problem
         super().__init__(f"{source}: {field}: {problem}")
@@ -99,11 +102,15 @@ def resolve(name_or_path: str) -> Path:
 
 
 def load(name_or_path: str) -> Scenario:
+    """Read and validate a scenario given by bundled name (``demo``) or YAML path. Raises
+    :class:`ScenarioError`."""
     path = resolve(name_or_path)
     return parse(path.read_text(), source=str(path))
 
 
 def parse(text: str, *, source: str = "<scenario>") -> Scenario:
+    """Validate scenario YAML ``text`` into a :class:`Scenario`; ``source`` names it in errors.
+    Raises :class:`ScenarioError` for invalid YAML, an unknown or missing field, or a bad value."""
     r = _Reader(source)
     try:
         data = yaml.safe_load(text)

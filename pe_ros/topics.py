@@ -13,12 +13,17 @@ CLOCK = "/clock"
 
 
 def cmd_vel_topic(vehicle_id: str) -> str:
+    """``/<id>/cmd_vel``: the vehicle's velocity command (geometry_msgs/Twist, relative to the flow
+    [m/s]) that fleet_sim takes."""
     return f"/{vehicle_id}/cmd_vel"
 
 
 def odom_topic(vehicle_id: str) -> str:
+    """``/<id>/odom``: the vehicle's odometry (nav_msgs/Odometry) that fleet_sim publishes."""
     return f"/{vehicle_id}/odom"
 
 
 def flow_topic(vehicle_id: str) -> str:
+    """``/<id>/flow``: the flow felt by the vehicle (geometry_msgs/TwistStamped [m/s]) that
+    flow_field_server publishes."""
     return f"/{vehicle_id}/flow"

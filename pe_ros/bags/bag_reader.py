@@ -31,6 +31,10 @@ from .typestore import deserialize, known, same_as_build, typestore, typestore_w
 
 @dataclass(frozen=True)
 class TopicInfo:
+    """One topic of a bag: ``name``, ``msgtype`` (``pkg/msg/Name``), message ``count``,
+    ``decodable`` (this build knows the type), the publishers' QoS offers (``qos``, parsed from
+    ``qos_text`` on first use) and ``same_definition``."""
+
     name: str
     msgtype: str
     count: int

@@ -25,6 +25,9 @@ from .typestore import typestore
 
 @dataclass(frozen=True)
 class Recovery:
+    """Result of :func:`recover`: the new bag ``output``, the number of ``messages`` and the
+    ``topics`` copied, and whether the source was ``complete``."""
+
     output: Path
     messages: int
     topics: tuple[str, ...]
@@ -32,6 +35,9 @@ class Recovery:
 
 
 def recover(bag: str | Path, output: str | Path | None = None) -> Recovery:
+    """Copy every complete record of an unclosed bag (its folder or .mcap file) into a new, closed
+    bag ``output`` (default ``<bag>-recovered``). Raises BagError if there is no .mcap file or
+    ``output`` exists."""
     src = Path(bag)
     files = sorted(src.glob("*.mcap")) if src.is_dir() else [src]
     if not files or not files[0].is_file():

@@ -27,6 +27,9 @@ from .bag_reader import BagReader
 
 @dataclass(frozen=True)
 class Conversion:
+    """Result of :func:`bag_to_rrd`: the .rrd written, messages converted, simulated seconds
+    covered and wall seconds taken."""
+
     output: Path
     messages: int
     sim_duration: float        # simulated seconds covered by the fleet states
@@ -35,6 +38,9 @@ class Conversion:
 
 def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
                progress: Callable[[int, int], None] | None = None) -> Conversion:
+    """Convert the bag folder ``bag`` into the Rerun recording ``output`` (.rrd) with the entities
+    and blueprint of a live run; a trail point every ``trail_every`` fleet states; ``progress(done,
+    total)`` every 100 messages. Raises BagError for a bag that cannot be read."""
     start = time.perf_counter()
     out = Path(output)
     out.parent.mkdir(parents=True, exist_ok=True)

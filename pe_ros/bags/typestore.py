@@ -24,6 +24,8 @@ def interface_msg_dir() -> Path:
 
 @functools.cache
 def typestore() -> Typestore:
+    """This build's rosbags typestore: ROS 2 Kilted plus pe_ros_interfaces (from
+    :func:`interface_msg_dir`), built once."""
     store = get_typestore(Stores.ROS2_KILTED)
     types = {}
     for path in sorted(interface_msg_dir().glob("*.msg")):
@@ -33,6 +35,7 @@ def typestore() -> Typestore:
 
 
 def known(msgtype: str) -> bool:
+    """Whether this build can decode ``msgtype`` (``pkg/msg/Name``)."""
     return msgtype in typestore().fielddefs
 
 

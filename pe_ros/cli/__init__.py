@@ -21,6 +21,7 @@ from .skeleton import EXIT_BAD_INPUT
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``pe-ros`` argument parser; each subcommand sets ``handler(args) -> int``."""
     parser = argparse.ArgumentParser(prog="pe-ros", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     live.add_commands(sub)             # demo, launch, run
@@ -31,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``pe-ros`` and ``python -m pe_ros.cli``: run the subcommand of ``argv``
+    (default ``sys.argv[1:]``) and return its exit status; bad input (ScenarioError, ValueError,
+    BagError) prints one ``error:`` line and returns 2."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.handler(args))

@@ -13,6 +13,7 @@ from .skeleton import add_common_options, timestamped
 
 
 def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
+    """Add ``record``, ``replay`` and ``bag`` to the ``pe-ros`` subparsers ``sub``."""
     p = sub.add_parser("record", help="record pe_ros topics into a rosbag2/MCAP bag")
     p.add_argument("--topics", nargs="+", default=None, help="topics (default: all)")
     p.add_argument("--flush-period", type=float, default=1.0,
@@ -39,6 +40,8 @@ def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
 
 
 def record(args: argparse.Namespace) -> int:
+    """``pe-ros record``: run the recorder node into ``--output`` (default ``runs/bag-<time>``)
+    until Ctrl-C; returns its exit status."""
     from ..nodes.recorder import main as recorder_main
 
     out = args.output or timestamped("bag")
@@ -49,6 +52,8 @@ def record(args: argparse.Namespace) -> int:
 
 
 def replay(args: argparse.Namespace) -> int:
+    """``pe-ros replay <bag>``: publish the bag live (on a terminal: p + Enter pauses or plays,
+    Enter steps, q quits), or convert it offline with ``--to-rrd FILE``; returns 0."""
     if args.to_rrd is not None:
         return _to_rrd(args)
     import threading
@@ -113,6 +118,9 @@ def _to_rrd(args: argparse.Namespace) -> int:
 
 
 def bag(args: argparse.Namespace) -> int:
+    """``pe-ros bag info <bag>`` (duration; per topic its type, count, latched, unknown or older
+    definition) or ``pe-ros bag recover <bag>`` (:func:`pe_ros.bags.recover.recover`); returns
+    0."""
     if args.action == "recover":
         from ..bags.recover import recover
 

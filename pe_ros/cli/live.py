@@ -13,6 +13,7 @@ from .skeleton import EXIT_BAD_INPUT, add_common_options, add_live_options, time
 
 
 def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
+    """Add ``demo``, ``launch`` and ``run`` to the ``pe-ros`` subparsers ``sub``."""
     p = sub.add_parser("demo", help="run the default live scenario headless")
     add_common_options(p)
     add_live_options(p)
@@ -29,11 +30,13 @@ def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
 
 
 def add_scenarios_command(sub) -> None:  # type: ignore[no-untyped-def]
+    """Add ``scenarios`` to the ``pe-ros`` subparsers ``sub``."""
     sub.add_parser("scenarios", help="list bundled scenarios").set_defaults(
         handler=lambda args: scenarios())
 
 
 def scenarios() -> int:
+    """``pe-ros scenarios``: print the name and description of each bundled scenario; returns 0."""
     from ..resources import bundled_scenarios
     from ..scenario_file import load
 
@@ -44,6 +47,8 @@ def scenarios() -> int:
 
 
 def run_node(node: str, ros_args: list[str]) -> int:
+    """``pe-ros run <node> [ROS args]``: the node's ``main`` as ``ros2 run pe_ros <node>`` calls
+    it; returns its exit status, 2 for an unknown node."""
     import importlib
 
     if node not in NODES:
@@ -54,6 +59,9 @@ def run_node(node: str, ros_args: list[str]) -> int:
 
 
 def launch_scenario(args: argparse.Namespace, scenario: str) -> int:
+    """``pe-ros demo`` / ``pe-ros launch <scenario>``: :func:`pe_ros.launch.launch` with the
+    command-line options, then print the captures, the final status and where the .rrd is; returns
+    the launch's exit status (0: the run finished)."""
     from ..launch import LaunchOptions, launch
     from ..scenario_file import load, resolve
 

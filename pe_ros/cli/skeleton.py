@@ -11,6 +11,7 @@ EXIT_BAD_INPUT = 2
 
 
 def add_common_options(p: argparse.ArgumentParser) -> None:
+    """Add the options every subcommand shares: ``--output``, ``--quiet`` and ``--log-level``."""
     p.add_argument("--output", type=Path, default=None,
                    help="output folder (default: runs/<scenario>-<time>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -19,6 +20,8 @@ def add_common_options(p: argparse.ArgumentParser) -> None:
 
 
 def add_live_options(p: argparse.ArgumentParser) -> None:
+    """Add the options of live runs (``demo``, ``launch``): in-process, Rerun bridge and viewers,
+    real-time factor, wall-clock timeout [s] and recording."""
     p.add_argument("--in-process", action="store_true", help="all nodes in this process")
     p.add_argument("--no-rerun", action="store_true", help="do not start the Rerun bridge")
     p.add_argument("--spawn-viewer", action="store_true", help="open the native Rerun viewer")

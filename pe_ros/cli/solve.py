@@ -14,6 +14,8 @@ from .skeleton import add_common_options
 
 
 def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
+    """Add ``solve`` with one subcommand per solver of :data:`pe_ros.solvers.SOLVERS`, each also
+    taking ``--json``, ``--plot FILE`` and the common options."""
     p = sub.add_parser("solve", help="offline solvers (no ROS)")
     solvers = p.add_subparsers(dest="solver", required=True)
     for name, module in available_solvers().items():

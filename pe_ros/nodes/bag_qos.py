@@ -32,6 +32,8 @@ def _time(d: Duration) -> QosTime:
 
 
 def to_rosbags(q: QoSProfile) -> Qos:
+    """An rclpy QoS profile as rosbags ``Qos`` (the offer stored in a bag); zero or unbounded
+    durations become rosbags' infinite time."""
     return Qos(
         history=QosHistory(int(q.history)), depth=int(q.depth),
         reliability=QosReliability(int(q.reliability)),

@@ -27,6 +27,14 @@ from .parameters import parameters_of
 
 
 class FleetSim(Node):
+    """Node ``fleet_sim``: steps the fleet of the scenario and owns simulation time.
+
+    Publishes ``/clock``, ``/pe/fleet/state`` (FleetState), ``/<id>/odom``, ``/pe/captures`` and
+    ``/pe/run/status`` (latched); subscribes to ``/<id>/cmd_vel`` (Twist, relative to the flow
+    [m/s]) of pursuers and ``external`` evaders; serves ``~/reset``. Step 0 waits for the listeners
+    named in ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
+    """
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("fleet_sim", **kwargs)
         scenario = common.declare_scenario(self)
@@ -144,6 +152,7 @@ class FleetSim(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros fleet_sim`` / ``pe-ros run fleet_sim``."""
     return common.run_node(FleetSim, args)
 
 

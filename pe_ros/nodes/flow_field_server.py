@@ -23,6 +23,13 @@ from . import common
 
 
 class FlowFieldServer(Node):
+    """Node ``flow_field_server``: the scenario's flow field.
+
+    Publishes ``/pe/flow/grid`` (FlowGrid, latched; again every ``grid.publish_period`` sim s if
+    the flow is unsteady) and, per fleet state, ``/<id>/flow`` (TwistStamped [m/s]); serves
+    ``/pe/flow/query`` (QueryFlow) and ``~/reset``.
+    """
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("flow_field_server", **kwargs)
         self.scenario = common.declare_scenario(self)
@@ -107,6 +114,7 @@ class FlowFieldServer(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros flow_field_server`` / ``pe-ros run flow_field_server``."""
     return common.run_node(FlowFieldServer, args)
 
 

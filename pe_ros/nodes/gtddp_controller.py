@@ -27,10 +27,19 @@ from .parameters import parameters_of
 
 
 def path_topic(pursuer_id: str) -> str:
+    """``/pe/gtddp/<pursuer>/path``: the pursuer's predicted GT-DDP trajectory (nav_msgs/Path)."""
     return f"/pe/gtddp/{pursuer_id}/path"
 
 
 class GtddpController(Node):
+    """Node ``gtddp_controller``: receding-horizon GT-DDP steering (chapter 7).
+
+    The planner's assignments are the upstream decision of the scenario's controller. Subscribes to
+    ``/pe/fleet/state`` and ``/pe/assignments``; publishes ``/<id>/cmd_vel`` for every pursuer and
+    optimal evader, and :func:`path_topic` per pursuer. Raises ValueError if the scenario has no
+    controller.
+    """
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("gtddp_controller", **kwargs)
         self.scenario = sc = common.declare_scenario(self)
@@ -114,6 +123,7 @@ def _same_stamp(state: FleetState, assignments: AssignmentArray) -> bool:
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros gtddp_controller`` / ``pe-ros run gtddp_controller``."""
     return common.run_node(GtddpController, args)
 
 

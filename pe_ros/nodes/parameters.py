@@ -54,14 +54,17 @@ _ATTRIBUTE = "_pe_parameters"
 
 
 def greater_than(bound: float) -> Check:
+    """A :data:`Check` refusing values <= ``bound`` ("must be > 0, got -1.0")."""
     return lambda v: None if v > bound else f"must be > {bound:g}, got {v}"
 
 
 def at_least(bound: float) -> Check:
+    """A :data:`Check` refusing values < ``bound`` ("must be >= 1, got 0")."""
     return lambda v: None if v >= bound else f"must be >= {bound:g}, got {v}"
 
 
 def one_of(*choices: object) -> Check:
+    """A :data:`Check` refusing values not in ``choices`` ("must be one of a | b, got 'c'")."""
     names = " | ".join(str(c) for c in choices)
     return lambda v: None if v in choices else f"must be one of {names}, got {v!r}"
 

@@ -37,6 +37,15 @@ from .reach_parameters import ReachParameters
 
 
 class Planner(CaptureGameAction, EncounterService, Node):
+    """Node ``planner``: assignments and pursuit commands for every fleet state.
+
+    Mode ``relay`` | ``zvd`` | ``reachability``. Subscribes to ``/pe/fleet/state``; publishes
+    ``/pe/assignments`` (latched history), ``/<id>/cmd_vel`` (unless a controller steers),
+    ``/pe/zvd/cells``, ``/pe/reachability/plan`` and, with ``assess_pairs``, ``/pe/encounters``;
+    serves ``~/reset``, ``~/assess_encounter`` and the action ``~/solve_capture_game``.
+    Reachability settings and ``front_snapshots`` can be set live.
+    """
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("planner", **kwargs)
         scenario = common.declare_scenario(self)
@@ -154,6 +163,7 @@ class Planner(CaptureGameAction, EncounterService, Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros planner`` / ``pe-ros run planner``."""
     return common.run_node(Planner, args)
 
 

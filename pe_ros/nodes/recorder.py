@@ -24,6 +24,10 @@ IGNORED = ("/rosout", "/parameter_events")
 
 
 class Recorder(Node):
+    """Node ``recorder``: writes the discovered topics (all but /rosout and /parameter_events, or
+    ``topics``) as raw CDR with their publishers' QoS offers into the new MCAP bag ``output``,
+    flushed every ``flush_period`` wall s. Raises BagError if ``output`` exists."""
+
     #: on SIGINT / SIGTERM, handle what has already arrived before closing (common.drain)
     drain_on_stop = True
 
@@ -85,6 +89,7 @@ def _message_class(msgtype: str):  # type: ignore[no-untyped-def]
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros recorder`` / ``pe-ros run recorder``."""
     return common.run_node(Recorder, args)
 
 

@@ -31,6 +31,13 @@ def _message_class(msgtype: str):  # type: ignore[no-untyped-def]
 
 
 class Replayer(Node):
+    """Node ``replayer``: publishes the bag ``bag`` back with its recorded timing and QoS.
+
+    ``rate``, ``loop``, ``topics``, ``start_offset`` [s], ``start_paused``; publishes ``/clock``
+    from the log time when the bag has none; serves ``~/pause`` (SetBool) and ``~/step`` (Trigger).
+    Raises BagError for a bag it cannot open or a topic it cannot replay.
+    """
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("replayer", **kwargs)
         p = parameters_of(self).declare
@@ -144,6 +151,7 @@ class Replayer(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros replayer`` / ``pe-ros run replayer``."""
     return common.run_node(Replayer, args)
 
 

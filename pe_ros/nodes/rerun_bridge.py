@@ -34,6 +34,14 @@ from .parameters import parameters_of
 
 
 class RerunBridge(Node):
+    """Node ``rerun_bridge``: the live run in Rerun, timeline ``sim_time``.
+
+    Logs the fleet state, flow grid, assignments, captures, encounters, Zermelo-Voronoi cells and
+    reachability plans through :class:`MessageSink`; writes ``rrd_path``; ``spawn`` / ``serve``
+    open a native / web viewer. Takes fleet states once the flow grid has come, or after
+    ``flow_wait`` wall s.
+    """
+
     #: on SIGINT / SIGTERM, handle what has already arrived before closing (common.drain)
     drain_on_stop = True
 
@@ -105,6 +113,7 @@ class RerunBridge(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros rerun_bridge`` / ``pe-ros run rerun_bridge``."""
     return common.run_node(RerunBridge, args)
 
 

@@ -20,6 +20,15 @@ from .parameters import parameters_of
 
 
 class RunMonitor(Node):
+    """Node ``run_monitor``: writes ``<output_dir>/summary.json`` when the run ends.
+
+    Records the captures and each change of a target's active pursuer; writes the summary
+    (``summary_path``) once ``/pe/run/status`` reports the run finished and, with
+    ``exit_on_finish``, then sets ``finished``. Subscribes to ``/pe/run/status``, ``/pe/captures``,
+    ``/pe/assignments`` and ``/pe/fleet/state``; ``last_time`` is the latest fleet state's time
+    [s].
+    """
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("run_monitor", **kwargs)
         p = parameters_of(self).declare
@@ -99,6 +108,7 @@ class RunMonitor(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run pe_ros run_monitor`` / ``pe-ros run run_monitor``."""
     return common.run_node(RunMonitor, args)
 
 

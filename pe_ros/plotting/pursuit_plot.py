@@ -11,6 +11,8 @@ from ..core.sim.scenario import PURSUER, Scenario
 
 
 def plot_pursuit(scenario: Scenario, result: PursuitResult, path: Path | str) -> Path:
+    """Draw the paths of ``result`` (pursuers blue, evaders red, captures as crosses with time and
+    pursuer; axes [m]) into the image file ``path``; returns it."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -37,6 +37,8 @@ PROBLEMS: dict[str, Callable[..., gp.GameScenario]] = {
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``pe-ros solve gtddp``: the problem, and overrides of its steps, iterations,
+    gamma and forward pass."""
     p.add_argument("problem", choices=sorted(PROBLEMS), help="game of chapters 7-8")
     p.add_argument("--n-steps", type=int, default=None, help="time steps (default 500)")
     p.add_argument("--max-iterations", type=int, default=None,
@@ -83,6 +85,8 @@ def _plot(name: str, res: GTDDPResult, path: Any) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Solve the problem; print status, cost per iteration and controls (JSON with ``--json``),
+    plot with ``--plot``; returns 0 if :func:`settled`, else 1."""
     overrides = {k: v for k, v in (("n_steps", args.n_steps),
                                    ("max_iterations", args.max_iterations),
                                    ("gamma", args.gamma), ("forward", args.forward))

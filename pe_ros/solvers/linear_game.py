@@ -24,12 +24,17 @@ from ..scenario_file import ScenarioError, load
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``pe-ros solve linear-game``: the scenario and the zone grid resolution."""
     p.add_argument("scenario", help="bundled scenario name or YAML file (affine flow)")
     p.add_argument("--resolution", type=int, default=None,
                    help="zone grid nodes per axis (default: the scenario's)")
 
 
 def problem_of(scenario) -> tuple[LinearGameProblem, np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """The :class:`LinearGameProblem` of a scenario's 2D affine flow, first pursuer and evader
+    (v_P, v_E [m/s]) and capture radius l [m], with their initial positions (2,) [m]. Raises
+    ScenarioError if the flow is not 2D affine, a pursuer or evader is missing, or the speeds are
+    invalid."""
     flow = scenario.flow
     if not isinstance(flow, AffineFlow) or scenario.dimension != 2:
         raise ScenarioError(scenario.source, "flow.model",
@@ -50,6 +55,8 @@ def _finite(x: float) -> float | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print the chapter 3 results of the module docstring (JSON with ``--json``), plot relative
+    and inertial frames with ``--plot``; returns 0."""
     sc = load(args.scenario)
     problem, xp, xe = problem_of(sc)
     settings = sc.linear_game

@@ -40,6 +40,9 @@ from ..scenario_file import ScenarioError, load
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``pe-ros solve reach``: the scenario, level-set preset and grid, horizon [s],
+    left-out pursuers, capture radius [m], output detail, and closed loop's evader bearing [rad]
+    and replan period [s]."""
     p.add_argument("scenario", help="bundled scenario name or YAML file")
     p.add_argument("--preset", choices=sorted(PRESETS), default="default",
                    help="level-set settings preset (default: default = 151 nodes, WENO5)")
@@ -157,6 +160,8 @@ def _open_loop(problem: CaptureGameProblem, settings: LevelSetSettings,
 
 
 def run(args: argparse.Namespace) -> int:
+    """Solve the game in open loop (closed loop with ``--evader-bearing``); print the result (JSON
+    with ``--json``) and warnings, plot with ``--plot``; returns 0 on capture, else 1."""
     sc = load(args.scenario)
     problem, settings, notes = build_problem(sc, args)
     out: dict[str, Any] = {"scenario": sc.name, "preset": args.preset,

@@ -10,12 +10,16 @@ from ..scenario_file import load
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``pe-ros solve relay``: the scenario and ``--alone`` (each initially active
+    pursuer also alone)."""
     p.add_argument("scenario", help="bundled scenario name or YAML file")
     p.add_argument("--alone", action="store_true",
                    help="also run the initially active pursuer alone, for comparison")
 
 
 def run(args: argparse.Namespace) -> int:
+    """Simulate the scenario's closed loop; print captures and assignment changes (JSON with
+    ``--json``), plot with ``--plot``; returns 0 if every evader was captured, else 1."""
     sc = load(args.scenario)
     res = simulate(sc)
     out = {

@@ -20,6 +20,8 @@ from ..scenario_file import load
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``pe-ros solve zvd``: the scenario, method (I | II), pursuit law, and
+    ``--compare-methods N`` with its seed."""
     p.add_argument("scenario", help="bundled scenario name or YAML file")
     p.add_argument("--method", choices=["I", "II"], default=None,
                    help="section 2.6 method (default: the scenario's)")
@@ -35,6 +37,9 @@ def _t(x: float) -> float | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run sequential pursuit by the chosen method and the other one; print captures per target and
+    switches (JSON with ``--json``), plot phases with ``--plot DIR``; returns 0 if every target was
+    captured, else 1."""
     sc = load(args.scenario)
     flow = sc.flow
     method = args.method or sc.planner.method

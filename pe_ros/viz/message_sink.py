@@ -24,6 +24,10 @@ TOPICS = (FLEET_STATE, FLOW_GRID, ASSIGNMENTS, CAPTURES, ENCOUNTERS, ZVD_CELLS,
 
 
 class MessageSink:
+    """Draws pe_ros messages through a :class:`RerunLogger`: ``handle(topic, msg)`` dispatches by
+    topic (:data:`TOPICS`; others are ignored) and logs each change of a target's active pursuer;
+    ``flow_arrow_scale``: arrow length per m/s of flow [m]."""
+
     def __init__(self, logger: RerunLogger, *, flow_arrow_scale: float = 1.0) -> None:
         self.logger = logger
         self.arrow_scale = flow_arrow_scale

@@ -48,6 +48,8 @@ USABLE_COLOR = (0, 160, 60)
 
 
 def default_blueprint() -> rrb.Blueprint:
+    """The viewer layout of a run: the 2D ``/world`` view beside the ``/metrics`` time series and
+    the ``/events`` log, time panel on ``sim_time``."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial2DView(origin="/world", name="World"),

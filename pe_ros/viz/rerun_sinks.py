@@ -16,6 +16,9 @@ import rerun as rr
 
 @dataclass(frozen=True)
 class SinkSettings:
+    """Where :func:`open_recording` sends a recording: the .rrd file ``rrd_path``, a spawned native
+    viewer, a served web viewer (``bind_address``:``web_port``, gRPC on ``grpc_port``)."""
+
     rrd_path: str = "pe_ros.rrd"      # "" = no file
     spawn: bool = False               # start the native viewer
     serve: bool = False               # headless web viewer

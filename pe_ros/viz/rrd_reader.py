@@ -8,6 +8,9 @@ from pathlib import Path
 
 @dataclass(frozen=True)
 class RrdContents:
+    """What :func:`read_rrd` finds in an .rrd: entity paths, rows and archetypes per entity,
+    timelines and number of blueprints."""
+
     entity_paths: tuple[str, ...]
     rows: dict[str, int]                    # entity -> number of logged rows (all chunks)
     archetypes: dict[str, tuple[str, ...]]  # entity -> archetype names
@@ -16,6 +19,7 @@ class RrdContents:
 
 
 def read_rrd(path: str | Path) -> RrdContents:
+    """Summarise the .rrd file ``path`` (reads it all)."""
     from rerun.chunk import RrdReader
 
     reader = RrdReader(str(path))
