@@ -1,9 +1,8 @@
 """Chapter 4 capture game by level-set reachable sets: pe-ros solve reach <scenario>.
 
 Builds a :class:`~pe_ros.core.capture_game.problem.CaptureGameProblem` from the scenario
-(its
-flow, domain, pursuers, first evader and capture radius; obstacles from the flow model if
-it has any, e.g. the channel's island) and reports the capture time ``T`` (Theorem 4.1),
+(its flow, domain with obstacles - e.g. the channel's island -, pursuers, first evader and
+capture radius) and reports the capture time ``T`` (Theorem 4.1),
 the capture point ``X_f`` (eq. 87), the pursuers' roles (active / guard / redundant,
 section 4.4.2) and the optimal paths (eqs. 99-103). Escape (the evader's usable set is not
 empty at the horizon) is status ``"escaped"`` with ``capture_time`` null and exit status 1.

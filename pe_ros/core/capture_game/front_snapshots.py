@@ -1,17 +1,15 @@
 """Fronts over time of a solved capture game: nested zero level sets, as in Figs. 21-31.
 
 Chapter 4, sections 4.4-4.5 of the dissertation. For ``count`` times evenly spread over a
-solve of :func:`pe_ros.core.capture_game.solve.solve_capture_game` (from ``t_init``,
-where
-the fronts start, to the capture time ``T``, or to the end of the solve on escape) this
-gives
+solve of :func:`pe_ros.core.capture_game.solve.solve_capture_game` (from ``t_init``, where
+the fronts start, to the capture time ``T``, or to the end of the solve on escape) this gives
 
 * every player's front ``{phi = 0}`` (eq. 93: the boundary of its reachable set at
   ``t``, the modified evader set of eqs. 96-97 when Proposition 4.1 does not apply), and
 * the boundary of the evader's usable reachable set (Definition 4.3, eq. 86), the zero
   level of ``psi = max(phi_E, r - min_i phi_P^i)`` (the form after eq. 97 that
   :func:`~pe_ros.core.capture_game.usable_set.usable_margin` tests), ``r`` the capture
-radius.
+  radius.
 
 Fields between the stored snapshots of
 :class:`~pe_ros.core.capture_game.optimal_paths.FieldHistory`
@@ -105,8 +103,9 @@ def front_snapshots(result: CaptureGameResult, count: int = 5, capture_radius: f
     ev = _evader_id(result, evader_id)
     pids = [k for k in result.fields if k != ev]
     x, y = grid.axes
-    captured = result.capture_time is not None
-    t_last = float(result.capture_time) if captured else float(result.t_end)
+    t_cap = result.capture_time
+    captured = t_cap is not None
+    t_last = float(t_cap) if t_cap is not None else float(result.t_end)
 
     def snapshot(t: float, phis: dict[str, NDArray[np.float64]], empty: bool) -> FrontSnapshot:
         fronts = {k: zero_contour(x, y, phis[k]) for k in (*pids, ev)}

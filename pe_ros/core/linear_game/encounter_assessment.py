@@ -3,9 +3,8 @@
 The flow around the pair is replaced by its affine approximation at their midpoint,
 w(x) ~ w(x_mid, t) + J (x - x_mid) with J = dw/dX (eqs. 37-43: A = J, gamma absorbs the
 rest); the relative game then only depends on J, the speeds and the capture radius, and
-:func:`pe_ros.core.linear_game.linear_flow_value.assess_encounter` answers capture zone vs escape
-zone
-and the time to capture.
+:func:`pe_ros.core.linear_game.linear_flow_value.assess_encounter` answers capture zone vs
+escape zone and the time to capture.
 """
 
 from __future__ import annotations
