@@ -28,11 +28,12 @@ _FUNCTIONS: dict[str, Callable[..., Any]] = {
     "min": np.minimum, "max": np.maximum, "sign": np.sign,
 }
 _CONSTANTS = {"pi": math.pi, "e": math.e}
-_BINARY = {
+_BINARY: dict[type[ast.operator], Callable[[Any, Any], Any]] = {
     ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
     ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod,
 }
-_UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+_UNARY: dict[type[ast.unaryop], Callable[[Any], Any]] = {
+    ast.UAdd: operator.pos, ast.USub: operator.neg}
 
 #: a compiled expression: ``f(env)`` with ``env`` mapping variable names to values
 Compiled = Callable[[Mapping[str, Any]], Any]
@@ -114,6 +115,7 @@ class Expression:
 def _compile(node: ast.AST) -> Compiled:
     """Closures for a tree already checked by :meth:`Expression._check`."""
     if isinstance(node, ast.Constant):
+        assert isinstance(node.value, (int, float))   # _check admits numbers only
         c = float(node.value)
         return lambda env: c
     if isinstance(node, ast.Name):

@@ -48,8 +48,12 @@ class FlowField(abc.ABC):
     is_steady: bool = False
     is_affine: bool = False
     time_vectorized: bool = False
-    obstacles: tuple[Obstacle, ...] = ()
     name: str = "flow"
+
+    @property
+    def obstacles(self) -> tuple[Obstacle, ...]:
+        """The field's own solid regions; none unless a model overrides this (read-only)."""
+        return ()
 
     @abc.abstractmethod
     def velocity(self, x: ArrayLike, t: float) -> NDArray[np.float64]:

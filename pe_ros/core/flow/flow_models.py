@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -342,8 +343,11 @@ def build_flow(model: str, params: dict) -> FlowField:
             return AffineFlow.about(params["A"], params["center"])
         return AffineFlow(params["A"], params.get("gamma"))
     if model == "rankine":
+        # the file's A is taken as given; RankineFlow rejects any that is not 2x2
         sings = [
-            Singularity(tuple(s["center"]), float(s["radius"]), tuple(map(tuple, s["A"])))
+            Singularity(tuple(s["center"]), float(s["radius"]),
+                        cast("tuple[tuple[float, float], tuple[float, float]]",
+                             tuple(map(tuple, s["A"]))))
             for s in params["singularities"]
         ]
         return RankineFlow(params.get("w0", [0.0, 0.0]), sings)
