@@ -100,7 +100,9 @@ class FlowFieldPursuitGame(DifferentialGame):
                                            self.v_E * cv, self.v_E * sv), axis=-1)
         return own + w.reshape(w.shape[:-2] + (4,))
 
-    def dynamics_jacobians(self, x: Any, u: Any, v: Any, t: Any) -> tuple[FloatArray, ...]:
+    def dynamics_jacobians(
+        self, x: Any, u: Any, v: Any, t: Any
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
         x = np.asarray(x, dtype=float)
         J = self._J(x, t)
         Fx = np.zeros(J.shape[:-3] + (4, 4))

@@ -94,9 +94,12 @@ class LinearQuadraticGame(DifferentialGame):
     def dynamics(self, x: Any, u: Any, v: Any, t: Any) -> FloatArray:
         return np.asarray(x) @ self.A.T + np.asarray(u) @ self.B.T + np.asarray(v) @ self.C.T
 
-    def dynamics_jacobians(self, x: Any, u: Any, v: Any, t: Any) -> tuple[FloatArray, ...]:
+    def dynamics_jacobians(
+        self, x: Any, u: Any, v: Any, t: Any
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
         b = _batch(*(np.asarray(a) for a in (x, u, v)))
-        return tuple(np.broadcast_to(M, b + M.shape) for M in (self.A, self.B, self.C))
+        A, B, C = (np.broadcast_to(M, b + M.shape) for M in (self.A, self.B, self.C))
+        return A, B, C
 
     def diffusion(self, x: Any, t: Any) -> FloatArray:
         x = np.asarray(x, dtype=float)
@@ -200,7 +203,9 @@ class InvertedPendulumGame(QuadraticControlCostGame):
         ) / self.inertia  # fmt: skip
         return np.stack(np.broadcast_arrays(om, acc), axis=-1)
 
-    def dynamics_jacobians(self, x: Any, u: Any, v: Any, t: Any) -> tuple[FloatArray, ...]:
+    def dynamics_jacobians(
+        self, x: Any, u: Any, v: Any, t: Any
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
         th, om, uu, vv = self._split(x, u, v)
         b = np.broadcast(th, uu, vv).shape
         Fx = np.zeros(b + (2, 2))
@@ -257,7 +262,9 @@ class ScalarGame(QuadraticControlCostGame):
     def dynamics(self, x: Any, u: Any, v: Any, t: Any) -> FloatArray:
         return self.a * np.asarray(x) ** 2 + np.asarray(u) + np.asarray(v)
 
-    def dynamics_jacobians(self, x: Any, u: Any, v: Any, t: Any) -> tuple[FloatArray, ...]:
+    def dynamics_jacobians(
+        self, x: Any, u: Any, v: Any, t: Any
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
         x = np.asarray(x, dtype=float)
         b = _batch(x, np.asarray(u), np.asarray(v))
         one = np.ones(b + (1, 1))

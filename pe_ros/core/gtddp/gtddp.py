@@ -36,11 +36,12 @@ Receding horizon. Call :func:`solve_gtddp` at the current ``(x, t)`` with
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from pe_ros.core.gtddp import gtddp_kernels as kernels
 from pe_ros.core.gtddp.differential_game import DifferentialGame, FloatArray
@@ -206,6 +207,7 @@ def _linearize(
         saddle_error = "Q_uu = L_uu is not positive definite along the nominal (eq. 166)"
     if q and np.max(np.linalg.eigvalsh(0.5 * (Qvv + np.swapaxes(Qvv, 1, 2)))) >= 0.0:
         saddle_error = "Q_vv = L_vv is not negative definite along the nominal (eq. 167)"
+    Kvv: NDArray[np.floating[Any]]   # np.linalg.inv is typed floating, not float64
     if saddle_error or q == 0:
         Su_inv = np.linalg.inv(Quu) if not saddle_error else np.zeros_like(Quu)
         Kuu, Kuv = -Su_inv, np.zeros((T, m, q))
@@ -245,6 +247,8 @@ class _Rollout:
 
     def __init__(self, game: DifferentialGame, use_jit: bool) -> None:
         jit = game.jit_dynamics() if use_jit else None
+        # kernels._rollout itself, compiled (a numba dispatcher) or as plain Python
+        self._kernel: Callable[..., Any]
         if jit is not None:
             self._f, self._params = jit
             self._kernel = kernels.rollout_jit
@@ -259,7 +263,8 @@ class _Rollout:
 
     def __call__(
         self, t_fine: FloatArray, x0: FloatArray, u_ref: FloatArray, v_ref: FloatArray,
-        x_ref: FloatArray, gains: tuple[FloatArray, ...], gamma: float,
+        x_ref: FloatArray, gains: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+        gamma: float,
     ) -> tuple[FloatArray, FloatArray, FloatArray, bool]:  # fmt: skip
         n_nodes = (t_fine.size + 1) // 2
         x = np.empty((n_nodes, self.n_x))
