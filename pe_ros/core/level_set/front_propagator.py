@@ -15,6 +15,7 @@ narrow band (:mod:`.narrow_band`) instead of the dense stages of :func:`.tvd_rk_
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,7 +29,7 @@ from .narrow_band import Band, band_rate, band_stage, copy_band, copy_clamp
 from .obstacles import apply_obstacles
 from .reinitialization import reinit_2d, reinitialize
 from .settings import LevelSetFallbackWarning, LevelSetSettings
-from .time_integration import cfl_time_step, stage_times, tvd_rk_step
+from .time_integration import Rhs, cfl_time_step, stage_times, tvd_rk_step
 from .upwind import SCHEME_CODE, one_sided
 
 
@@ -160,8 +161,10 @@ class FrontPropagator:
         w_at = {t: w0}
         for tt in stage_times(t, dt, s.rk_order)[1:]:
             w_at[tt] = self.flow_on_grid(tt)
-        new = [tvd_rk_step(lambda q, tt, u=u, a=a: self.rhs(q, u, w_at[tt], a)[0],
-                           p, t, dt, s.rk_order, first_rhs=k)
+        def front_rhs(u: NDArray[np.float64], a: NDArray[np.bool_]) -> Rhs:
+            return lambda q, tt: self.rhs(q, u, w_at[tt], a)[0]
+
+        new = [tvd_rk_step(front_rhs(u, a), p, t, dt, s.rk_order, first_rhs=k)
                for p, u, a, (k, _) in zip(phis, speeds, act, first)]
         self.steps += 1
         self._sign_boxes = [None] * len(new)
@@ -192,6 +195,7 @@ class FrontPropagator:
                 p = q
             b.rebuild(p)
             b.last = p
+        flow_at: Callable[[float], NDArray[np.float64]]
         if self.flow.is_steady or not s.flow_on_band:
             flow_at = self.flow_on_grid
         else:                     # unsteady: w only where the band kernels read it
@@ -213,6 +217,7 @@ class FrontPropagator:
         stage = self._band_stage
         out = []
         for u, b in zip(speeds, bands):
+            assert b.last is not None   # every band in use was rebuilt from its phi above
             p = b.last
             new = p.copy()
             if s.rk_order == 1:
