@@ -108,13 +108,13 @@ class UsablePart:
 
     def is_usable(self, s: ArrayLike) -> NDArray[np.bool_]:
         """True where ``min_phi max_psi dr/dt < 0`` (eq. 48) at circle angle(s) ``s``."""
-        s = np.mod(np.asarray(s, dtype=float), TWO_PI)
-        out = np.zeros(s.shape, dtype=bool)
+        ang = np.mod(np.asarray(s, dtype=float), TWO_PI)
+        out = np.zeros(ang.shape, dtype=bool)
         if self.kind == "whole":
-            return np.ones(s.shape, dtype=bool)
+            return np.ones(ang.shape, dtype=bool)
         for a, b in self.arcs:
-            out |= np.mod(s - a, TWO_PI) < np.mod(b - a, TWO_PI)
-        out &= ~np.isin(s, self.bup)
+            out |= np.mod(ang - a, TWO_PI) < np.mod(b - a, TWO_PI)
+        out &= ~np.isin(ang, self.bup)
         return out
 
 

@@ -271,7 +271,9 @@ def simulate_game(problem: LinearGameProblem, pursuer_position: ArrayLike,
         P.append(xp.copy())
         E.append(xe.copy())
         if r1 <= problem.l:
-            captured, t_cap = True, i * dt + dt * (r0 - problem.l) / (r0 - r1)
+            # r0, r1: norms of float64 vectors are float64 (a float); the stubs say floating
+            captured = True
+            t_cap = i * dt + dt * (r0 - problem.l) / (r0 - r1)  # type: ignore[assignment]
             break
     PH.append(PH[-1] if PH else math.nan)
     PS.append(PS[-1] if PS else math.nan)

@@ -262,7 +262,7 @@ class KineticDelaunay:
             return UpdateStats(0, 0, 0, 0)
         if len(moving) * len(P_new) <= 2_000_000:
             same = np.all(P_new[moving][:, None, :] == P_new[None, :, :], axis=-1)
-            clash = np.count_nonzero(same) > len(moving)
+            clash: bool | np.bool_ = np.count_nonzero(same) > len(moving)
         else:
             clash = len(np.unique(P_new, axis=0)) != len(P_new)
         if clash:
