@@ -105,7 +105,8 @@ def backtrack(history: FieldHistory, flow: FlowField, agent: str, u_bar: float,
     x, t = xs[0].copy(), float(t_final)
     while t > t_init + 1e-12:
         v, u = rate(x, t)
-        speed = np.linalg.norm(v) + 1e-9
+        # the norm of a float64 vector is a float64 (a float); the stubs say floating
+        speed: float = np.linalg.norm(v) + 1e-9  # type: ignore[assignment]
         dt = min(0.5 * h / max(speed, w_bar, u_bar), t - t_init)
         if max_step is not None:
             dt = min(dt, max_step)

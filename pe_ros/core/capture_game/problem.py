@@ -37,6 +37,12 @@ class FlowFasterThanVehicleWarning(UserWarning):
 
 @dataclass(frozen=True)
 class Player:
+    """One agent of the game: its start ``X(t0)`` and speed bound (eqs. 80-81).
+
+    ``position``: ``d`` entries [m]; ``max_speed`` [m/s] is ``u_bar_i`` for a pursuer and
+    ``v_bar`` for the evader (the flow comes on top, ``dX/dt = u + w(X, t)``).
+    """
+
     id: str
     position: tuple[float, ...]   # [m]
     max_speed: float              # [m/s]
@@ -72,7 +78,7 @@ class CaptureGameProblem:
         object.__setattr__(self, "pursuers", tuple(_player(p) for p in self.pursuers))
         object.__setattr__(self, "evader", _player(self.evader))
         if not isinstance(self.domain, Domain):
-            object.__setattr__(self, "domain", Domain.of(self.domain, self.flow.obstacles))
+            object.__setattr__(self, "domain", _as_domain(self.domain, self.flow))
         if not self.pursuers:
             raise ValueError("capture game: needs at least one pursuer")
         ids = [p.id for p in self.pursuers] + [self.evader.id]
@@ -149,13 +155,18 @@ class CaptureGameResult:
         return self.status == CAPTURED
 
 
+def _as_domain(box: Box, flow: FlowField) -> Domain:
+    """``box`` itself if a domain, else the box with the flow's own obstacles."""
+    return box if isinstance(box, Domain) else Domain.of(box, flow.obstacles)
+
+
 def problem_from_arrays(flow: FlowField, domain: Box, pursuers: ArrayLike,
                         pursuer_speeds: ArrayLike, evader: ArrayLike, evader_speed: float,
                         **kw: object) -> CaptureGameProblem:
     """Convenience: pursuers named ``P1..Pn``, evader ``E``."""
     P = np.atleast_2d(np.asarray(pursuers, float))
     s = np.broadcast_to(np.asarray(pursuer_speeds, float), (len(P),))
-    return CaptureGameProblem(flow, domain,
+    return CaptureGameProblem(flow, _as_domain(domain, flow),
                               tuple(Player(f"P{k + 1}", tuple(P[k]), float(s[k]))
                                     for k in range(len(P))),
                               Player("E", tuple(np.asarray(evader, float)), float(evader_speed)),

@@ -42,6 +42,18 @@ EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node
 
 @dataclass
 class GameRun:
+    """What :func:`run_fronts` found; :func:`~.solve.solve_capture_game` finishes from it.
+
+    ``status``: captured | escaped | cancelled. ``T`` [s]: first time the usable set is empty
+    (Theorem 4.1), linear between the two steps around it; ``X_f`` (shape ``(d,)``): where
+    the usable set was last seen, the capture point of eq. (87); both ``None`` unless
+    captured. ``t_init`` [s]: time of the initial disks; ``t_end`` [s]: time reached;
+    ``steps``: front steps. ``fields_T``: id -> ``phi`` on the grid (``grid.shape``) at
+    ``T``, or at ``t_end`` when not captured. ``arrival``: id -> first time each node was
+    inside the front (``inf``: never). ``history``: snapshots for the backtracking of eqs.
+    (99)-(103), or ``None``. ``grid`` and ``prop``: the grid and propagator used.
+    """
+
     status: str
     T: float | None
     X_f: NDArray[np.float64] | None
@@ -56,6 +68,13 @@ class GameRun:
 
 
 def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> None:
+    """Refuse a grid that cannot resolve the game; warn where the flow outruns a player.
+
+    ``ValueError`` if a cell is wider than twice the capture radius, or if the nearest
+    pursuer starts within 3 cells of the evader without capturing it. A
+    :class:`FlowFasterThanVehicleWarning` names the players slower than ``|w(X, t0)|`` at
+    every node: their sets drift away from their starts (eq. 94 still holds).
+    """
     h = grid.min_spacing
     r = problem.capture_radius
     if 0.0 < r < 0.5 * float(grid.spacing.max()):
@@ -108,9 +127,9 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     if t_init >= t_stop:
         t_init = t0 + 0.5 * (t_stop - t0)
     phis = {}
-    for a in agents:
-        c = drift(problem.flow, np.array(a.position), t0, t_init)
-        phis[a.id] = prop.initial(c, a.max_speed * (t_init - t0))
+    for agent in agents:
+        c = drift(problem.flow, np.array(agent.position), t0, t_init)
+        phis[agent.id] = prop.initial(c, agent.max_speed * (t_init - t0))
     pids = [p.id for p in pursuers]
     u_min = min(p.max_speed for p in pursuers)
     speeds = {p.id: prop.speed_field(p.max_speed) for p in pursuers}

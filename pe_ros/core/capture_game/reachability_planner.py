@@ -49,6 +49,9 @@ from .solve import solve_capture_game
 
 @dataclass(frozen=True)
 class ReachabilityPlannerSettings:
+    """When :class:`ReachabilityPlanner` replans (section 4.5) and when it hands a pursuer
+    to the frozen-flow intercept of the end game (module docstring); times in sim seconds."""
+
     replan_period: float = 0.5          # sim seconds between replans
     deviation_tolerance: float = 0.2    # [m] evader off its predicted path -> replan
     guards_join: bool = False           # guards intercept too
@@ -204,8 +207,8 @@ class ReachabilityPlanner(Planner):
             if role != Role.IDLE:
                 assignments.append(Assignment(
                     pid, target or "", role,
-                    float(res.capture_time - snap.time),                  # type: ignore
-                    tuple(np.asarray(res.capture_point, float).tolist())))  # type: ignore
+                    float(res.capture_time - snap.time),  # type: ignore[union-attr, operator]
+                    tuple(np.asarray(res.capture_point, float).tolist())))  # type: ignore[union-attr]
             else:
                 assignments.append(Assignment.idle(pid, d))
         self.intercepting = frozenset(intercepting)

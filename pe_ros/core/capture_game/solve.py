@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time as _time
 import warnings
+from typing import TypedDict
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,7 +19,7 @@ from ..level_set.grid import Grid
 from ..level_set.settings import LevelSetSettings
 from ..sim.decision import Role
 from .classification import classify as classify_roles
-from .optimal_paths import AgentPath, backtrack
+from .optimal_paths import AgentPath, FieldHistory, backtrack
 from .problem import (
     CANCELLED,
     CAPTURED,
@@ -30,6 +31,18 @@ from .problem import (
     Progress,
 )
 from .propagation import run_fronts
+
+
+class _RunFields(TypedDict):
+    """The fields of :class:`CaptureGameResult` that every outcome takes from the run."""
+
+    t_init: float
+    t_end: float
+    steps: int
+    grid: Grid
+    fields: dict[str, NDArray[np.float64]]
+    arrival_times: dict[str, NDArray[np.float64]]
+    history: FieldHistory | None
 
 
 def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings | None = None,
@@ -55,8 +68,8 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
                progress_span=(0.0, 0.6 if classify else 0.9), clock=clock)
     timings = {"fronts_secs": _time.perf_counter() - tic, **clock}
     grid = run.grid
-    base = dict(t_init=run.t_init, t_end=run.t_end, steps=run.steps, grid=grid,
-                fields=run.fields_T, arrival_times=run.arrival, history=run.history)
+    base = _RunFields(t_init=run.t_init, t_end=run.t_end, steps=run.steps, grid=grid,
+                      fields=run.fields_T, arrival_times=run.arrival, history=run.history)
     if run.status == CANCELLED:
         return CaptureGameResult(False, CANCELLED, "cancelled", None, None, timings=timings,
                                  **base)
@@ -64,7 +77,9 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
         msg = (f"escape: the evader's usable reachable set is not empty at "
                f"t={run.t_end:.3f} s (horizon)")
         return CaptureGameResult(True, ESCAPED, msg, None, None, timings=timings, **base)
-    T, X_f = float(run.T), run.X_f  # type: ignore[arg-type]
+    # neither cancelled nor escaped: run_fronts returns a capture time and point
+    assert run.T is not None and run.X_f is not None
+    T, X_f = float(run.T), run.X_f
     r = problem.capture_radius
     h = grid.min_spacing
     pids = [p.id for p in problem.pursuers]
