@@ -20,6 +20,12 @@ from .multi_target_assignment import run_sequential_pursuit
 
 @dataclass(frozen=True)
 class RandomScenarioSettings:
+    """How :func:`random_scenario` draws a chapter 2 configuration of section 2.6.
+
+    Pursuers uniform in the square ``pursuer_box^2``, targets uniform in ``target_box^2``
+    [m]; every target moves with ``target_velocity`` [m/s], unaffected by the flow (eq. 31).
+    """
+
     n_pursuers: int = 12
     n_targets: int = 3
     pursuer_box: tuple[float, float] = (-2.0, 12.0)     # square [lo, hi]^2 [m]
@@ -45,6 +51,11 @@ def random_scenario(base: Scenario, rng: np.random.Generator,
 
 @dataclass(frozen=True)
 class MethodComparison:
+    """Last-capture times of Method I and Method II (section 2.6) on the same ``k`` scenarios.
+
+    Both arrays have shape ``(k,)`` [s]; ``inf`` where a target was never captured.
+    """
+
     time_I: NDArray[np.float64]       # (k,) last capture, Method I [s] (inf: not captured)
     time_II: NDArray[np.float64]      # (k,) Method II [s]
 
@@ -66,6 +77,12 @@ def compare_methods(base: Scenario, count: int, *, seed: int = 0,
                     law: str = "zermelo",
                     settings: RandomScenarioSettings = RandomScenarioSettings(),
                     ) -> MethodComparison:
+    """Run Methods I and II (section 2.6) on ``count`` random variants of ``base``.
+
+    Scenario ``k`` is drawn by :func:`random_scenario` from one generator seeded with
+    ``seed``; both methods steer with ``law`` (``"zermelo"``, eqs. 8-9, or ``"rols"``,
+    eqs. 13-14). Returns the two ``(count,)`` arrays of last-capture times [s].
+    """
     rng = np.random.default_rng(seed)
     tI, tII = [], []
     for _ in range(count):

@@ -215,6 +215,9 @@ def sequential_assignment(snapshot: FleetSnapshot, flow: FlowField,
 
 @dataclass(frozen=True)
 class TargetOutcome:
+    """How one target fared in a sequential pursuit run (section 2.6): captured, when, by
+    whom (the time ``T_c`` of section 2.3 for that target)."""
+
     target_id: str
     captured: bool
     capture_time: float               # [s]; inf if not captured
@@ -223,6 +226,13 @@ class TargetOutcome:
 
 @dataclass(frozen=True)
 class SequentialPursuitReport:
+    """One closed-loop run of Method I or II with the Zermelo or ROLS law (section 2.6).
+
+    ``success`` and ``capture_time`` are those of ``result``, the full simulation;
+    ``targets``: one outcome per target; ``switches``: each change of a target's active
+    pursuer (the switching times ``tau_j`` of eqs. 10-11).
+    """
+
     method: str
     law: str
     success: bool

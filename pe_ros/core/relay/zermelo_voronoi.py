@@ -89,6 +89,7 @@ def _clip(poly: NDArray[np.float64], normal: NDArray[np.float64], offset: float
 
 
 def box_polygon(box: Box) -> NDArray[np.float64]:
+    """The box's first two axes as a CCW polygon, shape ``(4, 2)`` [m]."""
     (x0, y0), (x1, y1) = box.lower[:2], box.upper[:2]
     return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
 
@@ -138,6 +139,7 @@ def points_in_polygon(points: ArrayLike, poly: NDArray[np.float64]) -> NDArray[n
 
 
 def polygon_area(poly: NDArray[np.float64]) -> float:
+    """Signed (shoelace) area of a polygon ``(k, 2)`` [m^2]: positive when it runs CCW."""
     x, y = poly[:, 0], poly[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 

@@ -32,6 +32,12 @@ FINISH = "finish"
 
 @dataclass(frozen=True)
 class PacingSettings:
+    """How a live run is paced against the wall clock (module docstring).
+
+    Built once per run from the scenario's :class:`SimulationSettings` by :meth:`of`, with
+    the node's overrides.
+    """
+
     dt: float                       # simulation step [s]
     real_time_factor: float         # sim s per wall s; 0 = as fast as possible
     lockstep: bool
@@ -52,6 +58,8 @@ class PacingSettings:
 
 @dataclass(frozen=True)
 class Tick:
+    """The answer of :meth:`Pacer.tick`: what the fleet node does now."""
+
     action: str                     # WAIT | START | RESEND | STEP | FINISH
     missing: tuple[str, ...] = ()   # STEP after a lockstep timeout: who did not answer
 

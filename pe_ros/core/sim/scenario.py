@@ -40,6 +40,14 @@ class Behaviour:
 
 @dataclass(frozen=True)
 class VehicleSpec:
+    """One vehicle of a scenario: its role, start ``X(0)``, speed bound and behaviour.
+
+    ``max_speed`` bounds the control: ``u_bar`` of a pursuer (eq. 4), ``q_bar`` of a
+    chapter 2 target (eq. 6) or ``v_bar`` of an evader (eq. 81). With ``affected_by_flow``
+    it moves by ``dX/dt = u + w(X, t)`` (eq. 1), otherwise by ``dX/dt = u`` like the
+    chapter 2 targets; ``behaviour`` gives ``u`` when the planner does not steer it.
+    """
+
     id: str
     role: str                         # "pursuer" | "evader"
     position: tuple[float, ...]       # [m]
@@ -50,6 +58,12 @@ class VehicleSpec:
 
 @dataclass(frozen=True)
 class SimulationSettings:
+    """The fixed-step closed loop: step, time limit, capture radius and live pacing.
+
+    An evader is captured within ``capture_radius`` of a pursuer (the ``epsilon``
+    of the capture time ``T_c``, section 2.3).
+    """
+
     dt: float = 0.05                  # fixed step [s]
     t_max: float = 30.0               # time limit [s]
     capture_radius: float = 0.1       # [m]
@@ -61,6 +75,14 @@ class SimulationSettings:
 
 @dataclass(frozen=True)
 class PlannerSettings:
+    """Which planner assigns and steers the pursuers, and its options.
+
+    ``mode`` is a key of :data:`pe_ros.core.planners.MODES`: ``relay`` (section 2.3),
+    ``zvd`` (sections 2.4-2.6) or ``reachability`` (chapter 4), whose fields become a
+    :class:`~pe_ros.core.capture_game.reachability_planner.ReachabilityPlannerSettings`
+    (:func:`~pe_ros.core.planners.reachability_settings`).
+    """
+
     mode: str = "relay"               # "relay": section 2.3; "zvd": sections 2.4-2.6
     law: str = "zermelo"              # "zermelo" (eqs. 8-9) or "rols" (eqs. 13-14)
     method: str = "II"                # zvd mode, several targets: Method I or II (2.6)
@@ -109,6 +131,12 @@ class LinearGameSettings:
 
 @dataclass(frozen=True)
 class Scenario:
+    """One run's problem data: domain, flow, vehicles and the settings of every node.
+
+    ``dimension`` is 2 or 3 and must match the flow's; ``domain`` holds the box and its
+    obstacles (a plain :class:`~pe_ros.core.domain.Box` is taken with the flow's own).
+    """
+
     name: str
     dimension: int
     domain: Domain                    # a plain Box is taken with the flow's obstacles
