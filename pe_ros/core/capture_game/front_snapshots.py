@@ -12,8 +12,9 @@ the fronts start, to the capture time ``T``, or to the end of the solve on escap
   radius.
 
 Fields between the stored snapshots of :class:`~.optimal_paths.FieldHistory` are
-interpolated linearly in time, the same rule the path backtracking (eqs. 99-102) uses. The HJ fields are flat inside the sets, not signed distances, so only their signs
-(and zero levels) are used. The last snapshot is the solve's end, taken from
+interpolated linearly in time, the same rule the path backtracking (eqs. 99-102) uses. The
+HJ fields are flat inside the sets, not signed distances, so only their signs (and zero
+levels) are used. The last snapshot is the solve's end, taken from
 ``result.fields``; at a capture its usable set is empty by Theorem 4.1 (``T`` is the
 first time it is).
 """
