@@ -211,6 +211,8 @@ class RankineFlow(FlowField):
             raise ValueError("rankine flow: w0 must be 2 numbers")
         if not singularities:
             raise ValueError("rankine flow: needs at least one singularity")
+        if any(len(s.center) != 2 for s in singularities):
+            raise ValueError("rankine flow: every singularity center must be 2 numbers")
         self.centers = np.array([s.center for s in singularities], dtype=float)
         self.radii = np.array([s.radius for s in singularities], dtype=float)
         self.As = np.array([s.A for s in singularities], dtype=float)

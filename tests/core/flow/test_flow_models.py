@@ -111,3 +111,10 @@ def test_build_flow_names_missing_parameters() -> None:
     with pytest.raises(ValueError, match="unknown flow model"):
         build_flow("tornado", {})
     assert isinstance(build_flow("uniform", {"velocity": [1, 0]}), UniformFlow)
+
+
+def test_rankine_center_of_the_wrong_length_is_refused() -> None:
+    # a 1-entry center used to broadcast silently to (c, c)
+    with pytest.raises(ValueError, match="center must be 2 numbers"):
+        build_flow("rankine", {"singularities": [
+            {"center": [5.0], "radius": 1.0, "A": [[0.0, 1.0], [-1.0, 0.0]]}]})
