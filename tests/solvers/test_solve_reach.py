@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pe_ros.core.flow.flow_models import FLOW_MODELS
 from pe_ros.scenario_file import load
 
 
@@ -83,7 +82,6 @@ def test_closed_loop_and_plot(tmp_path: Path) -> None:
     assert plot.stat().st_size > 10_000
 
 
-@pytest.mark.skipif("channel" not in FLOW_MODELS, reason="channel flow model not registered")
 def test_channel_island_paths_avoid_the_island() -> None:
     res = solved("chapter4_channel_island")
     assert res["status"] == "captured"

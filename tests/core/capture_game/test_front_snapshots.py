@@ -54,7 +54,9 @@ def test_fronts_are_the_drifting_disks_and_times_span_the_solve(w) -> None:
 @pytest.mark.parametrize("r", [0.0, 0.5])
 def test_usable_set_is_the_evader_disk_outside_the_capture_disk_until_capture(r) -> None:
     res = solve(r=r)
-    assert res.captured and abs(res.capture_time - (3.0 - r) / (U - V)) < 2 * H / (U - V)
+    # closed form T = (d - r) / (u - v) on the line of centres; half the time to cross a
+    # cell (measured: 0.12 and 0.16 of it at 61 nodes, fast preset)
+    assert res.captured and abs(res.capture_time - (3.0 - r) / (U - V)) < 0.5 * H / (U - V)
     snaps = front_snapshots(res, count=5, capture_radius=r)
     for s in snaps[:-1]:
         assert len(s.usable) > 0, s.time

@@ -35,6 +35,9 @@ def test_front_is_translated_circle_within_one_cell(w, scheme, order) -> None:
 
 
 def test_front_error_shrinks_under_refinement() -> None:
+    """The default scheme (WENO5 + RK3) converges faster than second order on a smooth
+    front (measured: order 2.83 from 51 to 101 nodes, 3.97 from 101 to 201); a first- or
+    second-order stencil, or a time step that dominates the error, fails this."""
     errs = []
     for n in (51, 101):
         g = Grid.from_box(BOX, n)
@@ -42,7 +45,8 @@ def test_front_error_shrinks_under_refinement() -> None:
         # the same exact initial disk (t_init fixed in seconds) on both grids
         phi, _ = propagate(UniformFlow([0.3, -0.2]), g, C, 1.5, 3.0, s, t_init=0.5)
         errs.append(front_error(g, phi, C + np.array([0.3, -0.2]) * 3.0, 4.5))
-    assert errs[1] < errs[0] / 3.0, errs   # better than second order on a smooth front
+    order = float(np.log2(errs[0] / errs[1]))
+    assert order > 2.5, (errs, order)
 
 
 @pytest.mark.parametrize("scheme", ["first", "eno2", "weno5"])
@@ -98,7 +102,14 @@ def test_obstacle_blocks_front_and_wall_invents_no_inflow() -> None:
     # straight through the island the point [6.2, 2.5] is 3.7 m away (< 1.5 t): but the
     # way around is longer, so it is not reachable at t = 3
     assert g.interpolate(phi, np.array([6.2, 2.5])) > 0
-    assert np.all(phi[0, :] > 0) or np.all(phi[:, 0] > 0)
+    # walls are state constraints that invent no inflow: the free-space set is the disk of
+    # radius 3 about (4, 2.5); its leftmost point is x = 1, so the left wall is never
+    # reached, and on the bottom wall (y = 0) only |x - 4| <= sqrt(9 - 2.5^2) = 1.66 is
+    # (an extrapolating or inflow boundary condition would widen both)
+    x = g.axes[0]
+    assert np.all(phi[0, :] > 0)
+    reached = x[phi[:, 0] <= 0]
+    assert len(reached) and np.all(np.abs(reached - 4.0) <= np.sqrt(9 - 2.5**2) + g.min_spacing)
 
 
 @pytest.mark.parametrize("scheme,order,band", [("eno2", 2, 6.0), ("weno5", 3, 8.0)])
