@@ -138,7 +138,10 @@ class FlowFieldPursuitGame(DifferentialGame):
         L_xx = np.zeros(b + (4, 4))
         L_xx[..., 0:2, 0:2] = JPs
         L_xx[..., 2:4, 2:4] = JEs
-        L_xx[..., 0:2, 2:4] = -np.swapaxes(JE, -1, -2) - JP
+        # d(L_P)/dE = dg/dE + (d(J_P^T r)/dE) = -J_E - J_P^T; the transpose, -J_P - J_E^T,
+        # differs from it by the vorticity difference of the two points (zero only in affine
+        # flows, which is why the comparison with the paper's linear field missed it)
+        L_xx[..., 0:2, 2:4] = -JE - np.swapaxes(JP, -1, -2)
         L_xx[..., 2:4, 0:2] = np.swapaxes(L_xx[..., 0:2, 2:4], -1, -2)
         if self.flow_hessian:
             L_xx[..., 0:2, 0:2] += self._r_hessian(x, r, t, 0)
