@@ -23,9 +23,12 @@ def test_pursuit_evasion_without_flow_moves_along_line_of_sight() -> None:
     # analytic: the distance shrinks at v_P - v_E = 0.2 along the line of sight
     d0 = np.sqrt(2.0)
     assert r.cost == pytest.approx(0.5 * ((d0 - 0.2 * 2.0) ** 2 - d0**2), rel=1e-6)
+    # "The convergence of the cost is achieved in 4 iterations" (Fig. 44d); measured: every
+    # cost from the 4th update on within 1e-6 (relative) of the last, within 1e-2 from the
+    # 2nd. Catches a solve that is not the text's full step: gamma 0.9 needs 5, 0.8 needs 6.
     J = r.cost_history
-    settled = next(k for k in range(1, J.size) if abs(J[k] - J[-1]) <= 1e-2 * abs(J[-1]))
-    assert settled <= 8
+    assert next(k for k in range(J.size)
+                if np.all(np.abs(J[k:] - J[-1]) <= 1e-6 * abs(J[-1]))) <= 4
 
 
 def test_pursuit_evasion_in_flow_converges_to_time_varying_headings() -> None:
