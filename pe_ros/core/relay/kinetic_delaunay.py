@@ -16,10 +16,13 @@ treat hull changes exactly like interior ones, and the certificate of a ghost pa
 convexity of the hull at their shared vertex. Topology is an edge -> apex map: (a, b) -> c
 for every CCW triangle (a, b, c).
 
-Points must be in general position (no three collinear on the hull, no four cocircular);
-coincident generators raise ``ValueError``. If a step would leave fewer than three
-generators or meets a degenerate hole, the triangulation is rebuilt with scipy and the
-step reports ``rebuilt=True``.
+Degenerate positions: four or more cocircular generators get one of their (equally
+Delaunay) triangulations, not necessarily scipy's; a generator that lands on a hull edge
+splits it (the ghost circumcircle includes the open edge). Coincident generators raise
+``ValueError``. If a step would leave fewer than three generators or meets a degenerate
+hole, the triangulation is rebuilt with scipy and the step reports ``rebuilt=True``; if the
+new positions are all collinear (no triangulation), ``ValueError`` is raised and the
+previous triangulation is kept.
 """
 
 from __future__ import annotations
@@ -66,6 +69,11 @@ class KineticDelaunay:
 
     # -- construction --------------------------------------------------------------------
     def _build(self, P: NDArray[np.float64]) -> None:
+        # triangulate first: a degenerate set must leave the current state untouched
+        try:
+            simplices = Delaunay(P).simplices
+        except Exception as exc:  # QhullError: all collinear
+            raise ValueError(f"generators are degenerate (collinear?): {exc}") from None
         n = len(P)
         self.n = n
         self.G = n
@@ -74,10 +82,6 @@ class KineticDelaunay:
         self.y = P[:, 1].tolist() + [0.0]
         self.apex: dict[tuple[int, int], int] = {}
         self.out = [-1] * (n + 1)
-        try:
-            simplices = Delaunay(P).simplices
-        except Exception as exc:  # QhullError: all collinear
-            raise ValueError(f"generators are degenerate (collinear?): {exc}") from None
         for a, b, c in simplices.tolist():
             if self._orient(a, b, c) < 0:
                 b, c = c, b
@@ -119,7 +123,14 @@ class KineticDelaunay:
         elif b == G:
             a, b, c = c, a, b
         if c == G:
-            return self._orient(a, b, p) > 0
+            o = self._orient(a, b, p)
+            if o != 0.0:
+                return o > 0
+            # p on the hull line: inside iff strictly between a and b, so that a point on a
+            # hull edge splits it instead of leaving a flat triangle (Shewchuk's ghost rule)
+            x, y = self.x, self.y
+            along = (x[p] - x[a]) * (x[b] - x[a]) + (y[p] - y[a]) * (y[b] - y[a])
+            return 0.0 < along < (x[b] - x[a]) ** 2 + (y[b] - y[a]) ** 2
         return self._incircle(a, b, c, p) > 0
 
     # -- topology helpers ----------------------------------------------------------------
@@ -195,6 +206,11 @@ class KineticDelaunay:
             new.append((poly[0], poly[1], poly[2]))
         for t in new:
             self._add(*t)
+        if all(G in t for t in new) and not any(
+                G not in (a, b, c) for (a, b), c in self.apex.items()):
+            # every remaining generator is collinear: no triangle is left to flip or to
+            # insert into (the ghost triangles alone do not describe a line's two sides)
+            raise _Degenerate("the remaining generators are collinear")
         return [e for a, b, c in new for e in ((a, b), (b, c), (c, a))]
 
     # -- insertion (Bowyer-Watson with the ghost vertex) -----------------------------------
@@ -271,7 +287,11 @@ class KineticDelaunay:
         try:
             return self._update(P_new, moving)
         except _Degenerate:
-            self._build(P_new)
+            try:
+                self._build(P_new)
+            except ValueError:
+                self._build(self.P)      # the failed step leaves DT_{k-1} as it was
+                raise
             return UpdateStats(len(moving), 0, 0, 0, rebuilt=True)
 
     def _update(self, P_new: NDArray[np.float64], moving: list[int]) -> UpdateStats:
