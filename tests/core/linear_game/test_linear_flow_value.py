@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -109,16 +108,18 @@ def test_sampled_zones_hold_up_in_simulation(case: int, values) -> None:
             assert not game.captured
 
 
-def test_live_check_is_fast_and_frame_invariant() -> None:
+def test_live_check_matches_the_accurate_table_and_is_frame_invariant() -> None:
+    """The live check's coarse table (601 x 128) against the accurate one (1501 x 256), and
+    invariances. Bugs caught: a table too coarse for 5 ms accuracy, a check that depends on
+    where the pair is (the flow's constant part must cancel, eq. 41) or on the frame (A not
+    rotated with the positions), a heading not rotated with the frame, an escape reported
+    with a finite time. Its speed is measured in benchmarks/bench_encounter_assessment.py
+    (the wall-clock assert that stood here is gone: it decided nothing about correctness)."""
     p = paper_problem(4)
     xe, xp = map(np.asarray, TEXT_START[4])
     kw = dict(pursuer_speed=p.v_P, evader_speed=p.v_E, capture_radius=p.l)
     mid = 0.5 * (xe + xp)
     res = assess_encounter(xp, xe, p.flow(mid), p.A, **kw)
-    start = time.perf_counter()
-    for _ in range(10):
-        assess_encounter(xp, xe, p.flow(mid), p.A, **kw)
-    assert (time.perf_counter() - start) / 10 < 0.05
     ref = MinTimeValue.from_problem(p, horizon=30.0, n_time=1501, n_angle=256)
     assert res.capture and res.capture_time == pytest.approx(ref.evaluate(xe - xp).time,
                                                              abs=5e-3)

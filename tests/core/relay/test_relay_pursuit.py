@@ -9,6 +9,7 @@ from pe_ros.core.relay.zermelo import time_to_intercept_brute_force
 from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.core.sim.decision import Role
 from pe_ros.core.sim.fleet import Fleet
+from tests.core.flow.sampled_speed import sampled_max_speed
 
 
 @pytest.fixture(scope="module")
@@ -34,10 +35,20 @@ def test_active_pursuer_has_the_smallest_brute_force_intercept_time(ch2) -> None
 
 
 def test_capture_guarantee_of_prop_2_3_holds_for_the_shipped_scenario(ch2) -> None:
+    """Eq. (18) with the flow's real maximum, not only the YAML's declared bound.
+
+    Bug caught: ``speed_bound`` is the file's ``speed_bound: 0.5``, trusted by eq. (18); a
+    declared bound below the true max |w| (or a wind edited without it) would grant a
+    guarantee the flow breaks. The declared bound is compared with max |w| sampled on the
+    domain over [0, t_max] (every 1 ms), and eq. (18) is checked with the sampled value."""
     sc, flow = ch2
     q_bar = max(v.max_speed for v in sc.evaders)
     u_bar = min(v.max_speed for v in sc.pursuers)
-    assert q_bar < u_bar - flow.speed_bound(sc.domain)     # eq. (18)
+    declared = flow.speed_bound(sc.domain)
+    sampled = sampled_max_speed(flow, sc.domain, sc.simulation.t_max, n_time=30001)
+    assert sampled <= declared
+    assert q_bar < u_bar - declared                          # eq. (18), as the planner does
+    assert q_bar < u_bar - sampled                           # ... and with the real |w|
 
 
 def test_relay_is_never_slower_than_the_initially_active_pursuer_alone(ch2) -> None:
