@@ -245,8 +245,13 @@ def arrival_time_labels(
     are eq. (7) solved exactly for every node. For flows w(X, t) they come from a
     time-dependent multi-source Dijkstra on the grid with a 16-neighbour stencil, where a
     move along unit direction e has ground speed <w, e> + sqrt(u^2 - |w|^2 + <w, e>^2)
-    (w at the segment midpoint and the time of departure); this over-estimates times by at
-    most ~2% (stencil directions 22.5 degrees apart) and is an approximation.
+    (w at the segment midpoint and the time of departure). An approximation that
+    over-estimates times: the stencil directions are 18.4-26.6 degrees apart, so a path
+    made of stencil moves is up to F - 1 = 2.7 % slower in still air, 3.6 % at
+    ``|w| / u = 0.3`` and 4.3 % at 0.5 (the offset speed disk is less round); a generator
+    off the grid nodes adds up to ``(1 + F) d / (u - w_bar)``, ``d`` its distance to the
+    nearest corner of its cell (the seeds). Tested against the exact reachable sets of an
+    affine flow (tests/core/relay/test_zermelo_voronoi.py).
     """
     P = np.asarray(generators, dtype=float)
     u = np.broadcast_to(np.asarray(max_speeds, dtype=float), (len(P),))
