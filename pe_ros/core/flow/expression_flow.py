@@ -32,8 +32,10 @@ class ExpressionFlow(FlowField):
     """w(X, t) from one expression per component in ``x, y[, z], t``.
 
     ``speed_bound(domain)`` is the value given by the user if any; otherwise max |w| sampled
-    on a 41^d grid of the domain at 2001 times in [0, ``bound_horizon``] (an estimate), and
-    ``inf`` without a domain when w depends on X.
+    on a 41^d grid of the domain at 2001 times in [0, ``bound_horizon``], then polished by a
+    bounded local maximisation from the best samples (:meth:`_polish_max`): the true maximum
+    whenever the grid resolves its basin, still an estimate, not a proof, and blind beyond
+    ``bound_horizon``. ``inf`` without a domain when w depends on X.
     """
 
     name = "expression"
@@ -113,9 +115,45 @@ class ExpressionFlow(FlowField):
         else:
             axes = [np.linspace(lo, hi, 41) for lo, hi in zip(domain.lower, domain.upper)]
             pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dimension)
-        best = 0.0
-        for t in ts:
-            best = max(best, float(np.max(np.linalg.norm(self.velocity(pts, t), axis=-1))))
+        peak = np.empty(ts.size)
+        where = np.empty((ts.size, self.dimension))
+        for k, t in enumerate(ts):
+            speed = np.linalg.norm(self.velocity(pts, t), axis=-1)
+            i = int(np.argmax(speed))
+            peak[k], where[k] = speed[i], pts[i]
+        lower = list(domain.lower) if domain is not None else [0.0] * self.dimension
+        upper = list(domain.upper) if domain is not None else [0.0] * self.dimension
+        return self._polish_max(np.column_stack([where, ts]), peak,
+                                lower + [0.0], upper + [self._bound_horizon])
+
+    def _polish_max(self, samples: NDArray[np.float64], speeds: NDArray[np.float64],
+                    lower: Sequence[float], upper: Sequence[float], *,
+                    starts: int = 5) -> float:
+        """max |w| over the samples ``(x..., t)``, refined by L-BFGS-B on ``-|w|^2`` inside
+        ``[lower, upper]`` from the ``starts`` best of them: a grid misses a peak between
+        its nodes by O(h^2) (sin(10 x) on a 41-point grid of [0, 1]: 7e-4), the polish
+        finds it. Variables with ``lower == upper`` stay fixed."""
+        from scipy.optimize import minimize
+
+        best = float(np.max(speeds))
+        lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        free = hi > lo
+        if not free.any():
+            return best
+        d = self.dimension
+
+        def neg_speed2(z: NDArray[np.float64], base: NDArray[np.float64]) -> float:
+            full = base.copy()
+            full[free] = z
+            w = self.velocity(full[None, :d], float(full[d]))[0]
+            return -float(w @ w)
+
+        for k in np.argsort(speeds)[::-1][:starts]:
+            base = samples[k].astype(float)
+            res = minimize(neg_speed2, base[free], args=(base,), method="L-BFGS-B",
+                           bounds=list(zip(lo[free], hi[free], strict=True)))
+            if np.isfinite(res.fun):
+                best = max(best, float(np.sqrt(-res.fun)))
         return best
 
     def displacement(self, t0: float, t1: float) -> NDArray[np.float64]:

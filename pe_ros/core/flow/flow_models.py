@@ -74,7 +74,8 @@ class UniformTimeVaryingFlow(ExpressionFlow):
     ``displacement`` is exact to rounding for smooth expressions (composite Gauss-Legendre)
     and uses adaptive Gauss-Kronrod quadrature (~1e-12) for ones with kinks (abs, min, ...).
     ``speed_bound`` is the value given by the user if any, else max |w(t)| sampled
-    densely on [0, bound_horizon] (an estimate, stated as such in the scenario docs).
+    densely on [0, bound_horizon] and polished by a local maximisation from the best
+    samples (an estimate, stated as such in the scenario docs).
     """
 
     is_uniform = True
@@ -119,7 +120,10 @@ class UniformTimeVaryingFlow(ExpressionFlow):
         if self._bound is not None:
             return float(self._bound)
         ts = np.linspace(0.0, self._bound_horizon, 200_001)
-        return float(np.max(np.linalg.norm(self.at(ts), axis=-1)))
+        speeds = np.linalg.norm(self.at(ts), axis=-1)
+        zero = [0.0] * self.dimension
+        samples = np.column_stack([np.zeros((ts.size, self.dimension)), ts])
+        return self._polish_max(samples, speeds, zero + [0.0], zero + [self._bound_horizon])
 
     def displacement(self, t0: float, t1: float) -> NDArray[np.float64]:
         if t1 == t0:
