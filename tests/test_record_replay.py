@@ -6,7 +6,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -127,40 +126,124 @@ def _count(bag: Path) -> int:
         return sum(1 for _ in reader.raw(["/pe/fleet/state"]))
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
-def test_signals_lose_nothing_or_only_the_last_chunk(ros, tmp_path: Path, sig) -> None:
+def _steps(bag: Path) -> list[int]:
+    with BagReader(bag) as reader:
+        return [m.step for _, _, m in reader.decoded(["/pe/fleet/state"])]
+
+
+def _steps_on_disk(mcap: Path) -> list[int]:
+    """Fleet-state steps in the complete records of an MCAP file that is still being written
+    (what a SIGKILL now would leave): the stream reader stops at the first incomplete one."""
+    import io
+    import struct
+
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+
+    from pe_ros.bags.typestore import typestore
+
+    data = mcap.read_bytes() if mcap.exists() else b""
+    store, topics, steps = typestore(), {}, []
+    try:
+        for record in StreamReader(io.BytesIO(data)).records:
+            if isinstance(record, Channel):
+                topics[record.id] = record.topic
+            elif isinstance(record, Message) and topics.get(record.channel_id) == \
+                    common.FLEET_STATE:
+                steps.append(store.deserialize_cdr(
+                    record.data, "pe_ros_interfaces/msg/FleetState").step)
+    except (McapError, EOFError, ValueError, OSError, struct.error):
+        pass                              # the chunk being written
+    return steps
+
+
+def _contiguous(steps: list[int]) -> bool:
+    return steps == list(range(steps[0], steps[0] + len(steps))) if steps else False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_signal_loses_nothing_sent_before_it(ros, tmp_path: Path, sig) -> None:
+    """SIGINT / SIGTERM while fleet_sim is still publishing: the bag is closed properly and
+    holds every state from the first one recorded up to the last one the watcher had seen
+    when the signal was sent (the bug: a stop that drops what was queued or in flight). The
+    states arrive in order from one publisher, so a loss shows as a gap or a short tail,
+    whatever the speed of the machine; up to 10 first states may be missed while the
+    recorder's side of the match completes (volatile topic)."""
+    from pe_ros_interfaces.msg import FleetState
+
     from pe_ros.nodes.fleet_sim import FleetSim
 
     bag = tmp_path / f"bag-{sig.name}"
     rec = _start_recording(bag, flush=0.2)
-    ros.add(FleetSim(context=ros.context, parameter_overrides=[
+    sim = ros.add(FleetSim(context=ros.context, parameter_overrides=[
         Parameter("scenario", value="chapter2_one_target"),
         Parameter("lockstep", value="false"), Parameter("real_time_factor", value=5.0),
-        Parameter("wait_for_subscribers", value=2)]))   # the watcher and the recorder
-    watcher = ros.node("state_counter")
-    seen = []
-    from pe_ros_interfaces.msg import FleetState
-
-    watcher.create_subscription(FleetState, common.FLEET_STATE, seen.append, common.RELIABLE)
+        Parameter("wait_for_subscribers", value=2),     # the watcher and the recorder,
+        Parameter("wait_for_nodes", value=["recorder"])]))  # by name: it must be ours
+    seen: list[int] = []
+    ros.node("state_counter").create_subscription(
+        FleetState, common.FLEET_STATE, lambda m: seen.append(m.step), common.RELIABLE)
     ros.wait_for(lambda: len(seen) > 40, timeout=60, what="fleet states")
-    time.sleep(0.6)                    # more than one flush period
-    sent_before_signal = len(seen)
+    last_seen = seen[-1]
     rec.send_signal(sig)
+    # then the publisher stops (as `pe-ros launch` stops fleet_sim first), so the
+    # recorder's drain ends after its quiet time instead of its 5 s budget
+    ros.nodes.remove(sim)
+    ros.executor.remove_node(sim)
+    sim.destroy_node()
     _, stderr = rec.communicate(timeout=30)
-    if sig != signal.SIGKILL:
-        assert "Traceback" not in stderr
-        n = _count(bag)
-        assert n >= sent_before_signal - 2    # only what was in flight at the signal
-        return
+    assert "Traceback" not in stderr, stderr
+    steps = _steps(bag)                   # opens only if the bag was closed properly
+    assert _contiguous(steps) and steps[0] < 10, steps[:12]
+    assert steps[-1] >= last_seen
+
+
+def test_sigkill_keeps_every_flushed_chunk(ros, tmp_path: Path) -> None:
+    """SIGKILL: what the recorder had flushed survives, via ``pe-ros bag recover``. The run
+    is short (t_max 2 s) so that traffic stops: then only the recorder's periodic flush (not
+    a full 1 MiB chunk) can put the last states on disk, and the test waits for that
+    (the bug: no flush - the wait times out); the recovered bag must hold every state that
+    was on disk at the kill (the bug: recovery dropping complete chunks)."""
+    from pe_ros_interfaces.msg import FleetState, RunStatus
+
+    from pe_ros.nodes.fleet_sim import FleetSim
+    from pe_ros.scenario_file import resolve
+
+    short = tmp_path / "short.yaml"
+    text = resolve("chapter2_one_target").read_text()
+    assert "t_max: 30.0" in text
+    short.write_text(text.replace("t_max: 30.0", "t_max: 2.0"))
+    bag = tmp_path / "bag-SIGKILL"
+    rec = _start_recording(bag, flush=0.2)
+    ros.add(FleetSim(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=str(short)),
+        Parameter("lockstep", value="false"), Parameter("real_time_factor", value=5.0),
+        Parameter("wait_for_subscribers", value=2),     # the watcher and the recorder,
+        Parameter("wait_for_nodes", value=["recorder"])]))  # by name: it must be ours
+    status: list[RunStatus] = []
+    ros.node("status_watcher").create_subscription(RunStatus, common.RUN_STATUS,
+                                                   status.append, common.LATCHED)
+    ros.node("state_counter").create_subscription(FleetState, common.FLEET_STATE,
+                                                  lambda m: None, common.RELIABLE)
+    ros.wait_for(lambda: status and status[-1].finished, timeout=60, what="the run's end")
+    last = status[-1].steps
+    on_disk: list[int] = []
+
+    def flushed() -> bool:
+        on_disk[:] = _steps_on_disk(bag / f"{bag.name}.mcap")
+        return bool(on_disk) and on_disk[-1] == last
+
+    ros.wait_for(flushed, timeout=30, what=f"states up to {last} flushed to disk")
+    rec.send_signal(signal.SIGKILL)
+    rec.communicate(timeout=30)
+    assert _contiguous(on_disk) and on_disk[0] < 10, on_disk[:12]
     with pytest.raises(BagError, match="recover"):
         BagReader(bag)
     out = subprocess.run([sys.executable, "-m", "pe_ros.cli", "bag", "recover", str(bag)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
-    recovered = bag.with_name(bag.name + "-recovered")
-    n = _count(recovered)
-    # everything up to the last flush: at most flush_period of messages (+ margin) lost
-    assert n >= sent_before_signal - 0.2 * 5.0 / 0.05 - 5
+    assert _steps(bag.with_name(bag.name + "-recovered")) == on_disk
 
 
 def test_bad_bags_give_clear_errors(recorded: Path, tmp_path: Path) -> None:

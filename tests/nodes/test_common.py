@@ -63,7 +63,7 @@ def test_a_second_signal_still_ends_the_node_cleanly() -> None:
 
 
 _SLOW_LISTENER = textwrap.dedent("""
-    import sys, time
+    import os, signal, sys, time
     from std_msgs.msg import Int32
     from rclpy.node import Node
     from pe_ros.nodes import common
@@ -74,10 +74,20 @@ _SLOW_LISTENER = textwrap.dedent("""
         def __init__(self):
             super().__init__("slow_listener")
             self.got = []
-            self.create_subscription(Int32, "/pe_test/burst", self.on_msg, common.RELIABLE)
-            self.create_timer(0.01, lambda: None)     # a timer: drain must cancel it
+            self.sub = self.create_subscription(Int32, "/pe_test/burst", self.on_msg,
+                                                common.RELIABLE)
+            self.said_matched = False
+            self.create_timer(0.01, self.tick)        # a timer: drain must cancel it
+
+        def tick(self):
+            if not self.said_matched and self.sub.get_publisher_count() > 0:
+                self.said_matched = True
+                print("matched", flush=True)
 
         def on_msg(self, msg):
+            if not self.got:
+                # the stop request arrives while the burst is being handled
+                os.kill(os.getpid(), signal.SIGTERM)
             time.sleep(0.03)
             self.got.append(msg.data)
 
@@ -89,30 +99,43 @@ _SLOW_LISTENER = textwrap.dedent("""
 
 
 @pytest.mark.parametrize("drain", [True, False])
-def test_a_draining_node_handles_what_had_arrived_before_it_stops(ros, drain) -> None:
-    """20 messages reach a listener that needs 30 ms for each; SIGTERM after 0.2 s. With
-    ``drain_on_stop`` (recorder, rerun_bridge) it still handles all 20; without, fewer (the
-    control case, which shows the test can fail)."""
-    import time
+def test_a_draining_node_handles_what_had_arrived_before_it_stops(ros, drain, tmp_path) -> None:
+    """20 messages reach a listener that needs 30 ms for each; SIGTERM comes while it handles
+    the first. With ``drain_on_stop`` (recorder, rerun_bridge) it still handles all 20
+    (the bug: a stop loses what had arrived); without, fewer (the control case, which shows
+    the test can fail). No sleeps: the burst goes out once both ends of the link are
+    matched (the listener says so), and the signal is sent by the listener itself on the
+    first message, so it always lands with 19 messages queued or in flight."""
+    import threading
 
     from std_msgs.msg import Int32
 
     from pe_ros.nodes import common
 
+    err = (tmp_path / "stderr.txt").open("w+")
     proc = subprocess.Popen([sys.executable, "-c", _SLOW_LISTENER, "1" if drain else "0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=err, text=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
+    reader.start()
     try:
         pub = ros.node("burst").create_publisher(Int32, "/pe_test/burst", common.RELIABLE)
-        ros.wait_for(lambda: pub.get_subscription_count() > 0, timeout=30, what="listener")
-        time.sleep(0.5)                   # let the listener's side of the match settle too
+        ros.wait_for(lambda: pub.get_subscription_count() > 0 and "matched\n" in lines,
+                     timeout=30, what="the listener matched from both ends")
         for k in range(20):
             pub.publish(Int32(data=k))
-        time.sleep(0.2)
+        proc.wait(timeout=30)
     finally:
-        proc.send_signal(signal.SIGTERM)
-        out, err = proc.communicate(timeout=30)
-    assert proc.returncode == 0 and "Traceback" not in err, err
-    handled = int(out.split("handled ")[1].split()[0])
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=30)
+        reader.join(timeout=10)
+        proc.stdout.close()
+    err.seek(0)
+    stderr = err.read()
+    err.close()
+    assert proc.returncode == 0 and "Traceback" not in stderr, stderr
+    (handled,) = [int(line.split()[1]) for line in lines if line.startswith("handled ")]
     if drain:
         assert handled == 20
     else:

@@ -1,6 +1,5 @@
 """rerun_bridge started for real: messages in, an .rrd out, read back with the Rerun SDK."""
 
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -239,16 +238,30 @@ def test_guards_and_redundant_pursuers_are_labelled_and_logged(tmp_path) -> None
 
 def test_bridge_takes_fleet_states_only_after_the_flow_grid(ros, tmp_path) -> None:
     """So that fleet_sim (which waits for its subscribers) cannot run a short scenario to
-    its end before the bridge has matched the flow server: the grid would be missing."""
+    its end before the bridge has matched the flow server: the grid would be missing.
+
+    No sleep: the bridge's own wait timer is counted, and "no fleet-state subscription" is
+    checked after it has run 10 times with the grid topic matched - each run was a chance
+    for a bridge that subscribes without the grid (the bug) to do so."""
     bridge = ros.add(RerunBridge(context=ros.context, parameter_overrides=[
         Parameter("rrd_path", value=str(tmp_path / "wait.rrd")),
         Parameter("flow_wait", value=60.0)]))
     node = ros.node("grid_feeder")
     grid = node.create_publisher(FlowGrid, common.FLOW_GRID, common.LATCHED)
     states = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
-    ros.wait_for(lambda: grid.get_subscription_count() > 0, what="grid subscription")
-    time.sleep(0.5)                         # the executor spins meanwhile
-    assert states.get_subscription_count() == 0 and bridge.state_sub is None
+    ros.wait_matched(grid, *ros.endpoints(bridge, common.FLOW_GRID))
+    (timer,) = bridge.timers
+    runs: list[int] = []
+    callback = timer.callback
+
+    def counted() -> None:
+        callback()
+        runs.append(1)
+
+    timer.callback = counted
+    ros.wait_for(lambda: len(runs) >= 10 or bridge.state_sub is not None,
+                 what="10 runs of the bridge's wait timer")
+    assert bridge.state_sub is None and ros.endpoints(bridge, common.FLEET_STATE) == []
     flow = UniformFlow([0.3, 0.0])
     origin, spacing, values = sample_on_grid(flow, Box((0.0, 0.0), (1.0, 1.0)), (3, 3), 0.0)
     grid.publish(cv.flow_grid_msg(0.0, flow.name, origin, spacing, values, 0.3))
