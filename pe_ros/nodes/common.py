@@ -116,7 +116,9 @@ def scenario_from_request(request, current: Scenario) -> Scenario:  # type: igno
 
 def serve_reset(node: Node, load: Callable[[Scenario], str]) -> None:
     """``~/reset`` (ResetScenario): ``load(scenario)`` applies it and returns the reply;
-    a bad scenario is refused with its one-line error and the node keeps its old one."""
+    a bad scenario is refused with its one-line error and the node keeps its old one. A file
+    that cannot be read as text is refused too (its UnicodeDecodeError escaped the service
+    and stopped the node)."""
     from pe_ros_interfaces.srv import ResetScenario
 
     def on_reset(req, res):  # type: ignore[no-untyped-def]
@@ -125,7 +127,11 @@ def serve_reset(node: Node, load: Callable[[Scenario], str]) -> None:
             res.success = True
         except ScenarioError as exc:
             res.success, res.message = False, str(exc)
-            node.get_logger().error(f"reset rejected: {exc}")
+        except (OSError, UnicodeError) as exc:
+            res.success = False
+            res.message = f"{req.scenario or '<reset request>'}: cannot be read ({exc})"
+        if not res.success:
+            node.get_logger().error(f"reset rejected: {res.message}")
         return res
 
     node.create_service(ResetScenario, "~/reset", on_reset)
@@ -217,7 +223,9 @@ def init_ros(args: list[str] | None) -> None:
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Uniform main(): init, spin until Ctrl-C/SIGTERM or the node asks to stop, clean up."""
+    """Uniform main(): init, spin until Ctrl-C/SIGTERM or the node asks to stop, clean up.
+    On a signal the node's ``on_stop()`` (if any) runs first, then ``drain_on_stop`` nodes
+    drain; what every node published is flushed to its subscribers before it closes."""
     with stop_on_signals() as stop:
         init_ros(args if args is not None else sys.argv)
         node = executor = None
@@ -233,6 +241,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
             executor.add_node(node)
             while not stop and rclpy.ok() and not getattr(node, "finished", False):
                 executor.spin_once(timeout_sec=0.1)
+            on_stop = getattr(node, "on_stop", None)
+            if stop and on_stop is not None:
+                on_stop()                 # its last messages, flushed below like the rest
             if stop and getattr(node, "drain_on_stop", False):
                 drain(executor, node)
             if rclpy.ok():

@@ -68,8 +68,8 @@ class FleetSim(Node):
         self.timer = self.create_timer(0.005, self._tick)
 
     def _load(self, scenario: Scenario) -> None:
-        self.scenario = scenario
-        self.fleet = Fleet(scenario)
+        fleet = Fleet(scenario)           # first: a scenario it refuses changes nothing
+        self.scenario, self.fleet = scenario, fleet
         sim = scenario.simulation
         for sub in self.cmd_subs:
             self.destroy_subscription(sub)  # type: ignore[arg-type]
@@ -144,6 +144,13 @@ class FleetSim(Node):
         self.status_pub.publish(cv.run_status_msg(
             self.fleet.time, finished, reason, self.fleet.evaders_left, self.fleet.step_index,
             self.frame_id))
+
+    def on_stop(self) -> None:
+        """SIGINT / SIGTERM (``common.run_node``) in the middle of a run: the latched status
+        says "interrupted" with the steps taken, instead of "running" for ever, so a late
+        listener or a monitor knows the run ended and how many states it had."""
+        if self.pacer.started and not self.pacer.finished:
+            self._publish_status(True, "interrupted")
 
     def _reset(self, scenario: Scenario) -> str:
         self._publish_status(True, "reset")

@@ -49,19 +49,17 @@ def test_commands_rejection_and_capture(ros, tmp_path) -> None:
     cmd = node.create_publisher(Twist, "/p1/cmd_vel", common.RELIABLE)
     ros.wait_for(lambda: len(states) > 2, what="fleet state")
 
-    # a NaN command is rejected (logged) and the node keeps running with u = 0
+    # a NaN command is rejected (logged) and the node keeps running; an over-speed command
+    # towards the evader, sent after it on the same topic (so handled after it), is clamped
+    # to 1 m/s and leads to capture. Had the NaN been applied, a position would be NaN.
     bad = Twist()
     bad.linear.x = math.nan
     cmd.publish(bad)
-    n = len(states)
-    ros.wait_for(lambda: len(states) > n + 10)
-    assert states[-1].vehicles[0].position.x == 0.0
-
-    # an over-speed command towards the evader is clamped to 1 m/s and leads to capture
     go = Twist()
     go.linear.x = 10.0
     cmd.publish(go)
     ros.wait_for(lambda: captures, timeout=30, what="capture event")
+    assert all(math.isfinite(v.position.x) for s in states for v in s.vehicles)
     assert captures[0].pursuer_id == "p1" and captures[0].evader_id == "e1"
     assert captures[0].distance < 0.2
     t_cap = seconds_from_stamp(captures[0].header.stamp)
@@ -76,22 +74,83 @@ def test_commands_rejection_and_capture(ros, tmp_path) -> None:
 def test_waits_for_the_named_listeners_not_just_for_enough_of_them(ros, tmp_path) -> None:
     """An outside listener (here `watcher`) must not let the run start before a named node
     has subscribed: that node would miss the first states (seen under load in CI: the
-    bridge, which subscribes late on purpose, lost the run's first 0.5 s)."""
+    bridge, which subscribes late on purpose, lost the run's first 0.5 s).
+
+    No sleep: the late listener subscribes only once the node itself has seen the watcher
+    (the count of 1 met) on its own ticks for longer than ``start_delay`` - by then a node
+    that waited for the count alone has published state 0, which the late listener (not
+    there yet, volatile) can never get; so ``late[0].step == 0`` fails for that bug however
+    slow the machine."""
     import time
 
     path = tmp_path / "fleet.yaml"
     path.write_text(SCENARIO)
-    ros.add(FleetSim(context=ros.context, parameter_overrides=[
+    sim = ros.add(FleetSim(context=ros.context, parameter_overrides=[
         Parameter("scenario", value=str(path)), Parameter("real_time_factor", value=1.0),
         Parameter("start_delay", value=0.1), Parameter("wait_for_subscribers", value=1),
         Parameter("wait_for_nodes", value=["late_listener"])]))
+    count_met: list[float] = []            # wall times of the node's ticks with the count met
+    gate = sim._everyone_there
+
+    def spied_gate() -> bool:
+        if common.subscribed(sim, common.FLEET_STATE, 1):
+            count_met.append(time.monotonic())
+        return gate()
+
+    sim._everyone_there = spied_gate       # type: ignore[method-assign]
     early: list[FleetState] = []
     ros.node("watcher").create_subscription(FleetState, common.FLEET_STATE, early.append,
                                             common.RELIABLE)
-    time.sleep(1.5)                        # enough for the count of 1 to have started it
-    assert early == []
+    ros.wait_for(lambda: sim.pacer.started or (
+        len(count_met) > 5 and count_met[-1] - count_met[0] > 0.1 + 0.05),
+        what="the node's ticks with the watcher seen for longer than start_delay")
+    assert not sim.pacer.started, "started with the count met but late_listener missing"
     late: list[FleetState] = []
     ros.node("late_listener").create_subscription(FleetState, common.FLEET_STATE,
                                                   late.append, common.RELIABLE)
     ros.wait_for(lambda: len(late) > 3, what="states once late_listener subscribed")
     assert late[0].step == 0 and early[0].step == 0
+
+
+def test_reset_with_a_bad_scenario_keeps_the_old_one(ros, tmp_path) -> None:
+    """~/reset with invalid YAML, a missing file, a file that is not text (its
+    UnicodeDecodeError escaped the service and stopped the node) and a bad value: each is
+    refused with the reason, and the run goes on with the old scenario - its states keep
+    coming with steps counting up from the same run. A good reset then restarts at step 0
+    with the new vehicles: that later state is the event up to which "no restart" is
+    checked (one publisher, so every state of the old run arrives before it)."""
+    from pe_ros_interfaces.srv import ResetScenario
+
+    path = tmp_path / "fleet.yaml"
+    path.write_text(SCENARIO)
+    ros.add(FleetSim(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=str(path)), Parameter("real_time_factor", value=2.0)]))
+    node = ros.node("reset_client")
+    states: list[FleetState] = []
+    node.create_subscription(FleetState, common.FLEET_STATE, states.append, common.RELIABLE)
+    reset = node.create_client(ResetScenario, "/fleet_sim/reset")
+    ros.wait_for(lambda: len(states) > 2, what="fleet state")
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"\xff\xfe\x00name: x\n")
+    bad_value = tmp_path / "bad_value.yaml"
+    bad_value.write_text(SCENARIO.replace("dt: 0.05", "dt: -0.05"))
+    for request, reason in [
+            (ResetScenario.Request(scenario_yaml="name: [unclosed"), "not valid YAML"),
+            (ResetScenario.Request(scenario=str(tmp_path / "missing.yaml")), "does not exist"),
+            (ResetScenario.Request(scenario=str(binary)), "binary.yaml"),
+            (ResetScenario.Request(scenario=str(bad_value)), "simulation.dt")]:
+        reply = ros.call(reset, request)
+        assert not reply.success and reason in reply.message, (request, reply.message)
+    n = len(states)
+    ros.wait_for(lambda: len(states) > n + 3, what="states after the refused resets")
+    other = SCENARIO.replace("name: fleet_test", "name: fleet_other").replace(
+        "id: p1", "id: q1").replace("id: e1", "id: f1")
+    assert ros.call(reset, ResetScenario.Request(scenario_yaml=other)).success
+    ros.wait_for(lambda: any(s.vehicles[0].id == "q1" for s in states), what="the new run")
+    first_new = next(k for k, s in enumerate(states) if s.vehicles[0].id == "q1")
+    old = states[:first_new]
+    assert all([v.id for v in s.vehicles] == ["p1", "e1"] for s in old)
+    steps = [s.step for s in old]
+    assert steps == list(range(steps[0], steps[0] + len(steps)))    # no restart, no gap
+    assert len(old) > n + 3
+    assert states[first_new].step == 0 and seconds_from_stamp(states[first_new].header.stamp) == 0
