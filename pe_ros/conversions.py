@@ -149,6 +149,31 @@ def snapshot_from_msg(msg: FleetState) -> FleetSnapshot:
     )
 
 
+def checked_snapshot(msg: FleetState, dimension: int) -> FleetSnapshot:
+    """:func:`snapshot_from_msg` for a node that computes with the state: ValueError naming the
+    first problem of a malformed one - a ``dimension`` other than the scenario's, an unknown
+    role, a repeated id, a non-finite position, a max speed that is not finite and >= 0, or such
+    a capture radius. Without it a NaN position fails deep inside the core (the relay planner's
+    "need ... a finite horizon"), and the exception stops the node."""
+    if msg.dimension != dimension:
+        raise ValueError(f"dimension {msg.dimension}, the scenario's is {dimension}")
+    ids = [v.id for v in msg.vehicles]
+    for v in msg.vehicles:
+        if v.role not in _ROLE_FROM_MSG:
+            raise ValueError(f"vehicle {v.id!r} has the unknown role {v.role}")
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"repeated vehicle id {next(i for i in ids if ids.count(i) > 1)!r}")
+    if not (math.isfinite(msg.capture_radius) and msg.capture_radius >= 0):
+        raise ValueError(f"capture radius {msg.capture_radius}")
+    snap = snapshot_from_msg(msg)
+    for vid, x, speed in zip(snap.ids, snap.positions, snap.max_speeds):
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"vehicle {vid!r} at the non-finite position {x.tolist()}")
+        if not (math.isfinite(speed) and speed >= 0):
+            raise ValueError(f"vehicle {vid!r} has the max speed {speed}")
+    return snap
+
+
 def odometry_msg(snap: FleetSnapshot, index: int, frame_id: str = "world") -> Odometry:
     """Vehicle ``index`` of ``snap``: position, ground velocity, heading along the velocity
     (0 when still)."""
@@ -166,8 +191,8 @@ def odometry_msg(snap: FleetSnapshot, index: int, frame_id: str = "world") -> Od
 def run_status_msg(t: float, finished: bool, reason: str, evaders_left: int, steps: int,
                    frame_id: str = "world") -> RunStatus:
     """``pe_ros_interfaces/RunStatus`` (``/pe/run/status``) at simulation time ``t`` [s]:
-    ``finished``, ``reason`` (``"running"`` | ``"all_captured"`` | ``"time_limit"`` | ``"reset"``),
-    evaders still free and steps taken."""
+    ``finished``, ``reason`` (``"running"`` | ``"all_captured"`` | ``"time_limit"`` | ``"reset"``
+    | ``"interrupted"``: fleet_sim stopped by a signal), evaders still free and steps taken."""
     msg = RunStatus(finished=finished, reason=reason, evaders_left=evaders_left, steps=steps)
     msg.header.stamp = stamp_from_seconds(t)
     msg.header.frame_id = frame_id

@@ -66,7 +66,12 @@ class FlowFieldServer(Node):
             self._publish_grid(t)
 
     def _on_fleet(self, msg: FleetState) -> None:
-        snap = cv.snapshot_from_msg(msg)
+        try:
+            snap = cv.checked_snapshot(msg, self.scenario.dimension)
+        except ValueError as exc:         # an unknown role raised here and stopped the node
+            self.get_logger().error(f"rejected fleet state {msg.step}: {exc}",
+                                    throttle_duration_sec=5.0)
+            return
         if not len(snap.ids):
             return
         w = self.flow.velocity(snap.positions, snap.time)

@@ -27,6 +27,7 @@ from .. import conversions as cv
 from ..core.capture_game.front_snapshots import front_snapshots
 from ..core.planners import planner_for
 from ..core.relay.capture_guarantee import check_scenario
+from ..core.relay.zermelo_voronoi import ZermeloVoronoiDiagram
 from ..core.sim.scenario import PURSUER, Scenario
 from ..scenario_file import ScenarioError
 from . import common
@@ -131,8 +132,15 @@ class Planner(CaptureGameAction, EncounterService, Node):
         # fleet_sim re-sends state 0 until someone answers: answer each step only once
         if msg.step == self.last_step and msg.step == 0:
             return
+        try:
+            snap = cv.checked_snapshot(msg, self.scenario.dimension)
+        except ValueError as exc:
+            # refused before planning, and the node keeps running (an exception here would
+            # stop it: a NaN position made the relay planner raise)
+            self.get_logger().error(f"rejected fleet state {msg.step}: {exc}",
+                                    throttle_duration_sec=5.0)
+            return
         self.last_step = msg.step
-        snap = cv.snapshot_from_msg(msg)
         decision = self.policy.plan(snap, self.flow)
         log = self.get_logger()
         for note in decision.notes:
@@ -156,10 +164,19 @@ class Planner(CaptureGameAction, EncounterService, Node):
             self.next_cells = snap.time + self.cells_period
             where = dict(zip(snap.ids, snap.positions))
             self.cells_pub.publish(cv.zvd_cells_msg(
-                decision.diagram, msg.header, {t: where[t] for t in decision.target_ids}))
+                self._in_domain(decision.diagram), msg.header,
+                {t: where[t] for t in decision.target_ids}))
         if self.assess_pairs and snap.time >= self.next_assessment - 1e-9:
             self.next_assessment = snap.time + self.assess_period
             self._publish_encounters(snap, decision.active_pursuer_of(), msg.header)
+
+    def _in_domain(self, diagram: ZermeloVoronoiDiagram) -> ZermeloVoronoiDiagram:
+        """The same diagram with its cells clipped to the scenario domain, as the message
+        promises: a planner does not know the domain, so the decision's cells are clipped to
+        a box around the pursuers, and a target near the domain's edge was in no cell."""
+        return ZermeloVoronoiDiagram(diagram.generators, diagram.max_speed, diagram.flow,
+                                     diagram.t, domain=self.scenario.domain, ids=diagram.ids,
+                                     edge_step=diagram.edge_step)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -80,3 +80,50 @@ vehicles:
     assert [res.velocities[0].x, res.velocities[0].y] == pytest.approx(
         [0.2 * 5 + 0.3 * -12, -0.15 * 5 + 0.1 * -12])
     assert list(res.jacobians) == pytest.approx([0.2, 0.3, -0.15, 0.1])
+
+
+def test_malformed_fleet_states_are_refused_and_the_server_keeps_serving(ros, tmp_path) -> None:
+    """An unknown role (KeyError in the conversion: it stopped the node), a wrong dimension
+    and a NaN position get no /<id>/flow; the good state sent after them on the same topic
+    (so handled after them) gets the field at its vehicles, equal to the core's."""
+    from geometry_msgs.msg import TwistStamped
+    from pe_ros_interfaces.msg import FleetState
+
+    from pe_ros import scenario_file
+    from pe_ros.conversions import fleet_state_msg, stamp_nanos
+    from pe_ros.core.sim.fleet import Fleet
+
+    path = tmp_path / "affine.yaml"
+    path.write_text("""
+name: affine
+domain: {lower: [0, 0], upper: [25, 25]}
+flow: {model: affine, A: [[0.2, 0.3], [-0.15, 0.1]], center: [15, 15]}
+vehicles:
+  - {id: p1, role: pursuer, position: [13, 13], max_speed: 1.5}
+  - {id: e1, role: evader, position: [14, 15], max_speed: 1.0}
+""")
+    server = start(ros, str(path))
+    sc = scenario_file.load(str(path))
+    snap = Fleet(sc).snapshot()
+    node = ros.node("fleet_feeder")
+    flows: list[TwistStamped] = []
+    node.create_subscription(TwistStamped, common.flow_topic("e1"), flows.append,
+                             common.SENSOR)
+    pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
+    ros.wait_matched(pub, *ros.endpoints(server, common.FLEET_STATE),
+                     *ros.endpoints(node, common.flow_topic("e1")),
+                     *ros.endpoints(server, common.flow_topic("e1")))
+    bad = [fleet_state_msg(snap) for _ in range(3)]
+    bad[0].vehicles[0].role = 5
+    bad[1].dimension = 3
+    bad[2].vehicles[1].position.x = math.nan
+    for k, msg in enumerate(bad):
+        msg.header.stamp = stamp_from_seconds(1.0 + k)
+        pub.publish(msg)
+    good = fleet_state_msg(snap)
+    good.header.stamp = stamp_from_seconds(9.0)
+    pub.publish(good)
+    ros.wait_for(lambda: flows, what="the flow at the good state")
+    assert [stamp_nanos(f.header.stamp) for f in flows] == [stamp_nanos(good.header.stamp)]
+    w = sc.flow.velocity(snap.positions, 9.0)[1]
+    assert [flows[0].twist.linear.x, flows[0].twist.linear.y] == pytest.approx(w, abs=1e-12)
