@@ -1,8 +1,13 @@
 """`pe-ros solve linear-game` on the four shipped cases of section 3.4.
 
 sigma, zeta and the BUP are closed-form: they must match the printed values to the 4
-decimals given. Barrier validity and separation are as the text describes them (case 3's
-P1/P3 barriers are cut after re-entering: see docs/linear_flow_game.md)."""
+decimals given. Barrier validity and separation follow the text except for two named
+deviations (docs/linear_flow_game.md, tests/core/linear_game/test_linear_flow_barrier.py,
+where both are checked against independent methods): case 3's P1/P3 barriers, "inside B"
+in the text, leave the circle by 3.7e-5 m and are cut, so the solver reports them valid;
+case 4's barriers, which the text says separate the state space, are open, so
+``barriers_separate_plane`` is False there. This test checks that the command reports what
+the core computes, the text's zone statements and the capture under optimal play."""
 
 import json
 import math
@@ -19,8 +24,10 @@ PRINTED = {  # section 3.4
     4: (4.0, 0.0, [0.0, math.pi / 2, math.pi, 3 * math.pi / 2]),
 }
 VALID = {1: [False, True, False, True], 2: [True, False, True, False],
-         3: [True, True, True, True], 4: [True, True, True, True]}
-SEPARATES = {1: False, 2: True, 3: False, 4: False}
+         3: [True, True, True, True],   # DEVIATION: the text discards P1, P3 (see above)
+         4: [True, True, True, True]}
+SEPARATES = {1: False, 2: True, 3: False,
+             4: False}                  # DEVIATION: the text says case 4's barriers separate
 
 
 def solve(*args: str) -> subprocess.CompletedProcess:

@@ -19,6 +19,7 @@ from pe_ros.core.linear_game.linear_flow_game import (
     sigma_zeta_theta,
     usable_part,
 )
+from pe_ros.core.linear_game.linear_flow_value import MinTimeValue
 
 # Section 3.4: l = 0.1, v_P = 1.0, v_E = 0.9, gamma = 0, four flow matrices.
 PAPER_CASES = {
@@ -78,6 +79,48 @@ def test_no_capture_whole_circle_and_sigma_zero_cases() -> None:
     assert usable_part(LinearGameProblem(2.0 * np.eye(2) + 3 * rot)).kind == "none"
     s, z, th = sigma_zeta_theta(LinearGameProblem(2.0 * np.eye(2) + 3 * rot))
     assert s == 0.0 and z == -math.inf and math.isnan(th)
+
+
+def test_zeta_minus_one_is_the_boundary_of_prop_3_1() -> None:
+    """zeta = -1 exactly (A = diag(3, 1), v_P = 1, v_E = 0.5, l = 0.5: eq. 55 gives
+    (2 * 0.5 - 0.5 * 4) / (0.5 * 2) = -1 in floating point). Eq. (54), sin(theta + 2 s) <
+    zeta, has no solution: no usable part, the circle touched at two neutral points where
+    sin(theta + 2 s) = -1 (s = pi/2, 3 pi/2 for theta = pi/2). Checks: the brute-force
+    min-max of eq. (47) is >= 0 with zeros exactly there; the reachable-set value (an
+    independent method) captures no point outside B within 5 s; for zeta = -1 + eps the two
+    usable arcs open around the neutral points with width asin(zeta) + pi/2 ~ sqrt(2 eps),
+    and for zeta = -1 - eps there is none. Bugs caught: ``zeta < -1`` taken as the
+    condition (at -1 the "arcs" branch builds zero-length arcs with repeated BUP), arcs
+    centred on the wrong points, a jump instead of continuity at the boundary."""
+    A = np.diag([3.0, 1.0])
+    p = LinearGameProblem(A, v_P=1.0, v_E=0.5, l=0.5)
+    sigma, zeta, theta = sigma_zeta_theta(p)
+    assert (sigma, zeta, theta) == (2.0, -1.0, math.pi / 2)
+    up = usable_part(p)
+    assert up.kind == "none" and up.bup == () and not up.is_usable(np.linspace(0, 7, 200)).any()
+    s = np.linspace(0.0, 2 * math.pi, 721)[:-1]
+    ang = np.linspace(-math.pi, math.pi, 721)
+    c = np.stack([np.cos(s), np.sin(s)], -1)
+    radial = np.cos(s)[:, None] * np.cos(ang) + np.sin(s)[:, None] * np.sin(ang)
+    brute = (p.v_E * radial.max(axis=1) - p.v_P * radial.max(axis=1)
+             + np.einsum("ni,ij,nj->n", c, A, p.l * c))          # eq. (47) on a grid
+    assert brute.min() >= -1e-12
+    np.testing.assert_allclose(np.sort(s[brute < 1e-12]), [math.pi / 2, 3 * math.pi / 2])
+    value = MinTimeValue.from_problem(p, horizon=5.0, n_time=251, n_angle=128)
+    g = np.linspace(-1.5, 1.5, 41)
+    X, Y = np.meshgrid(g, g)
+    outside = np.hypot(X, Y) > p.l + 1e-9
+    assert not np.isfinite(value.times(np.stack([X, Y], -1))[outside]).any()
+    for eps in (1e-4, 1e-6):
+        inside = usable_part(LinearGameProblem(A, v_P=1.0, v_E=0.5 - eps / 2, l=0.5))
+        assert inside.kind == "arcs" and inside.zeta == pytest.approx(-1 + eps, rel=1e-9)
+        for (a, b), centre in zip(inside.arcs, (math.pi / 2, 3 * math.pi / 2), strict=True):
+            width = (b - a) % (2 * math.pi)
+            assert width == pytest.approx(math.asin(inside.zeta) + math.pi / 2, rel=1e-9)
+            assert width == pytest.approx(math.sqrt(2 * eps), rel=1e-3)
+            assert ((a + width / 2) % (2 * math.pi)) == pytest.approx(centre, abs=1e-9)
+        beyond = usable_part(LinearGameProblem(A, v_P=1.0, v_E=0.5 + eps / 2, l=0.5))
+        assert beyond.zeta < -1 and beyond.kind == "none"
 
 
 @pytest.mark.parametrize("kwargs, match", [
