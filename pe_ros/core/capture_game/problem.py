@@ -128,7 +128,16 @@ class CaptureGameResult:
     (``None`` = escape). ``timings`` [s]: ``fronts_secs`` (the main solve, of which
     ``steps_secs`` front steps, ``capture_test_secs`` the usable-set test after every step,
     ``arrival_secs`` arrival-time bookkeeping), ``reinit_secs``, ``classification_secs``,
-    ``paths_secs``, ``total_secs``.
+    ``paths_secs``, ``pocket_check_secs`` (eq. 97 games), ``total_secs``.
+
+    Eq. (97) games only (Prop. 4.1 fails; ``None`` / ``False`` otherwise):
+    ``subcell_margin`` [m] is the usable margin of the fields at ``T`` minimised below the
+    grid scale (:func:`~.usable_set.usable_margin_subcell`; negative: a pocket about that
+    inradius that the lattice capture test counted as captured). ``undecided_at_grid``:
+    that pocket is still open ``h / v_bar`` after ``T`` (the fronts continued by eq. 97),
+    so the capture rests on a sliver thinner than a cell that this grid cannot decide;
+    ``T`` is then not a capture time to trust, refine the grid or use the forbidden-region
+    method (:mod:`.forbidden_region`, docs/slower_pursuers.md).
     """
 
     success: bool
@@ -149,6 +158,8 @@ class CaptureGameResult:
     arrival_times: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     history: FieldHistory | None = None
     front_values_at_capture: dict[str, float] = field(default_factory=dict)
+    subcell_margin: float | None = None
+    undecided_at_grid: bool = False
 
     @property
     def captured(self) -> bool:

@@ -15,6 +15,7 @@ from typing import TypedDict
 import numpy as np
 from numpy.typing import NDArray
 
+from ..level_set.front_propagator import FrontPropagator
 from ..level_set.grid import Grid
 from ..level_set.settings import LevelSetSettings
 from ..sim.decision import Role
@@ -30,7 +31,14 @@ from .problem import (
     CaptureOnDomainBoundaryWarning,
     Progress,
 )
-from .propagation import run_fronts
+from .propagation import GameRun, run_fronts
+from .usable_set import usable_margin_subcell
+
+#: an eq. (97) capture is "undecided at this grid" when the usable set of the fields at T,
+#: minimised below the grid scale, still holds a pocket this many evader cell-crossing
+#: times (``h / v_bar``) after T: a pocket the lattice test cannot see and that does not
+#: close at the fronts' speeds, so whether it is empty is below the grid's resolution
+UNDECIDED_CELL_TIMES = 1.0
 
 
 class _RunFields(TypedDict):
@@ -81,6 +89,13 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
     assert run.T is not None and run.X_f is not None
     T, X_f = float(run.T), run.X_f
     r = problem.capture_radius
+    subcell_margin: float | None = None
+    undecided = False
+    if not problem.prop_4_1:
+        tic0 = _time.perf_counter()
+        subcell_margin, m_late = pocket_after_capture(problem, settings, run, T)
+        undecided = m_late is not None and m_late < 0.0
+        timings["pocket_check_secs"] = _time.perf_counter() - tic0
     h = grid.min_spacing
     pids = [p.id for p in problem.pursuers]
     # the HJ solution is flat inside a set (not a distance); the magnitude-based tests
@@ -120,6 +135,8 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
            f"{', '.join(act)}")
     if not unique:
         msg += "; evader's optimal control not unique (eq. 103): X_f inside its set"
+    # the pocket check is reported in its own fields, not in ``msg``: the message is part
+    # of the pinned solver outputs (tests/regression) and of the planner's notes
     lo, hi = np.asarray(grid.lower, float), np.asarray(grid.upper, float)
     if float(np.min(np.minimum(X_f - lo, hi - X_f))) <= h:
         # the sets were stopped by the domain's walls there: a capture the open water
@@ -131,7 +148,57 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
     if progress is not None:
         progress(1.0, msg)
     return CaptureGameResult(True, CAPTURED, msg, T, X_f, roles, path_dict, unique, subgames,
-                             timings=timings, front_values_at_capture=front, **base)
+                             timings=timings, front_values_at_capture=front,
+                             subcell_margin=subcell_margin, undecided_at_grid=undecided,
+                             **base)
+
+
+def pocket_after_capture(problem: CaptureGameProblem, settings: LevelSetSettings,
+                          run: GameRun, T: float) -> tuple[float, float | None]:
+    """Sub-cell margin of the eq. (97) fields at ``T`` and, if a pocket remains, after
+    ``UNDECIDED_CELL_TIMES * h / v_bar`` more.
+
+    Returns ``(m_T, m_late)`` [m]: ``m_T`` is :func:`~.usable_set.usable_margin_subcell`
+    of ``run.fields_T`` (polished from the five best nodes; negative: a usable pocket the
+    lattice test of :func:`~.propagation.run_fronts` counted as captured, about minus its
+    inradius). ``m_late`` is ``None`` if ``m_T >= 0`` or the pocket closes within the
+    window; otherwise the margin at its end, found by continuing the fronts with eqs.
+    (94) and (97) from ``run.fields_T`` on copies (the run's fields are not changed).
+    A pocket lost before ``T`` (e.g. a neck thinner than a cell that the evader's front
+    never passed) is not seen: the forbidden-region method on a finer grid checks that.
+    """
+    grid = run.grid
+    # a propagator of its own: the run's keeps its band and step counter untouched
+    prop = FrontPropagator(grid, problem.flow, settings, run.prop.obstacle)
+    r = problem.capture_radius
+    pids = [p.id for p in problem.pursuers]
+    ev = problem.evader
+    phis = {k: np.array(v, copy=True) for k, v in run.fields_T.items()}
+
+    def margin() -> float:
+        m, _, _ = usable_margin_subcell(grid, phis[ev.id], [phis[i] for i in pids], r,
+                                        window=np.inf)
+        return float(m)
+
+    m_T = margin()
+    if m_T >= 0.0:
+        return m_T, None
+    speeds = [prop.speed_field(p.max_speed) for p in problem.pursuers]
+    v_field = prop.speed_field(ev.max_speed)
+    v_inside = prop.speed_field(min(min(p.max_speed for p in problem.pursuers),
+                                    ev.max_speed))
+    t, t_late = T, T + UNDECIDED_CELL_TIMES * grid.min_spacing / ev.max_speed
+    order = [*pids, ev.id]
+    m = m_T
+    while t < t_late - 1e-12:
+        inside = np.logical_or.reduce([phis[i] < 0.0 for i in pids])
+        new, dt = prop.step([phis[k] for k in order],
+                            [*speeds, np.where(inside, v_inside, v_field)], t, t_late)
+        phis, t = dict(zip(order, new)), t + dt
+        m = margin()
+        if m >= 0.0:
+            return m_T, None
+    return m_T, m
 
 
 def _nearest_front_point(grid: Grid, phi: NDArray[np.float64], x: NDArray[np.float64],

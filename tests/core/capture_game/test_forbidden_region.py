@@ -335,3 +335,82 @@ def test_level_set_keeps_a_slow_pursuer_drifting_in_a_faster_flow() -> None:
                                  classify=False, paths=False)
     err, centre = _disk_error(res.fields["P1"], box)
     assert centre < -0.3 and err < 0.25 * 0.1
+
+
+# --- "undecided at this grid": an eq. (97) capture resting on a sub-cell pocket --------
+
+def _strip_run(pursuer_speed: float):
+    """A level-set state at a lattice "capture" with a usable strip 0.2 h wide.
+
+    Still water, 41 x 41 nodes on [-1, 1]^2 (h = 0.05), evader 1 m/s, two pursuers at
+    ``pursuer_speed`` (< 1: eq. 97). The evader's set is the disk of radius 0.8; the
+    pursuers' sets are the half-planes ``x < x_m - d`` and ``x > x_m + d`` with
+    ``d = 0.1 h`` and ``x_m`` a node plus h / 8: the strip between them holds no point of
+    the lattice test's h / 4 sub-lattice, so that test sees margin +0.025 h >= 0
+    (captured), while the strip is usable (the true margin is -d). The pursuers' fronts
+    close it at ``2 * pursuer_speed``. Linear fields: every interpolant is exact."""
+    from pe_ros.core.capture_game.propagation import GameRun
+    from pe_ros.core.capture_game.usable_set import usable_margin
+    from pe_ros.core.level_set.front_propagator import FrontPropagator
+    from pe_ros.core.level_set.grid import Grid
+
+    box = Box((-1.0, -1.0), (1.0, 1.0))
+    prob = problem_from_arrays(UniformFlow([0.0, 0.0]), box, [(-0.5, 0.0), (0.5, 0.0)],
+                               pursuer_speed, (0.0, 0.5), 1.0, horizon=5.0)
+    settings = LevelSetSettings.default(grid_shape=41)
+    grid = Grid.from_box(prob.domain, 41)
+    prop = FrontPropagator(grid, prob.flow, settings, prob.domain.obstacle_distance(grid.points))
+    h = grid.min_spacing
+    x_m, d = 0.0 + h / 8, 0.1 * h
+    X = grid.points
+    fields = {"E": np.linalg.norm(X, axis=-1) - 0.8, "P1": X[..., 0] - (x_m - d),
+              "P2": (x_m + d) - X[..., 0]}
+    m_lattice, _ = usable_margin(grid, fields["E"], [fields["P1"], fields["P2"]], 0.0)
+    assert m_lattice >= 0.0            # the lattice test would call this a capture
+    run = GameRun("captured", 1.0, np.array([x_m, 0.0]), 0.0, 1.0, 0, fields, None, {},
+                  grid, prop)
+    return prob, settings, run, h, d
+
+
+def test_a_persisting_subcell_pocket_is_undecided_at_this_grid() -> None:
+    """Pursuers at 0.01 m/s close the 0.2 h strip in 0.5 s = 10 h / v_bar: still open a
+    cell-crossing time after T. The check must report the pocket (margin -d) and call
+    the capture undecided; catches a check that trusts the lattice (margin >= 0), or that
+    only looks at T without asking whether the pocket closes."""
+    from pe_ros.core.capture_game.solve import pocket_after_capture
+
+    prob, settings, run, h, d = _strip_run(0.01)
+    m_T, m_late = pocket_after_capture(prob, settings, run, 1.0)
+    assert m_T == pytest.approx(-d, abs=0.01 * h)
+    assert m_late is not None and m_late < 0.0                   # undecided
+
+
+def test_a_closing_subcell_pocket_is_a_capture() -> None:
+    """Pursuers at 0.9 m/s close the same strip in 0.011 s (0.2 h / v_bar): a sub-cell
+    pocket at T, but gone within a cell-crossing time: decided. Catches a flag raised on
+    every negative margin (every eq. 97 capture would be "undecided")."""
+    from pe_ros.core.capture_game.solve import pocket_after_capture
+
+    prob, settings, run, h, d = _strip_run(0.9)
+    m_T, m_late = pocket_after_capture(prob, settings, run, 1.0)
+    assert m_T == pytest.approx(-d, abs=0.01 * h)
+    assert m_late is None                                        # closed: decided
+
+
+def test_the_solver_reports_the_pocket_check_on_eq_97_games_only() -> None:
+    """solve_capture_game fills ``subcell_margin`` / ``undecided_at_grid``: on the
+    Apollonius enclosure (a clean capture at a three-pursuer vertex, T exact) the flag is
+    not set and the margin at T is within the lattice's sampling error (h / 8); with
+    Prop. 4.1 (every pursuer faster) the check does not run. Catches the result fields
+    left at their defaults, or a flag set on a clean capture."""
+    prob = _enclosure((0.0, 0.0))
+    h = 0.1
+    res = solve_capture_game(prob, LevelSetSettings.default(grid_shape=_shape(h)),
+                             classify=False, paths=False)
+    assert res.captured and res.subcell_margin is not None
+    assert -h / 8 <= res.subcell_margin <= 0.0 and not res.undecided_at_grid
+    fast = problem_from_arrays(UniformFlow([0.0, 0.0]), BOX, [p for p, _ in ENCLOSURE], 1.2,
+                               (0.0, 0.0), 1.0, horizon=2.5)
+    res = solve_capture_game(fast, LevelSetSettings.default(grid_shape=_shape(h)),
+                             classify=False, paths=False)
+    assert res.captured and res.subcell_margin is None and not res.undecided_at_grid
