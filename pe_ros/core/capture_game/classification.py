@@ -20,7 +20,7 @@ from ..level_set.settings import LevelSetSettings
 from ..sim.decision import Role
 from .problem import CAPTURED, Cancel, CaptureGameProblem
 from .propagation import run_fronts
-from .usable_set import usable_margin
+from .usable_set import usable_margin_subcell
 
 
 @dataclass(frozen=True)
@@ -62,8 +62,8 @@ def classify(problem: CaptureGameProblem, settings: LevelSetSettings, grid: Grid
                 sub = problem.with_pursuers(rest)
                 if problem.prop_4_1 and sub.prop_4_1:
                     # Prop. 4.1: j is redundant iff R_E(T) is covered without it
-                    m, _ = usable_margin(grid, fields_T[problem.evader.id],
-                                         [fields_T[k] for k in rest], r)
+                    m, _, _ = usable_margin_subcell(grid, fields_T[problem.evader.id],
+                                                    [fields_T[k] for k in rest], r)
                     redundant = m >= -0.5 * h
                     subgames[tuple(rest)] = T if redundant else None
                 else:

@@ -5,9 +5,16 @@ when it is faster than some pursuer, the modified eq. (97) whose speed inside th
 sets is ``min_i u_bar_i``. After every step the capture test (:mod:`.usable_set`) runs on the
 current fronts, so a run stops at capture (Theorem 4.1) and keeps only the snapshots needed
 for path recovery. Fronts start at ``t_init = t0 + initial_radius_cells * h / max speed``
-(later if the evader's disk would hold no node) from drifted disks of radius
-``u_bar (t_init - t0)`` (:mod:`pe_ros.core.level_set.initial_front`), so reported times need
-no correction.
+(later if the evader's disk would hold no node) from the exact small-time solution, so
+reported times need no correction.
+
+When Prop. 4.1 holds the capture time is estimated below the grid scale: every player's
+initial set is at least ``PLAYER_MIN_RADIUS_CELLS`` in radius and is the small-time ellipse
+of :func:`small_time_front` (third order in ``t_init - t0``); the capture test is the
+sub-cell margin of :func:`~.usable_set.usable_margin_subcell`; T is its secant root and
+X_f its minimiser interpolated to T. Otherwise (eq. 97) the fronts start from drifted
+disks of radius ``u_bar (t_init - t0)`` (:mod:`pe_ros.core.level_set.initial_front`) and
+the test is the lattice margin of :func:`~.usable_set.usable_margin`.
 """
 
 from __future__ import annotations
@@ -19,9 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..flow.flow_field import FlowField
 from ..level_set.front_propagator import FrontPropagator
 from ..level_set.grid import Grid
 from ..level_set.initial_front import drift
+from ..level_set.obstacles import apply_obstacles
 from ..level_set.settings import LevelSetSettings
 from .arrival import arrival_step
 from .optimal_paths import FieldHistory
@@ -34,10 +43,17 @@ from .problem import (
     FlowFasterThanVehicleWarning,
     Progress,
 )
-from .usable_set import usable_margin
+from .usable_set import usable_margin, usable_margin_subcell
 
 EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node in 2D;
 #                                  scaled by sqrt(d / 2) in d dimensions (0.92 > sqrt(3) / 2)
+#: under Prop. 4.1 every player's initial set is at least this many cells in radius: a front
+#: of a cell or so is resolved so poorly that its first steps leave an O(h) error behind
+#: (0.2-0.3 h at 0.75-1.1 cells, measured against the extremal fronts), while the
+#: small-time ellipse stays within O(u |J|^2 tau^3) (docs/reachability.md). Not an integer
+#: nor a half-integer: a start on a node would put nodes exactly on the front, whose sign
+#: then hangs on rounding (the narrow band's extent with it)
+PLAYER_MIN_RADIUS_CELLS = 2.25
 
 
 @dataclass
@@ -45,9 +61,10 @@ class GameRun:
     """What :func:`run_fronts` found; :func:`~.solve.solve_capture_game` finishes from it.
 
     ``status``: captured | escaped | cancelled. ``T`` [s]: first time the usable set is empty
-    (Theorem 4.1), linear between the two steps around it; ``X_f`` (shape ``(d,)``): where
-    the usable set was last seen, the capture point of eq. (87); both ``None`` unless
-    captured. ``t_init`` [s]: time of the initial disks; ``t_end`` [s]: time reached;
+    (Theorem 4.1), the root of the margin linear between the two steps around it; ``X_f``
+    (shape ``(d,)``): where the usable set was last seen (Prop. 4.1: the margin's minimiser
+    interpolated to T), the capture point of eq. (87); both ``None`` unless captured.
+    ``t_init`` [s]: time of the initial sets; ``t_end`` [s]: time reached;
     ``steps``: front steps. ``fields_T``: id -> ``phi`` on the grid (``grid.shape``) at
     ``T``, or at ``t_end`` when not captured. ``arrival``: id -> first time each node was
     inside the front (``inf``: never). ``history``: snapshots for the backtracking of eqs.
@@ -65,6 +82,50 @@ class GameRun:
     arrival: dict[str, NDArray[np.float64]]
     grid: Grid
     prop: FrontPropagator
+
+
+def small_time_ellipse(flow: FlowField, x0: NDArray[np.float64], u_bar: float, t0: float,
+                       t1: float) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """The reachable set after ``tau = t1 - t0`` to third order in ``tau``: the ellipse
+    ``c + M B(rho)`` as ``(c, M, rho)`` (shapes ``(d,)``, ``(d, d)``, scalar [m]).
+
+    Linearising ``dX/dt = u + w`` about the drift ``c(t)`` of the start (RK4,
+    :func:`~pe_ros.core.level_set.initial_front.drift`) gives ``e(tau) = int Phi(tau, s)
+    u(s) ds`` for ``e = X - c``; with ``Phi = I + (tau - s) J`` (``J`` the flow's
+    Jacobian at the drift's midpoint) the support function of that set is
+    ``u_bar tau |lambda| + u_bar tau^2 / 2 lambda^T J lambda / |lambda|``, the ellipse's
+    with ``M = I + tau J / 2`` and ``rho = u_bar tau``, up to ``O(u_bar |J|^2 tau^3)``
+    (and ``O(|grad J| u_bar^2 tau^3)`` from the flow's curvature). The drifted disk
+    (``M = I``) is wrong at ``O(u_bar |J| tau^2)``: its size misses the divergence and its
+    shape the strain.
+    """
+    tau = t1 - t0
+    c = drift(flow, x0, t0, t1)
+    mid = drift(flow, x0, t0, t0 + 0.5 * tau)
+    J = np.asarray(flow.jacobian(mid[None, :], t0 + 0.5 * tau), float)[0]
+    return c, np.eye(len(x0)) + 0.5 * tau * J, u_bar * tau
+
+
+def ellipse_level(points: NDArray[np.float64], c: NDArray[np.float64],
+                  M: NDArray[np.float64], rho: float) -> NDArray[np.float64]:
+    """A level function of the ellipse ``c + M B(rho)`` at ``points`` (shape ``(..., d)``):
+    ``F / |grad F|`` with ``F = |M^-1 (X - c)| - rho``, zero on the ellipse with unit
+    gradient there (a signed distance to first order near it)."""
+    Minv = np.linalg.inv(M)
+    y = (np.asarray(points, float) - c) @ Minv.T
+    ny = np.linalg.norm(y, axis=-1)
+    e1 = np.eye(len(c))[0]             # any unit direction at the centre (a cone tip)
+    yhat = np.where(ny[..., None] > 0, y / np.maximum(ny, 1e-300)[..., None], e1)
+    return (ny - rho) / np.linalg.norm(yhat @ Minv, axis=-1)      # |M^-T yhat|
+
+
+def small_time_front(prop: FrontPropagator, flow: FlowField, x0: NDArray[np.float64],
+                     u_bar: float, t0: float, t1: float) -> NDArray[np.float64]:
+    """:func:`small_time_ellipse` as a level set on the propagator's grid, without the
+    obstacles (``max(phi, -d_O)``)."""
+    c, M, rho = small_time_ellipse(flow, x0, u_bar, t0, t1)
+    phi = ellipse_level(prop.grid.points, c, M, rho)
+    return np.ascontiguousarray(apply_obstacles(phi, prop.obstacle))
 
 
 def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> None:
@@ -103,9 +164,15 @@ def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> 
 def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_stop: float,
          store_history: bool, progress: Progress | None, cancel: Cancel | None,
          progress_span: tuple[float, float] = (0.0, 1.0),
-         clock: dict[str, float] | None = None) -> GameRun:
+         clock: dict[str, float] | None = None, subcell: bool | None = None) -> GameRun:
     """Advance all fronts until capture, escape or cancel. ``clock`` accumulates the wall
-    time of the front steps, the capture test and the arrival-time bookkeeping."""
+    time of the front steps, the capture test and the arrival-time bookkeeping.
+
+    ``subcell``: the capture time below the grid scale (small-time ellipses of at least
+    ``PLAYER_MIN_RADIUS_CELLS``, sub-cell margin, interpolated X_f); ``None`` (default)
+    uses it exactly when Prop. 4.1 holds. ``False`` is the lattice estimate with disks of
+    earlier versions, kept for the eq. (97) games and for the before/after comparison of
+    ``benchmarks/capture_time_accuracy.py``."""
     clock = {} if clock is None else clock
     for key in ("steps_secs", "capture_test_secs", "arrival_secs"):
         clock.setdefault(key, 0.0)
@@ -122,14 +189,25 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     # the evader's disk must hold a node (radius > h sqrt(d) / 2): a smaller one can fall
     # between the nodes, and the capture test would then see an empty usable set
     ev_cells = EVADER_MIN_RADIUS_CELLS * float(np.sqrt(grid.dimension / 2.0))
-    t_init = t0 + max(settings.initial_radius_cells / u_max,
-                      ev_cells / ev.max_speed) * grid.min_spacing
+    # Prop. 4.1 games get the sub-cell capture test, the small-time ellipses and initial
+    # sets of PLAYER_MIN_RADIUS_CELLS; eq. (97) games keep the lattice test and the disks
+    # (their slowed evader front is not a small-time ellipse once it meets a pursuer's set,
+    # and whether a sub-cell sliver of R_E* is a capture is that case's own question)
+    subcell = problem.prop_4_1 if subcell is None else bool(subcell)
+    cells = max(settings.initial_radius_cells / u_max, ev_cells / ev.max_speed)
+    if subcell and problem.prop_4_1:
+        cells = max(cells, PLAYER_MIN_RADIUS_CELLS / min(a.max_speed for a in agents))
+    t_init = t0 + cells * grid.min_spacing
     if t_init >= t_stop:
         t_init = t0 + 0.5 * (t_stop - t0)
     phis = {}
     for agent in agents:
-        c = drift(problem.flow, np.array(agent.position), t0, t_init)
-        phis[agent.id] = prop.initial(c, agent.max_speed * (t_init - t0))
+        if subcell:
+            phis[agent.id] = small_time_front(prop, problem.flow, np.array(agent.position),
+                                              agent.max_speed, t0, t_init)
+        else:
+            c = drift(problem.flow, np.array(agent.position), t0, t_init)
+            phis[agent.id] = prop.initial(c, agent.max_speed * (t_init - t0))
     pids = [p.id for p in pursuers]
     u_min = min(p.max_speed for p in pursuers)
     speeds = {p.id: prop.speed_field(p.max_speed) for p in pursuers}
@@ -141,8 +219,13 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     next_snap = t_init
     lo, hi = progress_span
 
-    def margin(ph: dict[str, NDArray[np.float64]]) -> tuple[float, NDArray[np.float64]]:
-        return usable_margin(grid, ph[ev.id], [ph[i] for i in pids], r)
+    def margin(ph: dict[str, NDArray[np.float64]], window: float | None = None
+               ) -> tuple[float, NDArray[np.float64]]:
+        if not subcell:
+            return usable_margin(grid, ph[ev.id], [ph[i] for i in pids], r)
+        m, x, _ = usable_margin_subcell(grid, ph[ev.id], [ph[i] for i in pids], r,
+                                        window=window)
+        return m, x
 
     start_d = np.linalg.norm(np.array([p.position for p in pursuers]) - np.array(ev.position),
                              axis=-1)
@@ -186,12 +269,23 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
         clock["arrival_secs"] += c2 - c1
         clock["capture_test_secs"] += c3 - c2
         if m >= 0.0:
+            X_f = x_prev
+            if subcell:
+                # the sub-cell margin is minus the inradius of the usable set before T and
+                # the overlap depth after: linear in t - T near capture (a pocket closing
+                # at its fronts' speeds), so T is the secant root between the two steps and
+                # X_f the point of least margin interpolated alike; the previous margin is
+                # polished whatever its size (docs/reachability.md, "Capture time below
+                # the grid scale")
+                m_prev, x_prev = margin(prev, window=np.inf)
             a = -m_prev / (m - m_prev) if m > m_prev else 1.0
             T = t + a * dt
+            if subcell:
+                X_f = (1 - a) * x_prev + a * x
             fields_T = {k: (1 - a) * prev[k] + a * phis[k] for k in order}
             if history is not None:
                 history.append(T, fields_T)
-            return GameRun(CAPTURED, T, x_prev, t_init, t_new, prop.steps, fields_T, history,
+            return GameRun(CAPTURED, T, X_f, t_init, t_new, prop.steps, fields_T, history,
                         arrival, grid, prop)
         m_prev, x_prev, t = m, x, t_new
         if progress is not None and (t - t0) / (t_stop - t0) - last_report >= 0.05:

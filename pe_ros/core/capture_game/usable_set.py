@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..level_set.grid import Grid, cell_scratch, corner_weights, strides, weighted
+from .subcell_minimax import polish_patch
 
 
 def usable_margin(grid: Grid, phi_e: NDArray[np.float64], phi_ps: list[NDArray[np.float64]],
@@ -143,3 +144,73 @@ def _refine_margin(phi_e, phi_ps, r, psi, cand, shape, lower, upper, spacing, ax
             x_out[k] = x[j, k]
         return v_min
     return best_val
+
+
+# --- the sub-cell margin -------------------------------------------------------------------
+
+#: lattice values below ``-POLISH_WINDOW_CELLS * h`` are not polished: the lattice value is
+#: one of the interpolant's samples, so the usable set is certainly non-empty there, and the
+#: lattice misses the minimum by at most ~h/8 per unit slope (plus O(h^2 kappa))
+POLISH_WINDOW_CELLS = 1.0
+#: half width (cells) of the patch each polish works on; it is moved while the optimum sits
+#: within two cells of its edge (the cubic stencil's reach)
+PATCH_CELLS = 8
+
+
+def usable_margin_subcell(grid: Grid, phi_e: NDArray[np.float64],
+                          phi_ps: list[NDArray[np.float64]], r: float, *,
+                          window: float | None = None
+                          ) -> tuple[float, NDArray[np.float64], bool]:
+    """``min_X max(phi_E, r - min_i phi_P^i)`` below the grid scale, where it is attained,
+    and whether it was polished.
+
+    First :func:`usable_margin`'s lattice (nodes, then the h/4 sub-lattice of the five best
+    nodes). If that value is above ``-window`` (default ``POLISH_WINDOW_CELLS`` cells) the
+    minimum is polished from each of the five nodes by
+    :func:`~.subcell_minimax.polish_patch` on the Catmull-Rom interpolants of the fields:
+    the minimax of C1 functions to ~1e-9 h, i.e. minus the inradius of the interpolated
+    usable set (the pocket's half width between two fronts, the distance to the fronts at
+    a vertex where three meet). The lattice alone samples that V-shaped minimum and
+    over-estimates it by up to ~h/8 per unit slope: a pocket thinner than that counted as
+    captured. Returns the polished value (not the lattice's: the two interpolants differ by
+    O(h^2 kappa)); dimensions above 3 return the lattice value unpolished.
+    """
+    h = grid.min_spacing
+    win = POLISH_WINDOW_CELLS * h if window is None else float(window)
+    fe, fps = _flat(phi_e), tuple(_flat(p) for p in phi_ps)
+    psi = np.empty(fe.size)
+    _usable_field(fe, fps, float(r), psi)
+    cand = np.argpartition(psi, 4)[:5]
+    shape, lower, spacing = grid.kernel_args
+    d = grid.dimension
+    x = np.empty(d)
+    offs = _sub_lattice(tuple(grid.spacing))
+    val = _refine_margin(fe, fps, float(r), psi, cand, shape, lower,
+                         np.array(grid.upper, float), spacing, grid.axes_array, offs, x)
+    if val <= -win or d > 3:
+        return float(val), x, False
+    fields = [np.asarray(phi_e), *(np.asarray(p) for p in phi_ps)]
+    best_v, best_x = np.inf, x
+    for c in cand:
+        centre = np.array(np.unravel_index(int(c), grid.shape))
+        node, seeds = lower + centre * spacing, offs
+        for _ in range(4):
+            lo_i = np.maximum(centre - PATCH_CELLS, 0)
+            hi_i = np.minimum(centre + PATCH_CELLS + 1, shape)
+            box = tuple(slice(int(a), int(b)) for a, b in zip(lo_i, hi_i))
+            F = np.ascontiguousarray(np.stack([f[box].reshape(-1) for f in fields]),
+                                     dtype=float)
+            p_lower = lower + lo_i * spacing
+            v, xp = polish_patch(F, (hi_i - lo_i).astype(np.int64), p_lower, spacing,
+                                 float(r), node, seeds, h)
+            # near a patch edge that is not the grid's the cubic stencil is extrapolated:
+            # move the patch there and polish on from the point found
+            cells = (xp - p_lower) / spacing
+            edge = ((cells < 2) & (lo_i > 0)) | ((cells > hi_i - lo_i - 3) & (hi_i < shape))
+            if not np.any(edge):
+                break
+            centre = np.rint((xp - lower) / spacing).astype(np.int64)
+            node, seeds = xp, np.zeros((1, d))
+        if v < best_v:
+            best_v, best_x = v, xp
+    return float(best_v), best_x, True

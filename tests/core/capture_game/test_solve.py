@@ -163,7 +163,9 @@ def test_3d_evader_between_nodes_is_not_captured_at_the_start() -> None:
     res = solve_capture_game(prob, S3, paths=False)
     T_exact = float(np.linalg.norm([1.05, 0.05, 0.05]))
     assert res.captured and abs(res.capture_time - T_exact) < 0.1
-    assert res.capture_time > 5 * res.t_init
+    # an empty usable set at the start is reported as capture at t_init (0.225 s here:
+    # under Prop. 4.1 every initial set is 2.25 cells, propagation.PLAYER_MIN_RADIUS_CELLS)
+    assert res.capture_time > res.t_init + 0.5
 
 
 def test_3d_twin_pursuers_one_redundant_and_capture_on_the_circle() -> None:
