@@ -17,6 +17,12 @@ else:
     # 0..101 keeps the DDS ports of every participant well inside the valid range.
     os.environ["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 101))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+# One BLAS thread (also for the nodes the tests start): the core's linear algebra is on
+# 2x2..10x10 matrices, where OpenBLAS's worker threads only spin, and on a loaded 2-core
+# machine they made such tests up to 80x slower (a Radau solve: 48 s instead of 0.6 s).
+# Set before numpy is imported (scripts/test.sh exports the same for the whole run).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 
 class RosHarness:
