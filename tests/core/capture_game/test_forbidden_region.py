@@ -132,6 +132,13 @@ def _enclosure(w):
                                [u for _, u in ENCLOSURE], (0.0, 0.0), 1.0, horizon=2.5)
 
 
+def _frs(**kw):
+    """Forbidden-region settings for the tests: 180-gon initial polygons instead of 720
+    (the chord error of a 180-gon of the start radius, 4 cells, is 6e-4 h); the measured
+    values below are with these settings."""
+    return ForbiddenRegionSettings(extremal_headings=180, **kw)
+
+
 def _shape(h):
     return (int(round(10 / h)) + 1, int(round(8 / h)) + 1)
 
@@ -146,7 +153,7 @@ def test_front_in_uniform_flow_is_the_translated_disk() -> None:
     w, u, t = np.array([0.3, -0.2]), 0.8, 1.7
     prob = problem_from_arrays(UniformFlow(list(w)), Box((-4.0, -4.0), (4.0, 4.0)),
                                [(-1.0, 0.0)], u, (3.5, 3.5), 1.0, horizon=t)
-    s = ForbiddenRegionSettings(grid_shape=161, dt=0.05)
+    s = _frs(grid_shape=161, dt=0.05)
     res = solve_forbidden_region(prob, s)
     assert res.status == "escaped"
     h = 8.0 / 160
@@ -154,7 +161,7 @@ def test_front_in_uniform_flow_is_the_translated_disk() -> None:
     c = np.array([-1.0, 0.0]) + w * t
     ring = c + u * t * np.stack([np.cos(th), np.sin(th)], -1)
     v = _sample(res.fields["P1"], Box((-4.0, -4.0), (4.0, 4.0)), ring)
-    assert np.max(np.abs(v)) < 0.1 * h          # measured 0.06 h
+    assert np.max(np.abs(v)) < 0.1 * h          # measured 0.08 h
 
 
 def _sample(phi, box, pts):
@@ -176,7 +183,7 @@ def test_front_in_rankine_flow_matches_the_extremals() -> None:
     caustic). Catches departure points traced in the wrong flow or without its spatial
     variation (e.g. w frozen at the arrival node: errors ~ |dw/dX| u t^2)."""
     prob = ex.rankine_three_pursuers(0.5, pursuers=(1,), horizon=1.5)
-    res = solve_forbidden_region(prob, ForbiddenRegionSettings(grid_shape=101, dt=0.05))
+    res = solve_forbidden_region(prob, _frs(grid_shape=101, dt=0.05))
     fan = shoot_extremals(prob.flow, (13.0, 13.0), 1.5, 0.0, [1.5], n_headings=90)
     h = 25.0 / 100
     v = _sample(res.fields["P1"], prob.domain, fan.positions[0])
@@ -199,7 +206,7 @@ def test_with_faster_pursuers_it_is_eq_88() -> None:
     P = [(-3.0, 0.5), (0.0, -3.0), (3.0, 0.5)]
     prob = problem_from_arrays(UniformFlow([0.0, 0.0]), Box((-5.0, -5.0), (5.0, 5.0)), P, 2.0,
                                (0.0, 0.0), 1.0, horizon=2.5)
-    res = solve_forbidden_region(prob, ForbiddenRegionSettings(grid_shape=101, dt=0.05))
+    res = solve_forbidden_region(prob, _frs(grid_shape=101, dt=0.05))
     R = 2.0 * np.hypot(3.0, 0.5) / 3.0
     T = -1.0 / 6.0 + np.sqrt(R * R - 1.0)                # 1.59717
     h = 0.1
@@ -221,7 +228,7 @@ def test_slower_pursuers_enclosing_a_faster_evader_capture_it_at_the_apollonius_
     xf = xf + np.array(w) * T
     prob = _enclosure(w)
     h = 0.05
-    fr = solve_forbidden_region(prob, ForbiddenRegionSettings(grid_shape=_shape(h), dt=0.1))
+    fr = solve_forbidden_region(prob, _frs(grid_shape=_shape(h), dt=0.1))
     assert fr.captured
     assert abs(fr.capture_time - T) < 0.1 * h / rate  # measured 3.4e-3, 2e-4 s (tol 6e-3)
     assert np.linalg.norm(fr.capture_point - xf) < h
@@ -274,7 +281,7 @@ def test_the_usable_set_excludes_the_shadow_of_a_slow_pursuer() -> None:
     prob = problem_from_arrays(UniformFlow([0.0, 0.0]), box, [SHADOW_P], SHADOW_U,
                                (0.0, 0.0), 1.0, horizon=SHADOW_T)
     shape = (101, 81)
-    fr = solve_forbidden_region(prob, ForbiddenRegionSettings(grid_shape=shape, dt=0.1))
+    fr = solve_forbidden_region(prob, _frs(grid_shape=shape, dt=0.1))
     assert fr.status == "escaped"
     usable = np.maximum(_sample(fr.fields["E"], box, shadowed),
                         -_sample(fr.fields["P1"], box, shadowed))
@@ -314,7 +321,7 @@ def test_forbidden_region_keeps_a_slow_pursuer_drifting_in_a_faster_flow() -> No
     around the drifted start at 1.5 s (exact). Catches a slow front lost to the grid."""
     box = Box((0.0, 0.0), (10.0, 10.0))
     res = solve_forbidden_region(_drifting_problem(),
-                                 ForbiddenRegionSettings(grid_shape=101, dt=0.05))
+                                 _frs(grid_shape=101, dt=0.05))
     err, centre = _disk_error(res.fields["P1"], box)
     assert centre < -0.3 and err < 0.1 * 0.1
 
@@ -414,3 +421,41 @@ def test_the_solver_reports_the_pocket_check_on_eq_97_games_only() -> None:
     res = solve_capture_game(fast, LevelSetSettings.default(grid_shape=_shape(h)),
                              classify=False, paths=False)
     assert res.captured and res.subcell_margin is None and not res.undecided_at_grid
+
+
+# --- the guard role (section 4.4.2) against a closed form and the second method ---------
+
+@pytest.mark.slow
+def test_the_guard_of_the_enclosure_is_a_guard_by_closed_form_and_both_methods() -> None:
+    """ENCLOSURE: P1, P3 and P4 arrive together at X_f at T (active, closed form); P2
+    arrives there later, yet without P2 the evader has a refuge until past the horizon:
+    a point X0 reached along a straight segment on which the evader is always first
+    (``e < g`` along it, so it can wait at X0 until the remaining pursuers' arrival
+    ``g(X0)``). So P2 is a guard (section 4.4.2: not at X_f, but its set bounds the
+    usable set). The level-set classification must say so, and the forbidden-region
+    method must find escape without P2. Catches guards classified as redundant (a
+    sub-game wrongly captured, e.g. a lost front or the eq. 97 slowdown leaking), as
+    active (a front tolerance too wide), and a second method that cannot see escape."""
+    T, xf, _ = apollonius_capture((0.0, 0.0), 1.0, ENCLOSURE)
+    P = np.array([p for p, _ in ENCLOSURE])
+    U = np.array([u for _, u in ENCLOSURE])
+    arrive = np.linalg.norm(xf - P, axis=-1) / U
+    np.testing.assert_allclose(arrive[[0, 2, 3]], T, atol=1e-12)
+    h = 0.1
+    assert (arrive[1] - T) * U[1] > 2 * h      # P2 is 2.3 cells from X_f at T (tol 0.75 h)
+    keep = [0, 2, 3]
+    horizon = 2.5
+    x0 = np.array([-2.6, 2.6])                                 # towards P2's gap
+    seg = np.linspace(0.0, 1.0, 2001)[1:, None] * x0
+    e, g = np.linalg.norm(seg, axis=-1), _g(seg, P[keep], U[keep])
+    assert np.all(e < g) and _g(x0, P[keep], U[keep]) > horizon + 0.5   # refuge
+    assert _g(x0, P, U) < np.linalg.norm(x0)                   # ... that P2 denies
+    prob = _enclosure((0.0, 0.0))
+    res = solve_capture_game(prob, LevelSetSettings.default(grid_shape=_shape(h)),
+                             paths=False)
+    assert res.captured
+    assert {k: v.value for k, v in res.roles.items()} == {
+        "P1": "active", "P2": "guard", "P3": "active", "P4": "active"}
+    fr = solve_forbidden_region(prob.with_pursuers(("P1", "P3", "P4")),
+                                _frs(grid_shape=_shape(h), dt=0.1))
+    assert fr.status == "escaped"
