@@ -4,19 +4,25 @@ Every example is solved with the default preset (WENO5 + TVD-RK3, re-initialisat
 10 steps) at two resolutions, ``N_COARSE`` and ``N_FINE`` nodes per axis, and asserts
 
 * refinement: ``|T(N_COARSE) - T(N_FINE)| < refinement_tolerance`` (reasoning below);
-* the value this code converges to (measured at 161 nodes, the finest run below a minute),
-  within the same kind of tolerance at ``N_FINE``;
-* a second, independent method where one applies: Zermelo extremals where Prop. 4.1 holds
-  (``extremal_capture_time``), chapter 3's value of the affine game for flow (107);
+* a REGRESSION PIN, not an independent check: the value this code gave at 161 nodes
+  (``pinned_T``), within the same kind of tolerance at ``N_FINE``;
+* a second, independent method: Zermelo extremals where Prop. 4.1 holds
+  (``extremal_capture_time``), chapter 3's value of the affine game for flow (107), and
+  for the games with a pursuer slower than the evader (eq. 97: Fig. 25 and its sub-game
+  {P1, P3}, Figs. 27-28) the forbidden-region method of eq. (86)
+  (:mod:`pe_ros.core.capture_game.forbidden_region`: Bellman steps on its own grid, no
+  modified speed; validated on closed forms in test_forbidden_region.py);
 * roles only where they are the same at every resolution measured (81, 121, 161) and,
   where there is one, the second method says the same.
 
 The dissertation's printed value stands beside each case as ``paper_T`` and is never
 asserted (the two methods here disagree with several of them, docs/reachability.md).
 
-The full Fig. 25 game (u3 = 0.5 < v_bar: eq. 97) has no second method; it is checked under
-refinement and against its own sub-games (adding a pursuer cannot delay capture; the
-redundant P3 leaves T within the "equal times" tolerance, Definition 4.5).
+Fig. 25 (u3 = 0.5): the level-set solve loses P3's set (a sub-cell initial disk drifted
+by a flow faster than P3 dissipates, test_forbidden_region.py), so it plays the game
+without P3; the forbidden-region method keeps P3, which shortens the game by ~0.5 s
+(docs/slower_pursuers.md). The disagreement is kept as strict xfails that pass once the
+level-set path keeps slow fronts.
 
 Not covered here (already asserted elsewhere, or too slow for this file's ~60 s budget):
 Rankine u3 = 2 against extremals and the flow (106) roles (test_solve.py),
@@ -32,6 +38,10 @@ import numpy as np
 import pytest
 
 from pe_ros.core.capture_game import reachability_examples as ex
+from pe_ros.core.capture_game.forbidden_region import (
+    ForbiddenRegionSettings,
+    solve_forbidden_region,
+)
 from pe_ros.core.capture_game.problem import CaptureGameProblem
 from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.capture_game.zermelo_extremals import extremal_capture_time
@@ -60,47 +70,49 @@ class Case:
     name: str
     make: Callable[[], CaptureGameProblem]
     paper_T: float | None            # printed in section 4.5: for comparison only
-    converged_T: float               # this code, default preset, 161 nodes
+    pinned_T: float                  # REGRESSION PIN: this code, default preset, 161 nodes
     roles: dict[str, str] = field(default_factory=dict)   # asserted only if given
 
 
 CASES = [
     # Fig. 25, all three pursuers, u3 = 0.5 (Prop. 4.1 fails: eq. 97). 81/121/161:
-    # 5.084 / 5.070 / 5.100. P1 active and P3 redundant at all three; P2 is a near tie
-    # (active at 81 and 161, redundant at 121 and 151: T{P1} - T sits at the tolerance),
-    # not asserted. The text's T = 4.25 with P2 and P3 guards does not reproduce.
+    # 5.084 / 5.070 / 5.100, with P3's set lost (see the xfails below): a pin of a wrong
+    # value. The forbidden-region method: 3.69 / 4.26 / 4.51 at 101 / 201 / 401 (~4.7
+    # extrapolated). P3's level-set role ("redundant") is an artefact: not asserted.
     Case("rankine_fig25", lambda: ex.rankine_three_pursuers(0.5, horizon=6.0),
-         paper_T=4.25, converged_T=5.100, roles={"P1": "active", "P3": "redundant"}),
-    # Fig. 25 subset {P1, P3} (eq. 97: P3 slower than the evader). 81/121/161:
-    # 5.121 / 5.104 / 5.144; P3 redundant at all three (text: 5.04).
+         paper_T=4.25, pinned_T=5.100, roles={"P1": "active"}),
+    # Fig. 25 subset {P1, P3}. 81/121/161: 5.121 / 5.104 / 5.144 with P3 lost (text:
+    # 5.04); forbidden region 4.34 / 4.75 / 4.91 (~5.0 extrapolated).
     Case("rankine_P1_P3",
          lambda: ex.rankine_three_pursuers(0.5, pursuers=(1, 3), horizon=6.0),
-         paper_T=5.04, converged_T=5.144, roles={"P1": "active", "P3": "redundant"}),
+         paper_T=5.04, pinned_T=5.144, roles={"P1": "active"}),
     # Fig. 25 subset {P1} (u3 irrelevant). 81/121/161: 5.237 / 5.164 / 5.189.
     Case("rankine_P1", lambda: ex.rankine_three_pursuers(0.5, pursuers=(1,), horizon=6.0),
-         paper_T=5.38, converged_T=5.189, roles={"P1": "active"}),
+         paper_T=5.38, pinned_T=5.189, roles={"P1": "active"}),
     # Fig. 25 subset {P1, P2}. 81/121/161: 5.196 / 5.151 / 5.179; P2 redundant at all
     # three (docs table says "both active"; the extremals agree that T{P1,P2} = T{P1}).
     Case("rankine_P1_P2",
          lambda: ex.rankine_three_pursuers(0.5, pursuers=(1, 2), horizon=6.0),
-         paper_T=5.33, converged_T=5.179, roles={"P1": "active", "P2": "redundant"}),
+         paper_T=5.33, pinned_T=5.179, roles={"P1": "active", "P2": "redundant"}),
     # Fig. 26, u3 = 2. 81/121/161: 1.524 / 1.513 / 1.515. Roles flip with resolution
     # (P2 redundant at 81, active at 121/161): not asserted.
     Case("rankine_u3_2", lambda: ex.rankine_three_pursuers(2.0, horizon=2.0),
-         paper_T=1.31, converged_T=1.515),
+         paper_T=1.31, pinned_T=1.515),
     # Fig. 27, four pursuers at 0.9. 81/121/161: 1.963 / 1.947 / 1.941; roles identical at
-    # all three and with the fast preset (ENO2) too. No second method (evader faster).
+    # all three and with the fast preset (ENO2) too. Second method: the forbidden-region
+    # test below (1.882 / 1.894 at 101 / 201, converging up).
     Case("four_slow", lambda: ex.rankine_four_slow_pursuers(horizon=2.5),
-         paper_T=1.99, converged_T=1.941,
+         paper_T=1.99, pinned_T=1.941,
          roles={"P1": "active", "P2": "active", "P3": "active", "P4": "guard"}),
     # Fig. 28, flow (106), faster evader. 81/121/161: 1.529 / 1.562 / 1.565. Roles change
     # with resolution (all active at 81, P4 active at 121, P3 P4 guards at 161): not
     # asserted. (The fast preset, ENO2 on a band, gives 1.89 / 1.84 / 1.79: not converged.)
+    # Forbidden region: 1.502 / 1.527 at 101 / 201 (converging up; test below).
     Case("faster_evader_106", lambda: ex.faster_evader(True, horizon=2.5),
-         paper_T=1.71, converged_T=1.565),
+         paper_T=1.71, pinned_T=1.565),
     # Fig. 31, flow (107), 1 v 1. 81/121/161: 0.9704 / 0.9728 / 0.9742.
     Case("one_on_one_107", lambda: ex.one_on_one_107(horizon=1.5),
-         paper_T=1.08, converged_T=0.974, roles={"P1": "active"}),
+         paper_T=1.08, pinned_T=0.974, roles={"P1": "active"}),
 ]
 
 
@@ -127,9 +139,9 @@ def test_capture_time_converges_under_refinement(case: Case, solved) -> None:
     v_e = prob.evader.max_speed
     tol = refinement_tolerance(fine.capture_time, _spacing(prob, N_COARSE), v_e)
     assert abs(coarse.capture_time - fine.capture_time) < tol   # paper: case.paper_T
-    # the value this code converges to (161 nodes), bound at the finer spacing
+    # REGRESSION PIN (this code at 161 nodes), bound at the finer spacing
     tol_fine = refinement_tolerance(fine.capture_time, _spacing(prob, N_FINE), v_e)
-    assert abs(fine.capture_time - case.converged_T) < tol_fine  # paper: case.paper_T
+    assert abs(fine.capture_time - case.pinned_T) < tol_fine  # paper: case.paper_T
     for pid, role in case.roles.items():
         assert coarse.roles[pid] == role and fine.roles[pid] == role
 
@@ -161,20 +173,86 @@ def test_rankine_long_horizon_agrees_with_extremals(pursuers, paper_T, solved) -
         assert fine.roles["P2"] == "redundant"
 
 
-def test_fig25_consistent_with_its_sub_games(solved) -> None:
-    """No second method solves eq. (97); its sub-games check the structure. Removing a
-    pursuer can only delay capture (the union of the pursuers' sets shrinks and eq. 97
-    slows the evader in fewer places), and the redundant P3's removal moves T by less than
-    the solver's "equal times" tolerance (Definition 4.5). Paper: T = 4.25, T12 = 5.33."""
+# --- the eq. (97) games against the forbidden-region method (eq. 86) ---------------------
+
+def _fr(problem: CaptureGameProblem, n: int) -> float | None:
+    """Forbidden-region capture time at ``n`` nodes per axis, dt = 0.1 s x 100 / (n - 1)."""
+    res = solve_forbidden_region(problem, ForbiddenRegionSettings(grid_shape=n,
+                                                                  dt=10.0 / (n - 1)))
+    return res.capture_time
+
+
+@pytest.mark.slow
+def test_fig25_ordering_by_the_forbidden_region_method() -> None:
+    """The text's ordering T < T13 < T12 (P2 and P3 both shorten the game) by the
+    second method, at 101 nodes: 3.69 < 4.34 < 5.18 (at 201: 4.26 < 4.75 < 5.195; at 401
+    4.51 < 4.91 < 5.204; docs/slower_pursuers.md). The method is low by up to ~1 s at this grid
+    for the games with P3 (its cut of the evader's set converges from below) and by
+    0.01 s for {P1, P2}, so the gaps asserted are those that hold at every grid measured.
+    Catches a second method in which the slow P3 does not matter (the level-set
+    failure) or in which it blocks too much (T13 below T). Paper: 4.25 < 5.04 < 5.33."""
+    T = _fr(ex.rankine_three_pursuers(0.5, horizon=6.0), 101)
+    T13 = _fr(ex.rankine_three_pursuers(0.5, pursuers=(1, 3), horizon=6.0), 101)
+    T12 = _fr(ex.rankine_three_pursuers(0.5, pursuers=(1, 2), horizon=6.0), 101)
+    assert T is not None and T13 is not None and T12 is not None
+    assert T13 - T > 0.15 and T12 - T13 > 0.15
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "level set: P3 (0.5 m/s, in ~1.2 m/s of flow) starts as a disk of 0.5 cells and "
+    "vanishes within ~0.3 s (test_forbidden_region.py's drifting-pursuer xfail); the "
+    "game is then played without it"))
+def test_fig25_level_set_keeps_the_slow_pursuer(solved) -> None:
+    """P3's reachable set is never empty (it contains the drift of its start); at the
+    level-set T it must still be there. Catches a lost front."""
     for res in solved["rankine_fig25"]:
-        T = res.capture_time
-        T12 = res.subgames[("P1", "P2")]
-        h = float(res.grid.min_spacing)
-        assert T12 is not None and T12 >= T - 0.25 * h            # monotone, to a quarter cell
-        assert T12 - T <= refinement_tolerance(T, h, 1.0)         # P3 redundant
-    # the re-solved sub-game {P1, P2} is the rankine_P1_P2 case at the same grid
+        assert float(np.min(res.fields["P3"])) < 0.0
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "level set: P3's set is lost (above), so P3 shortens the game by 0.11 s (121 "
+    "nodes) instead of the forbidden-region method's 0.94 / 0.69 s at 201 / 401 nodes "
+    "(~0.5 s extrapolated)"))
+def test_fig25_slow_pursuer_shortens_the_game_as_in_the_forbidden_region_method(
+        solved) -> None:
+    """T12 - T (what P3 adds) by the level sets against the forbidden-region method's
+    lower bound: the second method's T12 - T falls under refinement (1.49, 0.94, 0.69 s
+    at 101 / 201 / 401) towards ~0.5 s; 0.3 s is below every value and its
+    extrapolation. Catches P3 not mattering. Paper: T12 - T = 1.08."""
     for res, ref in zip(solved["rankine_fig25"], solved["rankine_P1_P2"]):
-        assert res.subgames[("P1", "P2")] == pytest.approx(ref.capture_time, abs=1e-9)
+        assert ref.capture_time - res.capture_time > 0.3
+
+
+@pytest.mark.parametrize("name", ["four_slow", "faster_evader_106"])
+def test_figs_27_28_agree_with_the_forbidden_region_method(name: str, solved) -> None:
+    """Figs. 27 (four pursuers at 0.9) and 28 (0.65, 0.65, 0.95, 0.95; flow 106): the
+    forbidden-region method at 201 nodes against the level sets at 121.
+
+    Error model of the second method: its cut ``max(phi_E, r - phi_P)`` is a kink, and
+    the Bellman step reads it by linear interpolation, which over-estimates a kink of
+    slope jump 2 by at most h / 2: the evader's set lags by up to h / 2 along the slow
+    pursuers' fronts, so T is low by at most (h / 2) / (dm/dt), dm/dt the margin's
+    closing rate at T (from its last two steps). It converges from below (Fig. 27:
+    1.882 / 1.894 / 1.901 at 101 / 201 / 401; Fig. 28: 1.502 / 1.527 / 1.525), the level
+    sets from above (1.963 / 1.947 / 1.941 and 1.529 / 1.562 / 1.565 at 81 / 121 / 161:
+    their slow pursuers' sets fall 0.13-0.39 cells short of the exact reach at t = 1 s,
+    benchmarks/forbidden_region_refinement.py --fronts); the level set's bound is its
+    refinement tolerance. Measured gaps at 201 vs 121: 0.053, 0.035 s (bounds 0.140,
+    0.131). Catches a level-set eq. (97) that lets the evader through a slower pursuer's
+    set or loses a pursuer (escape, or T off by tenths), and a second method above the
+    level sets (its error has a sign). Paper: 1.99, 1.71."""
+    case = next(c for c in CASES if c.name == name)
+    fine = solved[name][1]
+    n = 201
+    fr = solve_forbidden_region(case.make(), ForbiddenRegionSettings(grid_shape=n,
+                                                                     dt=10.0 / (n - 1)))
+    assert fr.captured and fine.capture_time is not None and fr.capture_time is not None
+    rate = (fr.margins[-1] - fr.margins[-2]) / (fr.times[-1] - fr.times[-2])
+    assert rate > 0.5                                        # a clean closing (measured 0.9)
+    fr_tol = 0.5 * fr.spacing / rate
+    ls_tol = refinement_tolerance(fine.capture_time, _spacing(case.make(), N_FINE), 1.0)
+    gap = fine.capture_time - fr.capture_time
+    assert -ls_tol < gap < fr_tol + ls_tol                   # paper: case.paper_T
 
 
 def test_flow_107_agrees_with_chapter_3_value(solved) -> None:
