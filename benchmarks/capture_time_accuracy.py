@@ -11,7 +11,7 @@ X_f; docs/reachability.md, "Capture time below the grid scale").
 References (no level set): :func:`~pe_ros.core.capture_game.extremal_usable_set.
 extremal_capture` - the root of the exact margin on Zermelo-extremal polygons, with a
 point of the usable set before it and a branch-and-bound proof that it is empty after it;
-``--converge`` runs it again with halved time step and polygon spacing and doubled
+``--converge`` runs it again with halved time step and polygon spacing and tripled
 headings and prints the change. For flow (107) also chapter 3's value of the affine game
 (support functions, no PDE, l = 1e-5). The channel (Fig. 30) has no reference: its island
 and walls shape the sets and extremals see neither; its level-set T is printed for the
@@ -21,7 +21,10 @@ Printed: one markdown table, T and (T - T_ref) per grid, before and after, and |
 X_f,ref| in cells. Usage::
 
     python benchmarks/capture_time_accuracy.py [--grids 101 151 201 401] [--cases ...]
-        [--converge]
+        [--converge] [--cache DIR]
+
+With ``--cache DIR`` the runs can be split over processes (by ``--cases`` / ``--grids``) and
+the table printed at the end from the stored results.
 
 About 25 minutes on 2 shared cores with every grid (401 is most of it).
 """
@@ -29,10 +32,12 @@ About 25 minutes on 2 shared cores with every grid (401 is most of it).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -79,9 +84,39 @@ EXAMPLES = {
 }
 
 
+#: the extremal reference's resolution (``--converge`` compares it with a finer run)
+REFERENCE_SETTINGS = dict(n_headings=240, max_dt=0.005, ds_near=2e-3)
+
+#: ``--cache DIR``: every reference and level-set result is stored there as one JSON file
+#: and read back instead of recomputed, so runs can be split (by ``--cases``, ``--grids``)
+#: over processes and the whole table printed at the end from the stored results
+CACHE: Path | None = None
+
+
+def cached(name: str, compute: Callable[[], dict]) -> dict:
+    if CACHE is None:
+        return compute()
+    path = CACHE / f"{name}.json"
+    if path.exists():
+        return dict(json.loads(path.read_text()))
+    out = compute()
+    path.write_text(json.dumps(out))
+    return out
+
+
 def reference(e: Example, fine: bool) -> tuple[float, np.ndarray, str]:
+    key = next(k for k, v in EXAMPLES.items() if v is e)
+    out = cached(f"ref-{key}-{'fine' if fine else 'default'}",
+                 lambda: _reference(e, fine))
+    return out["T"], np.array(out["X"]), out["note"]
+
+
+def _reference(e: Example, fine: bool) -> dict:
+    tic = time.perf_counter()
     prob = e.make()
-    kw = dict(max_dt=0.00125, ds_near=5e-4, n_headings=1440) if fine else {}
+    # the finer run halves the time step and the polygon spacing near X_f and triples the
+    # initial headings (extremal_capture's own defaults)
+    kw = {} if fine else REFERENCE_SETTINGS
     r = extremal_capture(prob.flow, [(p.position, p.max_speed) for p in prob.pursuers],
                          (prob.evader.position, prob.evader.max_speed), guess=e.guess,
                          guess_point=e.guess_point, box=prob.domain, **kw)
@@ -89,11 +124,18 @@ def reference(e: Example, fine: bool) -> tuple[float, np.ndarray, str]:
         raise RuntimeError(f"{e.name}: the extremal reference found no capture")
     note = (f"before {r.before_margin:+.1e} m at T-{r.certify_dt:g}, empty after "
             f"(lower bound {r.after_lower_bound:+.1e} m), fronts inside the box: "
-            f"{r.inside_box}")
-    return r.capture_time, r.capture_point, note
+            f"{r.inside_box} ({time.perf_counter() - tic:.0f} s)")
+    return {"T": r.capture_time, "X": r.capture_point.tolist(), "note": note}
 
 
 def level_set(e: Example, n: int, subcell: bool) -> tuple[float, np.ndarray, float, float]:
+    key = next(k for k, v in EXAMPLES.items() if v is e)
+    out = cached(f"ls-{key}-{n}-{'subcell' if subcell else 'lattice'}",
+                 lambda: _level_set(e, n, subcell))
+    return out["T"], np.array(out["X"]), out["h"], out["wall"]
+
+
+def _level_set(e: Example, n: int, subcell: bool) -> dict:
     prob = e.make()
     lo, hi = prob.domain.lower, prob.domain.upper
     s = LevelSetSettings.accurate(grid_shape=grid_shape(tuple(lo), tuple(hi), n))
@@ -102,7 +144,8 @@ def level_set(e: Example, n: int, subcell: bool) -> tuple[float, np.ndarray, flo
                      progress=None, cancel=None, subcell=subcell)
     if run.T is None or run.X_f is None:
         raise RuntimeError(f"{e.name} at {n}: {run.status}")
-    return run.T, run.X_f, run.grid.min_spacing, time.perf_counter() - tic
+    return {"T": run.T, "X": run.X_f.tolist(), "h": run.grid.min_spacing,
+            "wall": time.perf_counter() - tic}
 
 
 def main() -> int:
@@ -111,7 +154,13 @@ def main() -> int:
     ap.add_argument("--cases", nargs="+", default=list(EXAMPLES), choices=list(EXAMPLES))
     ap.add_argument("--converge", action="store_true",
                     help="run every reference again with finer settings")
+    ap.add_argument("--cache", type=Path, default=None,
+                    help="store / reuse every result in this directory (one JSON each)")
     args = ap.parse_args()
+    global CACHE
+    if args.cache is not None:
+        args.cache.mkdir(parents=True, exist_ok=True)
+        CACHE = args.cache
     print("| example | paper | reference T | nodes | before: T (T - T_ref) | "
           "after: T (T - T_ref) | X_f error before / after [cells] | wall before / after |")
     print("|---|---|---|---|---|---|---|---|")
@@ -120,10 +169,8 @@ def main() -> int:
     for key in args.cases:
         e = EXAMPLES[key]
         if e.reference:
-            tic = time.perf_counter()
             T_ref, X_ref, note = reference(e, fine=False)
-            notes.append(f"{e.name}: T_ref = {T_ref:.6f}, X_f = {np.round(X_ref, 4)}; {note} "
-                         f"({time.perf_counter() - tic:.0f} s)")
+            notes.append(f"{e.name}: T_ref = {T_ref:.6f}, X_f = {np.round(X_ref, 4)}; {note}")
             if args.converge:
                 T_fine, X_fine, _ = reference(e, fine=True)
                 notes.append(f"{e.name}: finer reference T = {T_fine:.7f} "

@@ -226,3 +226,28 @@ def test_extremal_reference_matches_chapter_3_in_flow_107() -> None:
                          (prob.evader.position, 1.0), guess=0.977, guess_point=(4.58, 4.72),
                          n_headings=360, max_dt=0.005, ds_near=2e-3)
     assert abs(r.capture_time - t3) < 1e-5
+
+
+# Rankine {P1} sub-game of Fig. 25 (Prop. 4.1: evader 1 <= pursuer 1.5), capture at T ~ 5.2
+# after the pursuer's front has wrapped around the vortex. REFERENCE PIN of an independent
+# method, not of this solver: extremal_capture's root (REFERENCE_SETTINGS of
+# benchmarks/capture_time_accuracy.py, 193 s, so not recomputed here; the method itself is
+# checked on exact answers above). `python benchmarks/capture_time_accuracy.py --cases P1`
+# prints it.
+RANKINE_P1_T_REF = 5.194449
+RANKINE_P1_X_REF = (22.63493, 16.81406)
+
+
+def test_rankine_p1_sub_game_at_101_nodes_against_the_extremal_reference() -> None:
+    """Catches a regression of the sub-cell estimate in a non-uniform flow over a long game
+    (a lens pocket between curved fronts, unlike the straight-line games above): at 101
+    nodes (h = 0.25 m) T within 0.01 s (the issue's goal at 201) and X_f within half a
+    cell of the extremal reference. Measured: sub-cell -0.0050 s, 0.21 cells; the lattice
+    estimate (``subcell=False``, not rerun here to keep the test at ~3 s; the benchmark's
+    101 row) +0.0146 s, 1.02 cells, so it fails both bounds."""
+    prob = ex.rankine_three_pursuers(0.5, pursuers=(1,), horizon=6.0)
+    run = run_fronts(prob, LevelSetSettings.accurate(grid_shape=101), t_stop=6.0,
+                     store_history=False, progress=None, cancel=None)
+    h = 25.0 / 100
+    assert abs(run.T - RANKINE_P1_T_REF) < 0.01
+    assert np.linalg.norm(run.X_f - RANKINE_P1_X_REF) < 0.5 * h
