@@ -311,8 +311,10 @@ def extremal_capture(flow: FlowField, pursuers: list[tuple[ArrayLike, float]],
     and ``guess_point`` (e.g. any solver's T and X_f) only place the search: the bracket
     ``guess +- bracket`` is widened until the margin changes sign, and the polygons are
     refined near the point where the margin is least. The root's accuracy is set by
-    ``xtol``, ``max_dt`` (RK4, fourth order), ``ds_near`` and the heading count: halving
-    them moves T by < 1e-6 s on the section 4.5 games (benchmarks/capture_time_accuracy.py).
+    ``xtol``, ``max_dt`` (RK4, fourth order), ``ds_near`` and the heading count: going from
+    240 headings, 5 ms, 2 mm to these defaults moved T by 8e-9 to 1.1e-7 s and X_f by at
+    most 2 mm on the section 4.5 games measured ({P1}, Fig. 26, flow 107;
+    ``benchmarks/capture_time_accuracy.py --converge``).
     ``box``: the domain; the result says whether every front lies inside it at T (walls,
     which extremals ignore, would otherwise shape the sets).
     """
