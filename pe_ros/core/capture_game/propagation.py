@@ -13,8 +13,11 @@ initial set is at least ``PLAYER_MIN_RADIUS_CELLS`` in radius and is the small-t
 of :func:`small_time_front` (third order in ``t_init - t0``); the capture test is the
 sub-cell margin of :func:`~.usable_set.usable_margin_subcell`; T is its secant root and
 X_f its minimiser interpolated to T. Otherwise (eq. 97) the fronts start from drifted
-disks of radius ``u_bar (t_init - t0)`` (:mod:`pe_ros.core.level_set.initial_front`) and
-the test is the lattice margin of :func:`~.usable_set.usable_margin`.
+disks of radius ``u_bar (t_init - t0)`` (:mod:`pe_ros.core.level_set.initial_front`),
+started when the slowest player's disk is ``initial_radius_cells`` across if the disks are
+still apart then (a slow pursuer's smaller disk in a faster flow was dissipated away:
+docs/slower_pursuers.md), and the test is the lattice margin of
+:func:`~.usable_set.usable_margin`.
 """
 
 from __future__ import annotations
@@ -128,6 +131,20 @@ def small_time_front(prop: FrontPropagator, flow: FlowField, x0: NDArray[np.floa
     return np.ascontiguousarray(apply_obstacles(phi, prop.obstacle))
 
 
+def _disks_apart(problem: CaptureGameProblem, t0: float, t1: float, gap: float) -> bool:
+    """Whether at ``t1`` every pursuer's drifted disk is more than ``gap`` + the capture
+    radius away from the evader's (the free reachable sets of eq. 86 before they meet)."""
+    ev = problem.evader
+    tau = t1 - t0
+    c_e = drift(problem.flow, np.array(ev.position, float), t0, t1)
+    for p in problem.pursuers:
+        c_p = drift(problem.flow, np.array(p.position, float), t0, t1)
+        if np.linalg.norm(c_p - c_e) - (p.max_speed + ev.max_speed) * tau <= \
+                problem.capture_radius + gap:
+            return False
+    return True
+
+
 def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> None:
     """Refuse a grid that cannot resolve the game; warn where the flow outruns a player.
 
@@ -197,6 +214,18 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     cells = max(settings.initial_radius_cells / u_max, ev_cells / ev.max_speed)
     if subcell and problem.prop_4_1:
         cells = max(cells, PLAYER_MIN_RADIUS_CELLS / min(a.max_speed for a in agents))
+    elif not problem.prop_4_1:
+        # eq. (97): every front starts at least initial_radius_cells across, the slowest
+        # included: a pursuer's disk of (u / u_max) cells drifted by a flow faster than
+        # itself is filled by the scheme's dissipation within a few steps and the game is
+        # then played without it (Fig. 25's P3 was lost so; docs/slower_pursuers.md). The
+        # drifted disks are the reachable sets only while no pursuer's disk meets the
+        # evader's (eq. 97 slows the evader inside them), so the later start is taken only
+        # when they are still a cell apart then
+        late = max(cells, settings.initial_radius_cells / min(a.max_speed for a in agents))
+        if late > cells and _disks_apart(problem, t0, t0 + late * grid.min_spacing,
+                                         grid.min_spacing):
+            cells = late
     t_init = t0 + cells * grid.min_spacing
     if t_init >= t_stop:
         t_init = t0 + 0.5 * (t_stop - t0)

@@ -326,14 +326,6 @@ def test_forbidden_region_keeps_a_slow_pursuer_drifting_in_a_faster_flow() -> No
     assert centre < -0.3 and err < 0.1 * 0.1
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "level set: every front starts at t_init = t0 + 1.5 h / max speed, so a pursuer "
-    "slower than the fastest player starts as a disk of (u / u_max) 1.5 cells (0.45 h "
-    "here); drifted by a flow faster than itself, the upwind scheme's dissipation at the "
-    "cone's sub-cell tip fills the set within a few steps and it vanishes (min phi > 0). "
-    "Fig. 25's P3 (0.5 m/s in ~1.2 m/s of flow) is lost this way. Fix: start each front "
-    "when its own disk is initial_radius_cells across (the exact drifted disk until "
-    "then), see docs/reachability.md"))
 def test_level_set_keeps_a_slow_pursuer_drifting_in_a_faster_flow() -> None:
     """The same exact disk through the level-set path (solve_capture_game)."""
     box = Box((0.0, 0.0), (10.0, 10.0))

@@ -18,11 +18,11 @@ Every example is solved with the default preset (WENO5 + TVD-RK3, re-initialisat
 The dissertation's printed value stands beside each case as ``paper_T`` and is never
 asserted (the two methods here disagree with several of them, docs/reachability.md).
 
-Fig. 25 (u3 = 0.5): the level-set solve loses P3's set (a sub-cell initial disk drifted
-by a flow faster than P3 dissipates, test_forbidden_region.py), so it plays the game
-without P3; the forbidden-region method keeps P3, which shortens the game by ~0.5 s
-(docs/slower_pursuers.md). The disagreement is kept as strict xfails that pass once the
-level-set path keeps slow fronts.
+Fig. 25 (u3 = 0.5): the level-set solve used to lose P3's set (a sub-cell initial disk
+drifted by a flow faster than P3 dissipates, test_forbidden_region.py) and played the game
+without P3; since every front starts at least ``initial_radius_cells`` across it keeps P3,
+which shortens the game by ~0.8 s, and agrees with the forbidden-region method
+(docs/slower_pursuers.md). The two tests that were strict xfails now pass.
 
 Not covered here (already asserted elsewhere, or too slow for this file's ~60 s budget):
 Rankine u3 = 2 against extremals and the flow (106) roles (test_solve.py),
@@ -75,17 +75,18 @@ class Case:
 
 
 CASES = [
-    # Fig. 25, all three pursuers, u3 = 0.5 (Prop. 4.1 fails: eq. 97). 81/121/161:
-    # 5.084 / 5.070 / 5.100, with P3's set lost (see the xfails below): a pin of a wrong
-    # value. The forbidden-region method: 3.69 / 4.26 / 4.51 at 101 / 201 / 401 (~4.7
-    # extrapolated). P3's level-set role ("redundant") is an artefact: not asserted.
+    # Fig. 25, all three pursuers, u3 = 0.5 (Prop. 4.1 fails: eq. 97). 81/121/161/201:
+    # 4.284 / 4.393 / 4.411 / 4.474 since every front starts >= initial_radius_cells
+    # across (before: 5.08-5.10 with P3's set lost). The forbidden-region method:
+    # 3.69 / 4.26 / 4.51 / 4.58 at 101 / 201 / 401 / 565 (~4.7 extrapolated); both
+    # converge from below (docs/slower_pursuers.md).
     Case("rankine_fig25", lambda: ex.rankine_three_pursuers(0.5, horizon=6.0),
-         paper_T=4.25, pinned_T=5.100, roles={"P1": "active"}),
-    # Fig. 25 subset {P1, P3}. 81/121/161: 5.121 / 5.104 / 5.144 with P3 lost (text:
-    # 5.04); forbidden region 4.34 / 4.75 / 4.91 (~5.0 extrapolated).
+         paper_T=4.25, pinned_T=4.411, roles={"P1": "active"}),
+    # Fig. 25 subset {P1, P3}. 81/121/161/201: 4.887 / 4.884 / 4.900 / 4.912 (before,
+    # P3 lost: 5.10-5.14; text: 5.04); forbidden region 4.34 / 4.75 / 4.91 (~5.0).
     Case("rankine_P1_P3",
          lambda: ex.rankine_three_pursuers(0.5, pursuers=(1, 3), horizon=6.0),
-         paper_T=5.04, pinned_T=5.144, roles={"P1": "active"}),
+         paper_T=5.04, pinned_T=4.900, roles={"P1": "active"}),
     # Fig. 25 subset {P1} (u3 irrelevant). 81/121/161: 5.237 / 5.164 / 5.189.
     Case("rankine_P1", lambda: ex.rankine_three_pursuers(0.5, pursuers=(1,), horizon=6.0),
          paper_T=5.38, pinned_T=5.189, roles={"P1": "active"}),
@@ -98,18 +99,18 @@ CASES = [
     # (P2 redundant at 81, active at 121/161): not asserted.
     Case("rankine_u3_2", lambda: ex.rankine_three_pursuers(2.0, horizon=2.0),
          paper_T=1.31, pinned_T=1.515),
-    # Fig. 27, four pursuers at 0.9. 81/121/161: 1.963 / 1.947 / 1.941; roles identical at
+    # Fig. 27, four pursuers at 0.9. 81/121/161: 1.969 / 1.940 / 1.935; roles identical at
     # all three and with the fast preset (ENO2) too. Second method: the forbidden-region
     # test below (1.882 / 1.894 at 101 / 201, converging up).
     Case("four_slow", lambda: ex.rankine_four_slow_pursuers(horizon=2.5),
-         paper_T=1.99, pinned_T=1.941,
+         paper_T=1.99, pinned_T=1.935,
          roles={"P1": "active", "P2": "active", "P3": "active", "P4": "guard"}),
-    # Fig. 28, flow (106), faster evader. 81/121/161: 1.529 / 1.562 / 1.565. Roles change
+    # Fig. 28, flow (106), faster evader. 81/121/161: 1.529 / 1.539 / 1.541. Roles change
     # with resolution (all active at 81, P4 active at 121, P3 P4 guards at 161): not
     # asserted. (The fast preset, ENO2 on a band, gives 1.89 / 1.84 / 1.79: not converged.)
     # Forbidden region: 1.502 / 1.527 at 101 / 201 (converging up; test below).
     Case("faster_evader_106", lambda: ex.faster_evader(True, horizon=2.5),
-         paper_T=1.71, pinned_T=1.565),
+         paper_T=1.71, pinned_T=1.541),
     # Fig. 31, flow (107), 1 v 1. 81/121/161: 0.9704 / 0.9728 / 0.9742.
     Case("one_on_one_107", lambda: ex.one_on_one_107(horizon=1.5),
          paper_T=1.08, pinned_T=0.974, roles={"P1": "active"}),
@@ -198,10 +199,6 @@ def test_fig25_ordering_by_the_forbidden_region_method() -> None:
     assert T13 - T > 0.15 and T12 - T13 > 0.15
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "level set: P3 (0.5 m/s, in ~1.2 m/s of flow) starts as a disk of 0.5 cells and "
-    "vanishes within ~0.3 s (test_forbidden_region.py's drifting-pursuer xfail); the "
-    "game is then played without it"))
 def test_fig25_level_set_keeps_the_slow_pursuer(solved) -> None:
     """P3's reachable set is never empty (it contains the drift of its start); at the
     level-set T it must still be there. Catches a lost front."""
@@ -209,10 +206,6 @@ def test_fig25_level_set_keeps_the_slow_pursuer(solved) -> None:
         assert float(np.min(res.fields["P3"])) < 0.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "level set: P3's set is lost (above), so P3 shortens the game by 0.11 s (121 "
-    "nodes) instead of the forbidden-region method's 0.94 / 0.69 s at 201 / 401 nodes "
-    "(~0.5 s extrapolated)"))
 def test_fig25_slow_pursuer_shortens_the_game_as_in_the_forbidden_region_method(
         solved) -> None:
     """T12 - T (what P3 adds) by the level sets against the forbidden-region method's
@@ -234,13 +227,12 @@ def test_figs_27_28_agree_with_the_forbidden_region_method(name: str, solved) ->
     pursuers' fronts, so T is low by at most (h / 2) / (dm/dt), dm/dt the margin's
     closing rate at T (from its last two steps). It converges from below (Fig. 27:
     1.882 / 1.894 / 1.901 at 101 / 201 / 401; Fig. 28: 1.502 / 1.527 / 1.525), the level
-    sets from above (1.963 / 1.947 / 1.941 and 1.529 / 1.562 / 1.565 at 81 / 121 / 161:
-    their slow pursuers' sets fall 0.13-0.39 cells short of the exact reach at t = 1 s,
+    sets from above (1.969 / 1.940 / 1.935 and 1.529 / 1.539 / 1.541 at 81 / 121 / 161:
+    their slow pursuers' sets fall 0.06-0.25 cells short of the exact reach at t = 1 s,
     benchmarks/forbidden_region_refinement.py --fronts); the level set's bound is its
-    refinement tolerance. Measured gaps at 201 vs 121: 0.053, 0.035 s (bounds 0.140,
-    0.131). Catches a level-set eq. (97) that lets the evader through a slower pursuer's
-    set or loses a pursuer (escape, or T off by tenths), and a second method above the
-    level sets (its error has a sign). Paper: 1.99, 1.71."""
+    refinement tolerance. Catches a level-set eq. (97) that lets the evader through a
+    slower pursuer's set or loses a pursuer (escape, or T off by tenths), and a second
+    method above the level sets (its error has a sign). Paper: 1.99, 1.71."""
     case = next(c for c in CASES if c.name == name)
     fine = solved[name][1]
     n = 201

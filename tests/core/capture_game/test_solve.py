@@ -64,8 +64,8 @@ def test_faster_evader_is_captured_in_flow_106() -> None:
     """Fig. 28 setting (text: T = 1.71): the flow lets slower pursuers catch the evader.
 
     Only the structure is asserted here, on a coarse grid: the converged capture time
-    (1.565 s) is asserted under refinement in test_section_4_5_examples.py, and the roles
-    change with resolution there, so none are pinned.
+    (1.541 s at 161 nodes) is asserted under refinement in test_section_4_5_examples.py,
+    and the roles change with resolution there, so none are pinned.
     """
     res = solve_capture_game(ex.faster_evader(True, horizon=2.5), FAST, paths=False)
     assert res.captured and res.capture_time < 2.5
