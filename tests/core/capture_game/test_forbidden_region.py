@@ -451,3 +451,28 @@ def test_the_guard_of_the_enclosure_is_a_guard_by_closed_form_and_both_methods()
     fr = solve_forbidden_region(prob.with_pursuers(("P1", "P3", "P4")),
                                 _frs(grid_shape=_shape(h), dt=0.1))
     assert fr.status == "escaped"
+
+
+def test_eq_97_start_waits_for_the_slowest_disk_only_while_the_disks_are_apart() -> None:
+    """The later start of the eq. (97) fronts (propagation.run_fronts): when the players are
+    far apart every front starts once the slowest player's drifted disk is
+    ``initial_radius_cells`` across (t_init = t0 + 1.5 h / 0.3 here); when the pursuer's
+    disk would then already touch the evader's, the drifted disks are not the reachable
+    sets (eq. 97 slows the evader inside them), so the start stays at the fastest
+    player's 1.5 cells. Catches a start that loses slow fronts, and one that starts from
+    overlapping disks."""
+    from pe_ros.core.capture_game.propagation import run_fronts
+
+    s = LevelSetSettings.default(grid_shape=101)
+    h = 0.1
+    far = _drifting_problem()
+    with pytest.warns(UserWarning):
+        run = run_fronts(far, s, t_stop=1.0, store_history=False, progress=None, cancel=None)
+    assert run.t_init == pytest.approx(1.5 * h / DRIFT["u"], rel=1e-12)
+    near = problem_from_arrays(UniformFlow(list(DRIFT["w"])), Box((0.0, 0.0), (10.0, 10.0)),
+                               [(4.6, 5.0)], [DRIFT["u"]], (5.0, 5.0), 1.0, horizon=1.0,
+                               capture_radius=0.05)
+    with pytest.warns(UserWarning):
+        run = run_fronts(near, s, t_stop=1.0, store_history=False, progress=None, cancel=None)
+    # 0.4 m apart: at 0.5 s the disks (0.15 + 0.5 m) overlap, so the start is 1.5 h / 1.0
+    assert run.t_init == pytest.approx(1.5 * h / 1.0, rel=1e-12)
