@@ -118,11 +118,16 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
                  what="bridge subscriptions")
     fleet = Fleet(sc)
     n_steps = 20
-    for _ in range(n_steps):
+    for k in range(n_steps):
         snap = fleet.snapshot()
         decision = relay_assignment(snap, flow)
         stamp = cv.stamp_from_seconds(snap.time)
         pubs["state"].publish(cv.fleet_state_msg(snap))
+        # the distance metric is drawn from the positions the bridge holds when an
+        # assignment arrives: the state first (topics are taken in no fixed order; a run
+        # that took all assignments before any state logged no distance)
+        ros.wait_for(lambda k=k: len(bridge.logger.trails.get("e1", ())) > k,
+                     what=f"state {k}")
         pubs["assign"].publish(cv.assignment_array_msg(decision, stamp, "relay"))
         for pid, u in decision.controls.items():
             fleet.set_command(pid, u)
