@@ -9,6 +9,7 @@ step) is decided by :class:`pe_ros.core.sim.pacing.Pacer`.
 
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
@@ -37,6 +38,11 @@ class FleetSim(Node):
 
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("fleet_sim", **kwargs)
+        # a step runs in an executor thread while a signal's on_stop runs in the main one:
+        # the "interrupted" status must count the step being published (seen: state 20 in
+        # the recording, "interrupted" with 19 steps)
+        self._step_lock = threading.RLock()
+        self._stopped = False
         scenario = common.declare_scenario(self)
         p = parameters_of(self).declare
         self.rtf = p("real_time_factor", -1.0,
@@ -103,6 +109,11 @@ class FleetSim(Node):
             self._tick()
 
     def _tick(self) -> None:
+        with self._step_lock:
+            if not self._stopped:       # a tick already handed to a thread when the signal came
+                self._tick_locked()
+
+    def _tick_locked(self) -> None:
         tick = self.pacer.tick(time.monotonic(), ready=self._everyone_there,
                                done=self.fleet.done, first_step=self.fleet.step_index == 0)
         if tick.action == START:
@@ -149,8 +160,10 @@ class FleetSim(Node):
         """SIGINT / SIGTERM (``common.run_node``) in the middle of a run: the latched status
         says "interrupted" with the steps taken, instead of "running" for ever, so a late
         listener or a monitor knows the run ended and how many states it had."""
-        if self.pacer.started and not self.pacer.finished:
-            self._publish_status(True, "interrupted")
+        with self._step_lock:
+            self._stopped = True
+            if self.pacer.started and not self.pacer.finished:
+                self._publish_status(True, "interrupted")
 
     def _reset(self, scenario: Scenario) -> str:
         self._publish_status(True, "reset")
