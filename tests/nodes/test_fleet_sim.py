@@ -29,11 +29,16 @@ vehicles:
 """
 
 
-def test_commands_rejection_and_capture(ros, tmp_path) -> None:
+def _start(ros, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """fleet_sim on SCENARIO at twice real time."""
     path = tmp_path / "fleet.yaml"
     path.write_text(SCENARIO)
     ros.add(FleetSim(context=ros.context, parameter_overrides=[
         Parameter("scenario", value=str(path)), Parameter("real_time_factor", value=2.0)]))
+
+
+def test_commands_rejection_and_capture(ros, tmp_path) -> None:
+    _start(ros, tmp_path)
     node = ros.node("fleet_client")
     odom: list[Odometry] = []
     states: list[FleetState] = []
@@ -121,10 +126,7 @@ def test_reset_with_a_bad_scenario_keeps_the_old_one(ros, tmp_path) -> None:
     checked (one publisher, so every state of the old run arrives before it)."""
     from pe_ros_interfaces.srv import ResetScenario
 
-    path = tmp_path / "fleet.yaml"
-    path.write_text(SCENARIO)
-    ros.add(FleetSim(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value=str(path)), Parameter("real_time_factor", value=2.0)]))
+    _start(ros, tmp_path)
     node = ros.node("reset_client")
     states: list[FleetState] = []
     node.create_subscription(FleetState, common.FLEET_STATE, states.append, common.RELIABLE)

@@ -61,16 +61,19 @@ def test_latched_grid_and_queries(ros) -> None:
     assert res.velocities[0].x == pytest.approx(-0.4)
 
 
-def test_jacobian_of_an_affine_field(ros, tmp_path) -> None:
-    sc = tmp_path / "affine.yaml"
-    sc.write_text("""
+AFFINE = """
 name: affine
 domain: {lower: [0, 0], upper: [25, 25]}
 flow: {model: affine, A: [[0.2, 0.3], [-0.15, 0.1]], center: [15, 15]}
 vehicles:
   - {id: p1, role: pursuer, position: [13, 13], max_speed: 1.5}
   - {id: e1, role: evader, position: [14, 15], max_speed: 1.0}
-""")
+"""
+
+
+def test_jacobian_of_an_affine_field(ros, tmp_path) -> None:
+    sc = tmp_path / "affine.yaml"
+    sc.write_text(AFFINE)
     start(ros, str(sc))
     node = ros.node("jac_client")
     client = node.create_client(QueryFlow, common.FLOW_QUERY)
@@ -94,14 +97,7 @@ def test_malformed_fleet_states_are_refused_and_the_server_keeps_serving(ros, tm
     from pe_ros.core.sim.fleet import Fleet
 
     path = tmp_path / "affine.yaml"
-    path.write_text("""
-name: affine
-domain: {lower: [0, 0], upper: [25, 25]}
-flow: {model: affine, A: [[0.2, 0.3], [-0.15, 0.1]], center: [15, 15]}
-vehicles:
-  - {id: p1, role: pursuer, position: [13, 13], max_speed: 1.5}
-  - {id: e1, role: evader, position: [14, 15], max_speed: 1.0}
-""")
+    path.write_text(AFFINE)
     server = start(ros, str(path))
     sc = scenario_file.load(str(path))
     snap = Fleet(sc).snapshot()
