@@ -199,7 +199,9 @@ def _linearize(
     T, n, m, q = t_fine.size, game.n_x, game.n_u, game.n_v
 
     def full(a: Any, shape: tuple[int, ...]) -> FloatArray:
-        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (T,) + shape))
+        # always a fresh writable C-ordered copy: the compiled sweeps are specialised on the
+        # arrays' flags, so a read-only view here and a copy there would compile twice
+        return np.array(np.broadcast_to(np.asarray(a, dtype=float), (T,) + shape), order="C")
 
     Quu, Qvv, Quv = full(d.L_uu, (m, m)), full(d.L_vv, (q, q)), full(d.L_uv, (m, q))
     saddle_error = ""

@@ -266,6 +266,9 @@ def backward_rk4(
     tLv = np.empty((q, n))
     yx = np.empty(n)
     yxx = np.empty((n, n))
+    # row 0 of the interpolated coefficients, as a typed integer: a literal ``0`` would
+    # compile a second specialisation of _rhs (numba types constants as Literal[int])
+    row0 = 0 * N
     for k in range(N - 1, -1, -1):
         i1 = 2 * k + 2
         im = 2 * k + 1
@@ -298,16 +301,16 @@ def backward_rk4(
                 ca = _interp_c(c, i0, sig)
                 cb = _interp_c(c, i0, sig - 1.0 / nsub)
                 cc = _interp_c(c, i0, sig - 2.0 / nsub)
-                _rhs(0, sVxx, sVx, ca, k1, g1, h1, tl, tL, tlv, tLv, has_uv)
+                _rhs(row0, sVxx, sVx, ca, k1, g1, h1, tl, tL, tlv, tLv, has_uv)
                 yx[:] = sVx + 0.5 * h * g1
                 yxx[:, :] = sVxx + 0.5 * h * h1
-                _rhs(0, yxx, yx, cb, k2, g2, h2, tl, tL, tlv, tLv, has_uv)
+                _rhs(row0, yxx, yx, cb, k2, g2, h2, tl, tL, tlv, tLv, has_uv)
                 yx[:] = sVx + 0.5 * h * g2
                 yxx[:, :] = sVxx + 0.5 * h * h2
-                _rhs(0, yxx, yx, cb, k3, g3, h3, tl, tL, tlv, tLv, has_uv)
+                _rhs(row0, yxx, yx, cb, k3, g3, h3, tl, tL, tlv, tLv, has_uv)
                 yx[:] = sVx + h * g3
                 yxx[:, :] = sVxx + h * h3
-                _rhs(0, yxx, yx, cc, k4, g4, h4, tl, tL, tlv, tLv, has_uv)
+                _rhs(row0, yxx, yx, cc, k4, g4, h4, tl, tL, tlv, tLv, has_uv)
                 sV = sV + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
                 sVx = sVx + h / 6.0 * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
                 sVxx = sVxx + h / 6.0 * (h1 + 2.0 * h2 + 2.0 * h3 + h4)
@@ -322,7 +325,7 @@ def backward_rk4(
                     worst = val
         if not (worst <= bound):
             return k
-    _rhs(0, Vxx[0], Vx[0], c, k1, g1, h1, lu[0], Lu[0], lv[0], Lv[0], has_uv)
+    _rhs(row0, Vxx[0], Vx[0], c, k1, g1, h1, lu[0], Lu[0], lv[0], Lv[0], has_uv)
     return -1
 
 
