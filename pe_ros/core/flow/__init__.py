@@ -7,6 +7,8 @@
 * :mod:`.expression` - safe expressions (a whitelist compiled to closures, never eval'd).
 * :mod:`.expression_flow` - w(X, t) given by expressions (section 7.4.3's field).
 * :mod:`.channel_flow` - section 4.5's channel with an island (potential flow + vortices).
+* :mod:`.gridded_flow` - wind sampled on a grid, in space and time (section 5.5); files are
+  read at the edge (:mod:`pe_ros.wind_files`).
 * :mod:`.flow_grid` - sampling a field on a grid (what the flow server publishes).
 * :mod:`.flow_integrator` - one step of dX/dt = u + w with u held (exact or DOP853).
 """

@@ -9,12 +9,16 @@
 * :class:`HurricaneFlow` - 3D, w(X) = sqrt(z / h) A (X - X_s) (eqs. 123-124).
 * :class:`FrozenPointFlow` - the uniform flow w(t) = w(X0, t) seen at one point; used where
   a method needs a uniform flow (eq. 7) but the field depends on space.
+
+:func:`build_flow` also builds the ``gridded`` model (:mod:`.gridded_flow`, wind sampled on a
+grid, section 5.5) from the samples its caller's file reader returns.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import PurePath
 from typing import cast
 
 import numpy as np
@@ -24,6 +28,7 @@ from scipy import integrate
 from ..domain import Box
 from .expression_flow import ExpressionFlow
 from .flow_field import FlowField
+from .gridded_flow import WindSamples, gridded_flow
 
 _QUAD_OPTS = {"epsabs": 1e-13, "epsrel": 1e-12, "limit": 200}
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
@@ -331,12 +336,16 @@ class FrozenPointFlow(FlowField):
 
 
 FLOW_MODELS = ("uniform", "uniform_time_varying", "affine", "rankine", "hurricane",
-               "expression", "channel")
+               "expression", "channel", "gridded")
 
 
-def build_flow(model: str, params: dict) -> FlowField:
+def build_flow(model: str, params: dict, *,
+               read_samples: Callable[[str], WindSamples] | None = None) -> FlowField:
     """Construct a flow model from its scenario-file name and parameters.
 
+    ``gridded`` reads ``params["file"]`` with ``read_samples`` (the edge's
+    :func:`pe_ros.wind_files.read_wind_file`: NetCDF needs xarray, which the core does not
+    import) and takes ``time_outside`` (:data:`.gridded_flow.TIME_OUTSIDE`).
     Raises ``KeyError(name)`` for a missing parameter and ``ValueError`` for a bad one; the
     scenario loader turns both into a message naming the field.
     """
@@ -365,4 +374,13 @@ def build_flow(model: str, params: dict) -> FlowField:
         from .channel_flow import channel_flow  # channel_flow builds on this module
 
         return channel_flow(params)
+    if model == "gridded":
+        file = params["file"]
+        if not isinstance(file, str) or not file:
+            raise ValueError(f"gridded flow: file must be a path, got {file!r}")
+        if read_samples is None:
+            raise ValueError("gridded flow: no reader for its file was given "
+                             "(read_samples, e.g. pe_ros.wind_files.read_wind_file)")
+        return gridded_flow(read_samples(file), params,
+                            name=f"gridded:{PurePath(file).name}")
     raise ValueError(f"unknown flow model {model!r} (known: {', '.join(FLOW_MODELS)})")
