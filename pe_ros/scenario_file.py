@@ -17,6 +17,7 @@ from .core.domain import Box, Domain
 from .core.flow.expression import ExpressionError
 from .core.flow.flow_field import FlowField
 from .core.flow.flow_models import FLOW_MODELS, build_flow
+from .core.flow.gridded_flow import TIME_OUTSIDE, GriddedFlow, OutsideGridError
 from .core.level_set.settings import PRESETS as LEVEL_SET_PRESETS
 from .core.planners import CONTROLLERS as CONTROLLER_TYPES
 from .core.planners import MODES as PLANNER_MODES
@@ -36,6 +37,7 @@ from .core.sim.scenario import (
     VehicleSpec,
 )
 from .resources import bundled_scenarios
+from .wind_files import WindFileError, read_wind_file
 
 
 class ScenarioError(ValueError):
@@ -136,9 +138,14 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
             raise
         raise r.fail("domain", str(exc).removeprefix("domain: ")) from None
 
-    flow = _flow(r, data.get("flow"), dim)
+    flow = _flow(r, data.get("flow"), dim, domain)
     domain = Domain.of(domain, flow.obstacles)
     sim = _simulation(r, data.get("simulation", {}))
+    if isinstance(flow, GriddedFlow):
+        try:
+            flow.check_time_covers(sim.t_max)
+        except OutsideGridError as exc:
+            raise r.fail("flow.file", f"{_wind_path(r, data['flow']['file'])}: {exc}") from None
     planner = r.mapping(data.get("planner", {}), "planner")
     mode = planner.get("mode", "relay")
     if mode not in PLANNER_MODES:
@@ -198,24 +205,46 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     )
 
 
-def _flow(r: _Reader, data: Any, dim: int) -> FlowField:
-    """The scenario's flow model, built once here (every consumer gets this object)."""
+def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
+    """The scenario's flow model, built once here (every consumer gets this object).
+
+    A ``gridded`` model's ``file`` is read relative to the scenario file's folder (the
+    working directory for YAML text without a file); its grid must cover the domain."""
     data = r.mapping(data, "flow")
     model = data.get("model")
     if model not in FLOW_MODELS:
         raise r.fail("flow.model", f"unknown model {model!r} (known: {', '.join(FLOW_MODELS)})")
     params = {k: v for k, v in data.items() if k != "model"}
+    if model == "gridded":
+        if isinstance(params.get("file"), str) and params["file"]:
+            params["file"] = _wind_path(r, params["file"])
+        when = params.get("time_outside", "error")
+        if when not in TIME_OUTSIDE:
+            *rest, last = TIME_OUTSIDE
+            raise r.fail("flow.time_outside", f"must be {', '.join(rest)} or {last}, "
+                         f"got {when!r}")
     try:
-        flow = build_flow(model, params)
+        flow = build_flow(model, params, read_samples=read_wind_file)
     except KeyError as exc:
         raise r.fail(f"flow.{exc.args[0]}", f"is required for model {model}") from None
     except ExpressionError as exc:
         raise r.fail("flow.velocity", str(exc)) from None
+    except WindFileError as exc:
+        raise r.fail("flow.file", str(exc)) from None
     except (ValueError, TypeError) as exc:
         raise r.fail("flow", str(exc)) from None
     if flow.dimension != dim:
         raise r.fail("flow", f"is {flow.dimension}D but dimension is {dim}")
+    if isinstance(flow, GriddedFlow):
+        try:
+            flow.check_covers(domain)
+        except OutsideGridError as exc:
+            raise r.fail("flow.file", f"{params['file']}: {exc}") from None
     return flow
+
+
+def _wind_path(r: _Reader, file: str) -> str:
+    return str(Path(r.source).parent / Path(file).expanduser())
 
 
 def _simulation(r: _Reader, data: Any) -> SimulationSettings:
