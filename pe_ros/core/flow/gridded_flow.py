@@ -288,7 +288,7 @@ class GriddedFlow(FlowField):
         time or a time per point."""
         idx = sum(i * s for i, s in zip(cells, self._strides))
         if self.is_steady or t.ndim == 0:
-            snap = self._at_time(float(t)).reshape(self.dimension, -1)
+            snap = self._at_time(float(t) if t.ndim == 0 else 0.0).reshape(self.dimension, -1)
             return lambda off: snap[:, idx + off].T
         k, g = self._time_weights(np.broadcast_to(t, lead).reshape(-1))
         g1 = g[:, None]
@@ -311,7 +311,7 @@ class GriddedFlow(FlowField):
         tt = np.asarray(t, dtype=float)
         if self.is_steady or tt.ndim == 0:
             # one time: scipy's order-1 spline is this multilinear interpolant, compiled
-            snap = self._at_time(float(tt))
+            snap = self._at_time(float(tt) if tt.ndim == 0 else 0.0)
             coords = self._index_coordinates(q)
             out = np.stack([ndimage.map_coordinates(snap[c], coords, order=1, mode="nearest",
                                                     prefilter=False) for c in range(d)], axis=-1)

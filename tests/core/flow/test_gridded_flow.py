@@ -64,7 +64,8 @@ def test_exact_for_fields_linear_in_each_variable() -> None:
 
 
 def test_exact_in_2d_and_steady() -> None:
-    """The 2D (bilinear) and steady paths: catches a 3D-only index computation."""
+    """The 2D (bilinear) and steady paths: catches a 3D-only index computation, and a
+    steady field that fails on a time per point (float() of the times array did)."""
     rng = np.random.default_rng(RNG_SEED + 1)
     axes = rectilinear_axes(rng)[:2]
     f = lambda x, y: np.stack([1 + x - 2 * y + 0.25 * x * y, 3 * x * y - y], axis=-1)
@@ -74,6 +75,10 @@ def test_exact_in_2d_and_steady() -> None:
     p = random_points(axes, 500, rng)
     np.testing.assert_allclose(flow.velocity(p, 123.0), f(*p.T), atol=1e-13)
     np.testing.assert_allclose(flow.jacobian(p, 0.0)[:, 1, 0], 3 * p[:, 1], atol=1e-12)
+    # a time per point on a steady field (time_vectorized callers): times are ignored
+    times = rng.uniform(0.0, 50.0, len(p))
+    np.testing.assert_allclose(flow.velocity(p, times), f(*p.T), atol=1e-13)
+    np.testing.assert_allclose(flow.jacobian(p, times)[:, 1, 0], 3 * p[:, 1], atol=1e-12)
 
 
 def smooth(x, y, z, t):
