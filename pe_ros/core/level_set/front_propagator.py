@@ -6,10 +6,11 @@ step (section 4.4.1) without storing the history. Each front has its own speed
 ``u_bar`` - a number, or a grid-shaped field for the modified evader equation (96)-(97).
 The flow is evaluated once per RK stage time for all fronts.
 
-The 2D fast path runs fused numba kernels (:func:`.hamiltonian.rhs_2d`); with
-``use_numba=False`` (or in 3D) the dimension-generic numpy path is used, which is also the
-reference the tests compare the kernels against. A finite ``band_cells`` runs the 2D
-narrow band (:mod:`.narrow_band`) instead of the dense stages of :func:`.tvd_rk_step`.
+The 2D fast path runs fused numba kernels (:func:`.hamiltonian.rhs_2d`), the 3D one the
+fused stage of :mod:`.kernels_3d` (eqs. 114-117, chapter 5); with ``use_numba=False`` the
+dimension-generic numpy path is used, which is also the reference the tests compare the
+kernels against. A finite ``band_cells`` runs the narrow band (:mod:`.narrow_band`,
+:mod:`.narrow_band_3d`, section 5.4.1) instead of the dense stages of :func:`.tvd_rk_step`.
 """
 
 from __future__ import annotations
@@ -25,9 +26,12 @@ from .boundary import BC_CODE, pad, pad_2d
 from .grid import Grid
 from .hamiltonian import HAMILTONIAN_CODE, numerical_hamiltonian, rhs_2d
 from .initial_front import disk_sdf
+from .kernels_3d import UNCLAMPED, rate_3d, stage_3d
 from .narrow_band import Band, band_rate, band_stage, copy_band, copy_clamp
+from .narrow_band_3d import Band3D
 from .obstacles import apply_obstacles
 from .reinitialization import reinit_2d, reinitialize
+from .reinitialization_3d import reinit_3d
 from .settings import LevelSetFallbackWarning, LevelSetSettings
 from .time_integration import Rhs, cfl_time_step, stage_times, tvd_rk_step
 from .upwind import SCHEME_CODE, one_sided
@@ -50,18 +54,26 @@ class FrontPropagator:
         self.mask = None if obstacle_distance is None else obstacle_distance <= 0.0
         self.band = settings.band_cells * grid.min_spacing
         self._numba = settings.use_numba and grid.dimension == 2
+        self._numba3 = settings.use_numba and grid.dimension == 3
         self._narrow = self._numba and np.isfinite(settings.band_cells)
-        #: ``"numba-2d-band"`` | ``"numba-2d"`` | ``"numpy"``: the kernels in use
+        self._narrow3 = self._numba3 and np.isfinite(settings.band_cells)
+        #: ``"numba-2d-band"`` | ``"numba-2d"`` | ``"numba-3d-band"`` | ``"numba-3d"`` |
+        #: ``"numpy"``: the kernels in use
         self.backend = ("numba-2d-band" if self._narrow else
-                        "numba-2d" if self._numba else "numpy")
-        if np.isfinite(settings.band_cells) and not self._narrow:
-            why = (f"a {grid.dimension}D grid" if grid.dimension != 2 else "use_numba=False")
-            warnings.warn(f"level set: the narrow band exists for the 2D numba kernels only; "
-                          f"with {why} the fronts are advanced dense on the numpy path "
+                        "numba-2d" if self._numba else
+                        "numba-3d-band" if self._narrow3 else
+                        "numba-3d" if self._numba3 else "numpy")
+        if np.isfinite(settings.band_cells) and not (self._narrow or self._narrow3):
+            why = (f"a {grid.dimension}D grid" if grid.dimension not in (2, 3)
+                   else "use_numba=False")
+            warnings.warn(f"level set: the narrow band exists for the 2D and 3D numba kernels "
+                          f"only; with {why} the fronts are advanced dense on the numpy path "
                           f"(band_cells={settings.band_cells:g} ignored; pass "
                           "band_cells=float('inf') to silence)", LevelSetFallbackWarning,
                           stacklevel=2)
         self._bands: list[Band] = []
+        self._bands3: list[Band3D] = []
+        self._dense3: list[NDArray[np.float64]] = []     # RK stage scratch, numba-3d
         self._all_active = np.ones(grid.shape, bool)
         self._w_cache: tuple[float, NDArray[np.float64]] | None = None
         self._w_pool: list[list] = []   # band-only flow (unsteady): [t, w, evaluated]
@@ -93,10 +105,11 @@ class FrontPropagator:
         first stage is this step's last) evaluates only the nodes not yet in it. Nodes
         outside ``nodes`` hold stale values; the band kernels never read them."""
         pool = self._w_pool
+        d = self.grid.dimension
         entry = next((e for e in pool if e[0] == t), None)
         if entry is None:
             entry = (pool.pop(0) if len(pool) >= 4 else
-                     [t, np.zeros((*self.grid.shape, 2)), np.zeros(self.grid.shape, bool)])
+                     [t, np.zeros((*self.grid.shape, d)), np.zeros(self.grid.shape, bool)])
             entry[0] = t
             entry[2][...] = False
         else:
@@ -106,11 +119,11 @@ class FrontPropagator:
         have = have.reshape(-1)
         need = nodes[~have[nodes]]
         if need.size:
-            pts = self.grid.points.reshape(-1, 2)[need]
+            pts = self.grid.points.reshape(-1, d)[need]
             w = np.asarray(self.flow.velocity(pts, t), dtype=float)
             if self.mask is not None:
                 w = np.where(self.mask.reshape(-1)[need, None], 0.0, w)
-            buf.reshape(-1, 2)[need] = w
+            buf.reshape(-1, d)[need] = w
             have[need] = True
             self.flow_evaluations += 1
         return buf
@@ -123,7 +136,8 @@ class FrontPropagator:
     def rhs(self, phi: NDArray[np.float64], speed: NDArray[np.float64],
             w: NDArray[np.float64], active: NDArray[np.bool_]
             ) -> tuple[NDArray[np.float64], float]:
-        """(-H(X, grad phi) on the nodes, max CFL rate) for one front."""
+        """(-H(X, grad phi) on the nodes, max CFL rate) for one front (in 3D the numpy
+        reference: the compiled 3D path fuses the right-hand side into its stages)."""
         s = self.settings
         h = self.grid.spacing
         if self._numba:
@@ -152,6 +166,8 @@ class FrontPropagator:
         """Advance every front by one common TVD-RK step; returns (new phis, dt)."""
         if self._narrow:
             return self._step_band(phis, speeds, t, t_end)
+        if self._numba3:
+            return self._step_3d(phis, speeds, t, t_end)
         s = self.settings
         w0 = self.flow_on_grid(t)
         act = [self.active(p) for p in phis]
@@ -248,6 +264,104 @@ class FrontPropagator:
                 b.last = None   # changed off the band too: resynchronise next step
         return out, dt
 
+    def _step_3d(self, phis: list[NDArray[np.float64]], speeds: list[NDArray[np.float64]],
+                 t: float, t_end: float) -> tuple[list[NDArray[np.float64]], float]:
+        """:meth:`step` on the compiled 3D path (:mod:`.kernels_3d`): the stages of
+        :func:`.tvd_rk_step` fused per node, on every node or, with a finite
+        ``band_cells``, on each front's band (:mod:`.narrow_band_3d`), whose CFL step is
+        taken over the bands only."""
+        s = self.settings
+        shape = self.grid.shape
+        h = self.grid.kernel_args[2]
+        scheme, ham, bc = self._codes
+        phis = [np.ascontiguousarray(p, dtype=float) for p in phis]
+        speeds = [np.ascontiguousarray(u, dtype=float) for u in speeds]
+        bands: list[Band3D] | None = None
+        flow_at: Callable[[float], NDArray[np.float64]] = self.flow_on_grid
+        if self._narrow3:
+            k = int(np.ceil(s.band_cells))
+            beta = k * self.grid.min_spacing
+            while len(self._bands3) < len(phis):
+                self._bands3.append(Band3D(shape, k))
+            bands = self._bands3[:len(phis)]
+            for i, (p, b) in enumerate(zip(phis, bands)):
+                if p is not b.last:   # not the array returned last step: scratch is stale
+                    p = np.clip(p, -beta, beta)
+                    b.scratch[...] = p
+                    phis[i] = p
+                b.rebuild(p)
+                b.last = p
+            if not self.flow.is_steady and s.flow_on_band:
+                union = np.zeros(int(np.prod(shape)), bool)
+                for b in bands:
+                    union[b.idx] = True
+                nodes = np.flatnonzero(union)
+
+                def flow_at(tt: float) -> NDArray[np.float64]:
+                    return self._flow_on_nodes(nodes, tt)
+            runs = [(b.idx, b.n) for b in bands]
+        else:
+            beta = UNCLAMPED
+            while len(self._dense3) < 2:
+                self._dense3.append(np.empty(shape))
+            runs = [(np.empty(0, np.int64), -1)] * len(phis)
+        w0 = flow_at(t)
+        max_rate = max(rate_3d(u, w0, h, idx, n) for u, (idx, n) in zip(speeds, runs))
+        dt = cfl_time_step(max_rate, s.cfl, remaining=t_end - t)
+        ws = [w0] + [flow_at(tt) for tt in stage_times(t, dt, s.rk_order)[1:]]
+
+        def stage(cur: NDArray[np.float64], base: NDArray[np.float64], a: float,
+                  w: NDArray[np.float64], u: NDArray[np.float64], run: tuple,
+                  dst: NDArray[np.float64]) -> None:
+            stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, run[0], run[1], dst)
+
+        out = []
+        for f, (p, u, run) in enumerate(zip(phis, speeds, runs)):
+            if bands is None:
+                s1, s2 = self._dense3
+                new = np.empty(shape)
+                if s.rk_order == 1:
+                    stage(p, p, 0.0, ws[0], u, run, new)
+                elif s.rk_order == 2:
+                    stage(p, p, 0.0, ws[0], u, run, s1)
+                    stage(s1, p, 0.5, ws[1], u, run, new)
+                else:
+                    stage(p, p, 0.0, ws[0], u, run, s1)
+                    stage(s1, p, 0.75, ws[1], u, run, s2)
+                    stage(s2, p, 1.0 / 3.0, ws[2], u, run, new)
+            else:
+                b = bands[f]
+                new = p.copy()
+                if s.rk_order == 1:
+                    stage(p, p, 0.0, ws[0], u, run, new)
+                elif s.rk_order == 2:
+                    stage(p, p, 0.0, ws[0], u, run, b.scratch)
+                    stage(b.scratch, p, 0.5, ws[1], u, run, new)
+                    b.copy_to(new, b.scratch)
+                else:
+                    stage(p, p, 0.0, ws[0], u, run, b.scratch)
+                    stage(b.scratch, p, 0.75, ws[1], u, run, new)
+                    stage(new, p, 1.0 / 3.0, ws[2], u, run, b.scratch)
+                    new, b.scratch = b.scratch, new
+                    b.copy_to(new, b.scratch)
+                b.last = new
+            out.append(new)
+        self.steps += 1
+        do_reinit = s.reinit_every > 0 and self.steps % s.reinit_every == 0
+        # a band front changes sign only inside its band's box; the box is widened to whole
+        # (y, z) planes so that ``arrival[box]`` is contiguous (capture_game.arrival
+        # reshapes it and must write through to the array)
+        self._sign_boxes = ([None] * len(out) if bands is None or do_reinit else
+                            [(slice(int(b.box[0]), int(b.box[1])), slice(None), slice(None))
+                             for b in bands])
+        if self.obstacle is not None or do_reinit:
+            for f, p in enumerate(out):
+                p = apply_obstacles(p, self.obstacle)
+                out[f] = self.reinitialize(p) if do_reinit else p
+                if bands is not None:
+                    bands[f].last = None   # changed off the band too: resynchronise
+        return out, dt
+
     def sign_change_box(self, k: int) -> tuple[slice, ...] | None:
         """Nodes of front ``k`` that can have become ``phi <= 0`` in the last :meth:`step`
         lie in this box of index slices (``None``: anywhere). Lets a caller that tracks
@@ -269,6 +383,9 @@ class FrontPropagator:
         it = self.settings.reinit_iterations if iterations is None else iterations
         if self._numba:
             return reinit_2d(np.ascontiguousarray(phi), h[0], h[1], it, self.band)
+        if self._numba3:
+            return reinit_3d(np.ascontiguousarray(phi, dtype=float), self.grid.kernel_args[2],
+                             it, self.band)
         return reinitialize(phi, h, it, self.band)
 
     def initial(self, center: NDArray[np.float64], radius: float) -> NDArray[np.float64]:

@@ -28,12 +28,12 @@ class LevelSetSettings:
     * ``rk_order``: TVD Runge-Kutta order 1, 2 or 3; ``cfl``: Courant number.
     * ``boundary``: ghost-cell rule (:mod:`.boundary`), default state-constrained walls.
     * ``band_cells``: narrow-band half width in cells; ``inf`` (default) is dense. A
-      finite band (2D numba path) updates only the nodes within that many cells of the
-      zero level, clamps phi to ``+-band_cells h`` and takes the CFL step on the band
-      (:mod:`.narrow_band`); the front agrees with the dense solver within a fraction
-      of a cell (tests, benchmark). The numpy path (3D, or ``use_numba=False``) has no
-      band: it runs dense and :class:`.FrontPropagator` says so with a
-      :class:`LevelSetFallbackWarning`.
+      finite band (2D and 3D numba paths) updates only the nodes within that many cells
+      of the zero level, clamps phi to ``+-band_cells h`` and takes the CFL step on the
+      band (:mod:`.narrow_band`, :mod:`.narrow_band_3d`; section 5.4.1); the front
+      agrees with the dense solver within a fraction of a cell (tests, benchmark). The
+      numpy path (``use_numba=False``) has no band: it runs dense and
+      :class:`.FrontPropagator` says so with a :class:`LevelSetFallbackWarning`.
     * ``reinit_every`` / ``reinit_iterations``: re-initialisation cadence (0: never).
     * ``initial_radius_cells``: the fastest agent's initial disk radius in cells; fixes the
       start time ``t_init`` of the exact small-time solution (see the game module).
@@ -42,9 +42,10 @@ class LevelSetSettings:
     * ``flow_on_band``: with a band and a time-varying flow, evaluate w only at the band's
       nodes (the only ones the band kernels read) instead of the whole grid at every RK
       stage; False evaluates on the whole grid (the reference; same result, tests).
-    * ``use_numba``: 2D numba kernels (True) or the numpy reference path. The kernels
-      exist for 2D only; other dimensions always use the (dimension-generic) numpy path,
-      which computes the same scheme (:attr:`.FrontPropagator.backend` names the path).
+    * ``use_numba``: numba kernels (True) or the numpy reference path. The kernels exist
+      for 2D and 3D (:mod:`.kernels_3d`); other dimensions always use the
+      (dimension-generic) numpy path, which computes the same scheme
+      (:attr:`.FrontPropagator.backend` names the path).
     """
 
     grid_shape: int | tuple[int, ...] = 151

@@ -135,7 +135,7 @@ def test_narrow_band_front_agrees_with_the_dense_solver_in_the_rankine_flow(sche
     assert np.all(np.sign(phi_b[far]) == np.sign(phi_d[far]))
 
 
-# --- 3D: the dimension-generic numpy path (chapter 5 adds 3D without a rewrite) ----------
+# --- 3D (the compiled path by default; tests/core/level_set/test_level_set_3d.py) ------
 BOX3 = Box((-2.0,) * 3, (2.0,) * 3)
 
 
@@ -143,7 +143,7 @@ BOX3 = Box((-2.0,) * 3, (2.0,) * 3)
 @pytest.mark.parametrize("scheme,order,n", [("eno2", 2, 41), ("weno5", 3, 33)])
 def test_3d_front_is_translated_sphere_within_one_cell(w, scheme, order, n) -> None:
     """Eq. (94) in 3D: with w constant the set at t is the ball of radius u t about
-    X0 + w t (the numba kernels are 2D, so this runs the numpy path)."""
+    X0 + w t (the compiled 3D path, dense)."""
     g = Grid.from_box(BOX3, n)
     s = LevelSetSettings(grid_shape=n, scheme=scheme, rk_order=order, reinit_every=0)
     phi, _ = propagate(UniformFlow(w), g, np.zeros(3), 1.0, 1.2, s)
@@ -178,20 +178,23 @@ def test_3d_rigid_rotation_carries_the_ball_without_deforming_it() -> None:
     assert front_error(g, phi, center, t) < g.min_spacing
 
 
-def test_3d_numba_request_runs_the_numpy_path_and_the_band_falls_back_loudly() -> None:
+def test_3d_runs_the_compiled_path_and_the_band_falls_back_loudly_only_on_numpy() -> None:
+    """3D picks the compiled kernels (dense or band) by itself; the numpy path has no band
+    and says so. Catches a 3D request silently left on the numpy path, and a fallback that
+    drops the band without a warning or runs anything but the dense numpy scheme."""
     g = Grid.from_box(BOX3, 17)
     flow = UniformFlow([0.2, 0.0, -0.1])
     dense = LevelSetSettings(grid_shape=17, scheme="eno2", rk_order=2)
-    assert FrontPropagator(g, flow, dense).backend == "numpy"
-    a, _ = propagate(flow, g, np.zeros(3), 1.0, 0.6, dense)
-    b, _ = propagate(flow, g, np.zeros(3), 1.0, 0.6, LevelSetSettings(
-        grid_shape=17, scheme="eno2", rk_order=2, use_numba=False))
-    np.testing.assert_array_equal(a, b)
-    with pytest.warns(LevelSetFallbackWarning, match="2D numba kernels only"):
+    assert FrontPropagator(g, flow, dense).backend == "numba-3d"
+    assert FrontPropagator(g, flow, LevelSetSettings.fast(grid_shape=17)).backend == \
+        "numba-3d-band"
+    numpy = LevelSetSettings(grid_shape=17, scheme="eno2", rk_order=2, use_numba=False)
+    assert FrontPropagator(g, flow, numpy).backend == "numpy"
+    with pytest.warns(LevelSetFallbackWarning, match="use_numba=False"):
         c, _ = propagate(flow, g, np.zeros(3), 1.0, 0.6, LevelSetSettings.fast(
-            grid_shape=17))
+            grid_shape=17, use_numba=False))
     ref, _ = propagate(flow, g, np.zeros(3), 1.0, 0.6, LevelSetSettings.fast(
-        grid_shape=17, band_cells=float("inf")))
+        grid_shape=17, band_cells=float("inf"), use_numba=False))
     np.testing.assert_array_equal(c, ref)       # dense, as the warning says
     with pytest.warns(LevelSetFallbackWarning, match="use_numba=False"):
         FrontPropagator(Grid.from_box(BOX, 11), UniformFlow([0.0, 0.0]),
