@@ -23,10 +23,24 @@ The stages, in the order a solve runs them (chapters 5-6 extend this room):
 * :mod:`.reachability_planner` - planner mode ``reachability``: the receding horizon.
 * :mod:`.closed_loop_pursuit` - Fig. 31's closed-loop study over the one closed loop.
 * :mod:`.reachability_examples` - the problems of section 4.5.
+
+Chapter 5, many pursuers against many evaders (in 2D or 3D):
+
+* :mod:`.team_assignment` - :class:`~.team_assignment.TeamGameProblem`; the pursuers'
+  fronts (and the evaders') until Prop. 5.1's first-entry times and the team table are
+  known; Prop. 5.1's teams or the min-max partition (least ``T_o``).
+* :mod:`.team_game` - the front door :func:`~.team_game.solve_team_game`: assignment, then
+  one :func:`solve_capture_game` per team (Theorem 5.1, eqs. 110-121), ``T_o = max_j T_j``.
+* :mod:`.affine_reach` - the exact reachable sets of an affine flow (support functions):
+  fronts, first-entry times and one-pursuer capture times for the tests;
+  :mod:`.ball_cover` - the closed forms of a uniform flow (balls covering a ball): the
+  cheap exact team capture time of the assignment benchmark and tests.
 """
 
 from .problem import CaptureGameProblem, CaptureGameResult, Player, problem_from_arrays
 from .solve import optimal_control, solve_capture_game
+from .team_game import TeamGameProblem, TeamGameResult, solve_team_game
 
-__all__ = ["CaptureGameProblem", "CaptureGameResult", "Player", "optimal_control",
-           "problem_from_arrays", "solve_capture_game"]
+__all__ = ["CaptureGameProblem", "CaptureGameResult", "Player", "TeamGameProblem",
+           "TeamGameResult", "optimal_control", "problem_from_arrays", "solve_capture_game",
+           "solve_team_game"]

@@ -1,0 +1,440 @@
+"""Chapter 5's first step: which pursuers chase which evader (Problem 5.1, Prop. 5.1).
+
+**Prop. 5.1 (the text's rule, ``"prop_5_1"``).** Pursuer ``i`` joins the team of the
+evader whose *start point* first enters its reachable set: ``t_k^i = inf{t :
+X_E0^k in R_P^i(X_P0^i, t)}`` equals the minimum time-to-reach ``T*(X_P0^i, X_E0^k)``
+(proof 5.3.1), and ``i`` goes to ``argmin_k t_k^i`` (ties to the first evader listed).
+Greedy: each pursuer goes to its nearest evader in time, whatever the others do, so an
+evader may get no pursuer (the text assumes it does not happen) and a crowded team
+may get more than it needs.
+
+**The min-max rule (``"min_max"``, beyond the text).** Minimise the overall capture time
+``T_o = max_j T_j`` over every partition of the pursuers (each evader at least one
+pursuer), ``T_j`` the capture time of team ``I_j`` against ``E_j``. Why this rule: the
+team game's capture time is a set function that the same fronts give for every team at
+once - with the evaders' fronts propagated beside the pursuers', the coverage test of
+eq. (113), ``R_E^j(t) <= U_{i in S} R_P^i(t)``, is evaluated for every subset ``S`` after
+every step (:func:`run_assignment_fronts`); a table ``T(S, j)`` of ``2^n - 1`` by ``m``
+entries then decides ``T_o`` of all ``m^n`` assignments exactly, by enumeration
+(:func:`min_max_partition`). A matching on pairwise outcomes (the bottleneck assignment of
+the multiplayer reach-avoid literature) only minimises an upper bound, ``max_j min_{i in
+I_j} T({i}, j)``, and misses what a team gains by cooperating (an evader boxed in by two
+pursuers is caught long before either alone would catch it); here the enumeration is
+cheap for the team sizes of chapter 5 and the table costs no extra fronts per subset.
+
+What it does not guarantee: (1) optimality of the decomposed game only - the partition is
+fixed at ``t0``, each pursuer captures at most one evader (section 5.2), the evaders do
+not coordinate; (2) ``T(S, j)`` is the capture time at this grid (the sub-cell margin of
+:func:`~.usable_set.usable_margin_subcell`, root between steps), so partitions whose
+``T_o`` differ by less than the grid's time error are not told apart; (3) when
+``v_j > min_{i in S} u_i`` (Prop. 5.2 fails) the coverage time is only an upper bound on
+that team's eq. (116)-(117) capture time (the evader's usable set is empty once its whole
+reachable set is covered) and the table marks it inexact; (4) the cost is ``2^n`` coverage
+tests per step and ``m^n`` assignments: refused above ``MAX_PURSUERS`` pursuers. Ties in
+``T_o`` are broken by the sum of the ``T_j``, then by keeping Prop. 5.1's team as often as
+possible.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from ..domain import Domain
+from ..flow.flow_field import FlowField
+from ..level_set.front_propagator import FrontPropagator
+from ..level_set.grid import Grid
+from ..level_set.settings import LevelSetSettings
+from .problem import Cancel, CaptureGameProblem, Player, Progress, _as_domain, _player
+from .propagation import (
+    EVADER_MIN_RADIUS_CELLS,
+    PLAYER_MIN_RADIUS_CELLS,
+    ellipse_level,
+    small_time_ellipse,
+    small_time_front,
+    validate,
+)
+from .usable_set import usable_margin_subcell
+
+#: the assignment rules, by name (the one list: solvers and planners import it)
+RULES = ("prop_5_1", "min_max")
+#: the min-max rule enumerates 2^n teams per evader and m^n assignments
+MAX_PURSUERS = 8
+
+INTERPOLATED, SMALL_TIME, NOT_REACHED = "interpolated", "small_time", "not_reached"
+
+
+@dataclass(frozen=True)
+class TeamGameProblem:
+    """The n-pursuer / m-evader game of section 5.2 (eqs. 108-109).
+
+    ``pursuers`` and ``evaders``: ``[(id, position, max_speed), ...]`` or
+    :class:`~.problem.Player` (ids unique over both); ``domain``, ``capture_radius`` [m],
+    ``t0`` [s], ``horizon`` [s] as in :class:`~.problem.CaptureGameProblem`, whose checks
+    every evader's game with all pursuers passes.
+    """
+
+    flow: FlowField
+    domain: Domain
+    pursuers: tuple[Player, ...]
+    evaders: tuple[Player, ...]
+    capture_radius: float = 0.0
+    t0: float = 0.0
+    horizon: float = 10.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pursuers", tuple(_player(p) for p in self.pursuers))
+        object.__setattr__(self, "evaders", tuple(_player(e) for e in self.evaders))
+        if not isinstance(self.domain, Domain):
+            object.__setattr__(self, "domain", _as_domain(self.domain, self.flow))
+        if not self.evaders:
+            raise ValueError("team game: needs at least one evader")
+        ids = [p.id for p in (*self.pursuers, *self.evaders)]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"team game: ids must be unique, got {ids}")
+        for e in self.evaders:       # every check of the one-evader game
+            self.subgame(e.id)
+
+    def subgame(self, evader_id: str, pursuer_ids: tuple[str, ...] | None = None
+                ) -> CaptureGameProblem:
+        """The one-evader game of ``evader_id`` against ``pursuer_ids`` (default: all)."""
+        ev = next(e for e in self.evaders if e.id == evader_id)
+        team = self.pursuers if pursuer_ids is None else tuple(
+            p for p in self.pursuers if p.id in pursuer_ids)
+        return CaptureGameProblem(self.flow, self.domain, team, ev, self.capture_radius,
+                                  self.t0, self.horizon)
+
+
+@dataclass(frozen=True)
+class EntryTimes:
+    """First-entry times of Prop. 5.1: ``times[i, k]`` [s] (shape ``(n, m)``), when the
+    start of evader ``evaders[k]`` first entered the set of pursuer ``pursuers[i]``
+    (within the capture radius); ``inf``: not by ``t_end``.
+
+    ``how[i][k]``: ``"interpolated"`` - between the steps at ``bracket[i, k, 0]`` and
+    ``bracket[i, k, 1]`` [s], where the front's value at the point minus ``r`` was
+    ``values[i, k, 0] > 0`` and ``values[i, k, 1] <= 0`` [m], linear in time between them
+    (a sub-step time, not the step's end); ``"small_time"`` - already inside the initial
+    set, solved on the small-time ellipse (:func:`~.propagation.small_time_ellipse`);
+    ``"not_reached"``.
+    """
+
+    pursuers: tuple[str, ...]
+    evaders: tuple[str, ...]
+    times: NDArray[np.float64]
+    how: tuple[tuple[str, ...], ...]
+    bracket: NDArray[np.float64]
+    values: NDArray[np.float64]
+    t_end: float
+
+
+@dataclass(frozen=True)
+class TeamTable:
+    """Capture times ``times[S, j]`` [s] of team ``S`` (a bit mask over the pursuers:
+    bit ``i`` set = ``pursuers[i]`` in the team) against ``evaders[j]``, shape
+    ``(2^n, m)``; row 0 (no pursuer) is ``inf``, as is a team that has not covered the
+    evader's set by ``t_end``. ``exact[S, j]``: Prop. 5.2 holds for that team
+    (``v_j <= min u_i``); otherwise the time is the coverage time, an upper bound."""
+
+    pursuers: tuple[str, ...]
+    evaders: tuple[str, ...]
+    times: NDArray[np.float64]
+    exact: NDArray[np.bool_]
+    t_end: float
+
+    def time(self, team: tuple[str, ...] | list[str], evader: str) -> float:
+        """``T(team, evader)`` from the table."""
+        return float(self.times[team_mask(self.pursuers, team), self.evaders.index(evader)])
+
+
+@dataclass(frozen=True)
+class TeamAssignment:
+    """Outcome of :func:`assign_teams`.
+
+    ``rule``: one of :data:`RULES`. ``teams``: evader id -> pursuer ids (every evader
+    listed; an empty tuple: no pursuer was assigned, the evader escapes this
+    decomposition). ``idle``: pursuers that reached no evader start by the horizon
+    (Prop. 5.1). ``entry``: the first-entry matrix. ``table``: the team capture times
+    (``None`` unless computed: always for ``"min_max"``). ``predicted``: evader id -> its
+    team's ``T_j`` from the table, and ``overall`` = their maximum ``T_o`` (``None``
+    without a table). ``greedy_teams``: Prop. 5.1's teams, for comparison.
+    ``timings`` [s]: ``fronts_secs``, ``table_secs``, ``total_secs``.
+    """
+
+    rule: str
+    teams: dict[str, tuple[str, ...]]
+    idle: tuple[str, ...]
+    entry: EntryTimes
+    table: TeamTable | None
+    predicted: dict[str, float] | None
+    overall: float | None
+    greedy_teams: dict[str, tuple[str, ...]]
+    message: str
+    steps: int = 0
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def team_mask(pursuers: tuple[str, ...], team: tuple[str, ...] | list[str]) -> int:
+    """The bit mask of ``team`` over ``pursuers``."""
+    return sum(1 << pursuers.index(p) for p in team)
+
+
+def greedy_teams(entry: EntryTimes) -> tuple[dict[str, tuple[str, ...]], tuple[str, ...]]:
+    """Prop. 5.1: every pursuer to the evader of least first-entry time (ties: the first
+    listed). Returns ``(teams, idle)``; ``idle``: pursuers with no finite entry."""
+    teams: dict[str, list[str]] = {e: [] for e in entry.evaders}
+    idle = []
+    for i, pid in enumerate(entry.pursuers):
+        row = entry.times[i]
+        if not np.any(np.isfinite(row)):
+            idle.append(pid)
+            continue
+        teams[entry.evaders[int(np.argmin(row))]].append(pid)
+    return {e: tuple(v) for e, v in teams.items()}, tuple(idle)
+
+
+def min_max_partition(times: NDArray[np.float64], *, prefer: NDArray[np.int64] | None = None
+                      ) -> tuple[NDArray[np.int64], float]:
+    """The assignment ``a`` (pursuer ``i`` -> evader ``a[i]``, shape ``(n,)``) of least
+    ``T_o = max_j times[mask_j, j]`` over all ``m^n`` assignments, ``times`` a team table
+    of shape ``(2^n, m)`` (row 0: empty team, ``inf``). Ties: least ``sum_j``, then most
+    pursuers where ``prefer`` (an assignment, e.g. Prop. 5.1's) puts them. Returns
+    ``(a, T_o)``."""
+    n_masks, m = times.shape
+    n = int(round(math.log2(n_masks)))
+    if n > MAX_PURSUERS:
+        raise ValueError(f"min-max assignment: {n} pursuers > {MAX_PURSUERS} (2^n teams)")
+    A = np.array(list(itertools.product(range(m), repeat=n)), dtype=np.int64).reshape(-1, n)
+    bits = 1 << np.arange(n)
+    masks = np.stack([(A == j) @ bits for j in range(m)], axis=1)        # (m^n, m)
+    T = times[masks, np.arange(m)[None, :]]                              # (m^n, m)
+    T_o = T.max(axis=1)
+    total = np.where(np.isfinite(T), T, 1e300).sum(axis=1)
+    agree = np.zeros(len(A)) if prefer is None else -(A == prefer[None, :]).sum(axis=1)
+    best = int(np.lexsort((agree, total, T_o))[0])
+    return A[best], float(T_o[best])
+
+
+def assign_teams(problem: TeamGameProblem, settings: LevelSetSettings | None = None, *,
+                 rule: str = "prop_5_1", table: bool | None = None,
+                 full_matrix: bool = False, progress: Progress | None = None,
+                 cancel: Cancel | None = None) -> TeamAssignment:
+    """Assign every pursuer to an evader by ``rule`` (:data:`RULES`, module docstring).
+
+    ``table``: also compute the team table (default: only for ``"min_max"``; with
+    ``"prop_5_1"`` it gives the predicted ``T_j`` of the greedy teams). ``full_matrix``:
+    follow every pursuer's front until every evader start has entered it (else until the
+    first has, Prop. 5.1's stopping rule, and later entries stay ``inf``).
+    """
+    if rule not in RULES:
+        raise ValueError(f"unknown assignment rule {rule!r} (known: {', '.join(RULES)})")
+    settings = settings or LevelSetSettings()
+    tic = _time.perf_counter()
+    want_table = rule == "min_max" if table is None else bool(table)
+    if rule == "min_max" and not want_table:
+        raise ValueError("the min-max rule needs the team table")
+    if want_table and len(problem.pursuers) > MAX_PURSUERS:
+        raise ValueError(f"the team table needs <= {MAX_PURSUERS} pursuers, got "
+                         f"{len(problem.pursuers)} (use rule 'prop_5_1')")
+    run = run_assignment_fronts(problem, settings, table=want_table,
+                                full_matrix=full_matrix, progress=progress, cancel=cancel)
+    entry, tab = run.entry, run.table
+    greedy, idle = greedy_teams(entry)
+    pids = entry.pursuers
+    if rule == "prop_5_1":
+        teams = greedy
+    else:
+        assert tab is not None
+        prefer = np.array([entry.evaders.index(next(e for e, t in greedy.items() if p in t))
+                           if p not in idle else -1 for p in pids], dtype=np.int64)
+        a, _ = min_max_partition(tab.times, prefer=prefer)
+        teams = {e: tuple(p for i, p in enumerate(pids) if a[i] == j)
+                 for j, e in enumerate(entry.evaders)}
+        idle = ()
+    predicted = overall = None
+    if tab is not None:
+        predicted = {e: tab.time(t, e) for e, t in teams.items()}
+        overall = max(predicted.values())
+    empty = [e for e, t in teams.items() if not t]
+    msg = "; ".join(f"{e} <- {', '.join(t) or 'nobody'}" for e, t in teams.items())
+    if empty:
+        msg += f"; no pursuer for {', '.join(empty)} (Prop. 5.1 left it out)"
+    timings = {**run.timings, "total_secs": _time.perf_counter() - tic}
+    return TeamAssignment(rule, teams, idle, entry, tab, predicted, overall, greedy, msg,
+                          run.steps, timings)
+
+
+@dataclass
+class AssignmentRun:
+    """What :func:`run_assignment_fronts` found: the entry matrix, the table (or
+    ``None``), the front steps taken, the grid and ``timings``."""
+
+    entry: EntryTimes
+    table: TeamTable | None
+    steps: int
+    grid: Grid
+    t_init: float
+    timings: dict[str, float]
+
+
+def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, *,
+                          table: bool, full_matrix: bool = False,
+                          progress: Progress | None = None,
+                          cancel: Cancel | None = None) -> AssignmentRun:
+    """Advance the pursuers' fronts (eq. 114) - and the evaders' (eq. 115) if ``table`` -
+    from their small-time sets at one ``t_init`` until the assignment is decided or the
+    horizon is reached.
+
+    After every step each pursuer's field is sampled (multilinear) at every evader start;
+    a sign change of ``phi - r`` between two steps gives the entry time by linear
+    interpolation in time. A pursuer's front stops once an evader start has entered it
+    (Prop. 5.1's step b) unless ``full_matrix`` (then once every start has, or at the
+    horizon) or the table still needs it. With ``table``, every team ``S`` and evader
+    ``j`` get the sub-cell coverage margin of eq. (113)
+    (:func:`~.usable_set.usable_margin_subcell`; ``>= 0``: covered) and its root between
+    the two steps around the sign change, as :func:`~.propagation.run_fronts` finds a
+    one-evader capture time; the table stops when the least ``T_o`` over the partitions
+    is decided (a team still uncovered at ``t`` is slower than ``t``: once some partition's
+    ``T_o <= t`` no later team can lower the minimum) and its unresolved teams stay
+    ``inf`` (``table.t_end`` says until when they were followed).
+    """
+    tic = _time.perf_counter()
+    grid = Grid.from_box(problem.domain, settings.grid_shape)
+    od = problem.domain.obstacle_distance(grid.points)
+    prop = FrontPropagator(grid, problem.flow, settings, od)
+    for e in problem.evaders:
+        validate(problem.subgame(e.id), grid, prop)
+    r = problem.capture_radius
+    P, E = problem.pursuers, problem.evaders
+    n, m = len(P), len(E)
+    agents = (*P, *E) if table else P
+    t0, t_stop = problem.t0, problem.t0 + problem.horizon
+    h = grid.min_spacing
+    speeds = [a.max_speed for a in agents]
+    cells = max(settings.initial_radius_cells / max(speeds), PLAYER_MIN_RADIUS_CELLS /
+                min(speeds))
+    if table:
+        ev_cells = EVADER_MIN_RADIUS_CELLS * float(np.sqrt(grid.dimension / 2.0))
+        cells = max(cells, ev_cells / min(e.max_speed for e in E))
+    t_init = t0 + cells * h
+    if t_init >= t_stop:
+        t_init = t0 + 0.5 * (t_stop - t0)
+    phis = {k: small_time_front(prop, problem.flow, np.array(a.position, float), a.max_speed,
+                                t0, t_init) for k, a in enumerate(agents)}
+    speed_fields = {k: prop.speed_field(a.max_speed) for k, a in enumerate(agents)}
+    X = np.array([e.position for e in E], float)
+    times = np.full((n, m), np.inf)
+    how = [[NOT_REACHED] * m for _ in range(n)]
+    bracket = np.full((n, m, 2), np.nan)
+    values = np.full((n, m, 2), np.nan)
+    val = np.array([grid.sample(phis[i], X) for i in range(n)]) - r
+    for i, k in zip(*np.nonzero(val <= 0.0)):
+        times[i, k] = _small_time_entry(problem, P[i], X[k], t_init)
+        how[i][k] = SMALL_TIME
+    n_masks = 1 << n
+    T_tab = np.full((n_masks, m), np.inf)
+    exact = np.zeros((n_masks, m), bool)
+    todo = np.zeros((n_masks, m), bool)
+    members = [[i for i in range(n) if s >> i & 1] for s in range(n_masks)]
+    if table:
+        todo[1:] = True
+        for s in range(1, n_masks):
+            for j in range(m):
+                exact[s, j] = E[j].max_speed <= min(P[i].max_speed for i in members[s])
+
+    def margin(fields: dict[int, NDArray[np.float64]], s: int, j: int,
+               window: float | None = None) -> float:
+        mm, _, _ = usable_margin_subcell(grid, fields[n + j], [fields[i] for i in members[s]],
+                                         r, window=window)
+        return float(mm)
+
+    def table_decided(t: float) -> bool:
+        """The least T_o can no longer change (module docstring of the search)."""
+        if not todo.any():
+            return True
+        _, best = min_max_partition(T_tab)
+        return best <= t
+
+    c0 = _time.perf_counter()
+    for s, j in zip(*np.nonzero(todo)):
+        if margin(phis, s, j) >= 0.0:
+            T_tab[s, j], todo[s, j] = t_init, False
+    t_table = _time.perf_counter() - c0
+    t = t_init
+    steps = 0
+    last = -1.0
+    while t < t_stop - 1e-12:
+        if table and table_decided(t):
+            todo[...] = False
+        rows_done = np.isfinite(times).all(axis=1) if full_matrix else \
+            np.isfinite(times).any(axis=1)
+        live = [i for i in range(n) if not rows_done[i] or todo.any()]
+        live += [n + j for j in range(m) if todo[:, j].any()]
+        if not live:
+            break
+        if cancel is not None and cancel():
+            break
+        new, dt = prop.step([phis[k] for k in live], [speed_fields[k] for k in live], t,
+                            t_stop)
+        steps += 1
+        prev = phis
+        phis = dict(phis)
+        phis.update(zip(live, new))
+        rows = [i for i in live if i < n]
+        new_val = val.copy()
+        new_val[rows] = np.array([grid.sample(phis[i], X) for i in rows]) - r
+        for i, k in zip(*np.nonzero((new_val <= 0.0) & np.isinf(times))):
+            if i not in rows:
+                continue
+            a = val[i, k] / (val[i, k] - new_val[i, k]) if val[i, k] > 0 else 0.0
+            times[i, k] = t + min(max(a, 0.0), 1.0) * dt
+            how[i][k] = INTERPOLATED
+            bracket[i, k] = (t, t + dt)
+            values[i, k] = (val[i, k], new_val[i, k])
+        val = new_val
+        c0 = _time.perf_counter()
+        for s, j in zip(*np.nonzero(todo)):
+            mm = margin(phis, s, j)
+            if mm >= 0.0:
+                mp = margin(prev, s, j, window=np.inf)     # polished, as run_fronts does
+                a = -mp / (mm - mp) if mm > mp else 1.0
+                T_tab[s, j] = t + min(max(a, 0.0), 1.0) * dt
+                todo[s, j] = False
+        t_table += _time.perf_counter() - c0
+        t += dt
+        if progress is not None and (t - t0) / (t_stop - t0) - last >= 0.05:
+            last = (t - t0) / (t_stop - t0)
+            progress(last, f"assignment fronts at t={t:.3f} s")
+    pids = tuple(p.id for p in P)
+    eids = tuple(e.id for e in E)
+    entry = EntryTimes(pids, eids, times, tuple(tuple(row) for row in how), bracket, values, t)
+    tab = TeamTable(pids, eids, T_tab, exact, t) if table else None
+    total = _time.perf_counter() - tic
+    return AssignmentRun(entry, tab, steps, grid, t_init,
+                         {"fronts_secs": total - t_table, "table_secs": t_table})
+
+
+def _small_time_entry(problem: TeamGameProblem, p: Player, x: NDArray[np.float64],
+                      t_init: float) -> float:
+    """Entry time of ``x`` into ``p``'s small-time ellipse before ``t_init`` (the start
+    inside the initial set): the root of the ellipse's level function minus ``r``."""
+    x0 = np.array(p.position, float)
+    r, t0 = problem.capture_radius, problem.t0
+
+    def level(t: float) -> float:
+        if t <= t0:
+            return float(np.linalg.norm(x - x0)) - r
+        c, M, rho = small_time_ellipse(problem.flow, x0, p.max_speed, t0, t)
+        return float(ellipse_level(x[None, :], c, M, rho)[0]) - r
+
+    if level(t0) <= 0.0:
+        return t0
+    if level(t_init) > 0.0:      # the lattice saw it inside, the ellipse not: at t_init
+        return t_init
+    return float(brentq(level, t0, t_init, xtol=1e-12))
