@@ -41,6 +41,9 @@ def polish_patch(fields: NDArray[np.float64], shape: NDArray[np.int64],
     """
     x = np.empty(len(shape))
     upper = lower + (shape - 1) * spacing
+    # a writable copy: the offsets come read-only (the cached sub-lattice) or fresh, and
+    # each flag combination would compile the kernel again
+    offs = np.array(offs, dtype=float, order="C")
     v = _polish_from_node(fields, float(r), node, shape, lower, upper, spacing, offs,
                           float(h), x)
     return float(v), x

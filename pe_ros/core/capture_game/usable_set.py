@@ -30,7 +30,7 @@ def usable_margin(grid: Grid, phi_e: NDArray[np.float64], phi_ps: list[NDArray[n
     a cell. Compiled (:func:`_usable_field`, :func:`_refine_margin`); the numpy
     formulation it reproduces bit for bit is :func:`usable_margin_reference`.
     """
-    fe, fps = _flat(phi_e), tuple(_flat(p) for p in phi_ps)
+    fe, fps = _flat(phi_e), _stacked(phi_ps)
     psi = np.empty(fe.size)
     _usable_field(fe, fps, float(r), psi)
     cand = np.argpartition(psi, 4)[:5]
@@ -76,12 +76,19 @@ def _sub_lattice(spacing: tuple[float, ...]) -> NDArray[np.float64]:
 
 
 def _flat(phi: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.ascontiguousarray(phi, dtype=float).reshape(-1)
+    # writable and C-ordered whatever comes in (one compiled specialisation)
+    return np.require(phi, dtype=float, requirements=["C", "W"]).reshape(-1)
+
+
+def _stacked(phi_ps: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """The pursuers' fields as rows of one writable C array ``(n, size)``: a tuple of n
+    arrays would compile the kernels once per number of pursuers (and per array flags)."""
+    return np.stack([np.asarray(p, dtype=float).reshape(-1) for p in phi_ps])
 
 
 @nb.njit(cache=True)
 def _usable_field(phi_e, phi_ps, r, out):  # pragma: no cover - compiled
-    """``out = max(phi_E, r - min_i phi_P^i)`` on flat arrays (``phi_ps``: a tuple)."""
+    """``out = max(phi_E, r - min_i phi_P^i)`` on flat arrays (``phi_ps``: rows ``(n, size)``)."""
     first = phi_ps[0]
     for i in range(out.size):
         out[i] = first[i]
@@ -177,7 +184,7 @@ def usable_margin_subcell(grid: Grid, phi_e: NDArray[np.float64],
     """
     h = grid.min_spacing
     win = POLISH_WINDOW_CELLS * h if window is None else float(window)
-    fe, fps = _flat(phi_e), tuple(_flat(p) for p in phi_ps)
+    fe, fps = _flat(phi_e), _stacked(phi_ps)
     psi = np.empty(fe.size)
     _usable_field(fe, fps, float(r), psi)
     cand = np.argpartition(psi, 4)[:5]
