@@ -12,6 +12,9 @@ Fig. 31): the evader holds the constant bearing ``B`` [rad] while the pursuers r
 level-set solve every ``--replan-dt`` seconds
 (:func:`~pe_ros.core.capture_game.closed_loop_pursuit.closed_loop_pursuit`).
 
+A 3D scenario plays chapter 5's team game instead (every evader, pursuers assigned by
+``--rule``; :mod:`.reach_teams`).
+
 Solver settings are command-line options, not scenario fields: ``--preset`` picks
 :class:`~pe_ros.core.level_set.LevelSetSettings` ``fast`` / ``default`` / ``accurate``,
 ``--grid N`` the nodes along the domain's longest axis (square cells). The dissertation's
@@ -34,6 +37,7 @@ import numpy as np
 from ..core.capture_game.closed_loop_pursuit import closed_loop_pursuit
 from ..core.capture_game.problem import CaptureGameProblem, CaptureGameResult, Player
 from ..core.capture_game.solve import solve_capture_game
+from ..core.capture_game.team_assignment import RULES as TEAM_RULES
 from ..core.level_set import PRESETS, LevelSetSettings
 from ..scenario_file import ScenarioError, load
 
@@ -61,6 +65,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="closed loop: evader at constant bearing B [rad], pursuers replan")
     p.add_argument("--replan-dt", type=float, default=0.05,
                    help="closed loop: seconds between replans (default: 0.05)")
+    p.add_argument("--rule", choices=TEAM_RULES, default=TEAM_RULES[0],
+                   help="3D team game: pursuer assignment rule (prop_5_1: Prop. 5.1, the "
+                        "text's; min_max: least overall capture time)")
 
 
 def grid_shape(lower: tuple[float, ...], upper: tuple[float, ...], n: int) -> tuple[int, ...]:
@@ -73,9 +80,8 @@ def build_problem(sc: Any, args: argparse.Namespace
                   ) -> tuple[CaptureGameProblem, LevelSetSettings, dict[str, Any]]:
     """Scenario + options -> (problem, settings, notes for the output)."""
     if sc.dimension != 2:
-        raise ScenarioError(sc.source, "dimension",
-                            "solve reach is 2D (3D games run on the core's numpy path, "
-                            "without the fast kernels, band or plots)")
+        raise ScenarioError(sc.source, "dimension", "the one-evader game here is 2D (3D "
+                            "scenarios play the team game, reach_teams.py)")
     flow = sc.flow
     unknown = set(args.without) - {v.id for v in sc.pursuers}
     if unknown:
@@ -162,6 +168,10 @@ def run(args: argparse.Namespace) -> int:
     """Solve the game in open loop (closed loop with ``--evader-bearing``); print the result (JSON
     with ``--json``) and warnings, plot with ``--plot``; returns 0 on capture, else 1."""
     sc = load(args.scenario)
+    if sc.dimension == 3:             # chapter 5: every evader, teams (reach_teams.py)
+        from .reach_teams import run_teams
+
+        return run_teams(sc, args)
     problem, settings, notes = build_problem(sc, args)
     out: dict[str, Any] = {"scenario": sc.name, "preset": args.preset,
                            "grid_shape": list(settings.grid_shape),
