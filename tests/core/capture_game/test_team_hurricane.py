@@ -56,8 +56,8 @@ def test_hurricane_prop_5_1_split_is_the_texts() -> None:
     extremal's heading) of the minimum time-to-reach by Zermelo extremals (measured: <= 0.12
     of that), the other evader's later. The split alone would not see the wind (still air
     gives the same teams); the times do: in still air P3 reaches E2's start at 0.573 s, in
-    the hurricane at 0.84 s. Catches the fronts advanced without (or with a wrongly scaled) sqrt(z / h)
-    wind, and a pursuer/evader index mix-up in the entry matrix."""
+    the hurricane at 0.84 s. Catches the fronts advanced without (or with a wrongly
+    scaled) sqrt(z / h) wind, and a pursuer/evader index mix-up in the entry matrix."""
     sc = load("chapter5_hurricane")
     prob = TeamGameProblem(sc.flow, sc.domain,
                            tuple((v.id, v.position, v.max_speed) for v in sc.pursuers),
