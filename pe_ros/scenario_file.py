@@ -216,8 +216,11 @@ def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
         raise r.fail("flow.model", f"unknown model {model!r} (known: {', '.join(FLOW_MODELS)})")
     params = {k: v for k, v in data.items() if k != "model"}
     if model == "gridded":
-        if isinstance(params.get("file"), str) and params["file"]:
-            params["file"] = _wind_path(r, params["file"])
+        file = params.get("file")
+        if file is not None and not (isinstance(file, str) and file):
+            raise r.fail("flow.file", f"must be the path of a .nc or .npz file, got {file!r}")
+        if file is not None:
+            params["file"] = _wind_path(r, file)
         when = params.get("time_outside", "error")
         if when not in TIME_OUTSIDE:
             *rest, last = TIME_OUTSIDE

@@ -220,6 +220,7 @@ def test_scenario_reads_the_file_relative_to_itself(tmp_path, monkeypatch) -> No
 
 @pytest.mark.parametrize("kw,message", [
     (dict(file="../flows/other.nc"), r"flows/other.nc: no such file$"),
+    (dict(file="[1, 2]"), r"flow.file: must be the path of a .nc or .npz file, got \[1, 2\]$"),
     (dict(t_max=90.0), r"flows/wind.nc: the sampled times 0..60 s do not cover the run's "
                        r"0..90 s \(time_outside 'hold' or 'periodic' extends them\)$"),
 ])
