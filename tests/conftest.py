@@ -11,11 +11,20 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
+# Under pytest-xdist (scripts/test.sh runs two workers) the controller draws a base domain
+# and worker gwN takes base + N, so the workers of one run never share a domain either.
+_worker = os.environ.get("PYTEST_XDIST_WORKER", "")
 if "PE_ROS_TEST_DOMAIN_ID" in os.environ:
     os.environ["ROS_DOMAIN_ID"] = os.environ["PE_ROS_TEST_DOMAIN_ID"]
+elif _worker.startswith("gw") and "PE_ROS_TEST_DOMAIN_BASE" in os.environ:
+    _base = int(os.environ["PE_ROS_TEST_DOMAIN_BASE"])
+    os.environ["ROS_DOMAIN_ID"] = str(_base + int(_worker[2:]))
 else:
-    # 0..101 keeps the DDS ports of every participant well inside the valid range.
-    os.environ["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 101))
+    # 0..101 keeps the DDS ports of every participant well inside the valid range; the
+    # base leaves room for up to 8 workers above it.
+    _base = random.Random(os.getpid() ^ time.time_ns()).randint(1, 93)
+    os.environ["PE_ROS_TEST_DOMAIN_BASE"] = str(_base)
+    os.environ["ROS_DOMAIN_ID"] = str(_base)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 # One BLAS thread (also for the nodes the tests start): the core's linear algebra is on
 # 2x2..10x10 matrices, where OpenBLAS's worker threads only spin, and on a loaded 2-core
