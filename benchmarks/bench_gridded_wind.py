@@ -26,6 +26,7 @@ import numpy as np
 from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import HurricaneFlow
 from pe_ros.core.flow.gridded_flow import GriddedFlow
+from pe_ros.time_units import nanos_from_seconds
 from pe_ros.wind_files import read_wind_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,7 +72,7 @@ def main() -> None:
         for name, (gridded, analytic) in calls.items():
             tg = median_seconds(gridded, args.repeats)
             ta = median_seconds(analytic, args.repeats)
-            print(f"{n:>4}^3 {name:<22} {tg * 1e3:>11.1f} {tg / len(q) * 1e9:>9.0f} "
+            print(f"{n:>4}^3 {name:<22} {tg * 1e3:>11.1f} {nanos_from_seconds(tg / len(q)):>9d} "
                   f"{ta * 1e3:>13.1f} {tg / ta:>6.1f}")
     tool = runpy.run_path(str(ROOT / "tools" / "make_wind_field.py"))
     rng = np.random.default_rng(1)
