@@ -177,7 +177,16 @@ def test_blank_pages_do_not_pass_for_a_rendered_viewer() -> None:
 
 
 def _screenshot_canvas(page, path: Path) -> Image.Image:  # type: ignore[no-untyped-def]
-    page.locator("canvas").first.screenshot(path=str(path))
+    # the page clipped to the canvas, not the element's own screenshot: that one first waits
+    # for the element to be "stable" (same box for two animation frames), which a viewer
+    # still laying out its panels on a loaded machine did not reach in 24 s (seen on a
+    # fresh clone with two test workers); the loop around this call retries until the
+    # pursuit shows or RENDER_TIMEOUT passes
+    box = page.locator("canvas").first.bounding_box()
+    if box is None or box["width"] < 1 or box["height"] < 1:
+        page.screenshot(path=str(path))
+    else:
+        page.screenshot(path=str(path), clip=box)
     with Image.open(path) as im:
         return im.convert("RGB")
 
