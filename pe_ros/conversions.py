@@ -398,7 +398,8 @@ def flow_grid_arrays(msg: FlowGrid) -> tuple[NDArray[np.float64], NDArray[np.flo
 
 
 def _append_segments(points: list[Point], segs: NDArray[np.float64]) -> int:
-    points.extend(point(p) for p in np.asarray(segs, float).reshape(-1, 2))
+    segs = np.asarray(segs, float)
+    points.extend(point(p) for p in segs.reshape(-1, segs.shape[-1] if segs.ndim == 3 else 2))
     return len(segs)
 
 
@@ -433,18 +434,21 @@ def reachability_plan_msg(result, evader_id: str, t_solve: float,  # type: ignor
     return msg
 
 
-def _segments(points, counts) -> list[NDArray[np.float64]]:  # type: ignore[no-untyped-def]
-    pts = np.array([[p.x, p.y] for p in points], dtype=float).reshape(-1, 2)
+def _segments(points, counts, d: int = 2) -> list[NDArray[np.float64]]:  # type: ignore[no-untyped-def]
+    pts = np.array([[p.x, p.y, p.z][:d] for p in points], dtype=float).reshape(-1, d)
     ends = 2 * np.cumsum([0, *[int(n) for n in counts]])
-    return [pts[a:b].reshape(-1, 2, 2) for a, b in zip(ends[:-1], ends[1:])]
+    return [pts[a:b].reshape(-1, 2, d) for a, b in zip(ends[:-1], ends[1:])]
 
 
 PlanArrays = tuple[tuple[FrontSnapshot, ...], dict[str, NDArray[np.float64]]]
 
 
-def reachability_plan_arrays(msg) -> PlanArrays:  # type: ignore[no-untyped-def]
-    """(snapshots, paths: id -> (n, 2) points) of a plan message; the inverse of
-    :func:`reachability_plan_msg`. Snapshots in increasing time."""
+def reachability_plan_arrays(msg, dimension: int = 2) -> PlanArrays:  # type: ignore[no-untyped-def]
+    """(snapshots, paths: id -> (n, d) points) of a plan message; the inverse of
+    :func:`reachability_plan_msg`. Snapshots in increasing time; ``dimension`` 3: segments
+    (k, 2, 3) (a 3D plan's fronts are triangles, three segments each:
+    :mod:`pe_ros.viz.front_meshes`)."""
+    d = dimension
     fronts: dict[float, dict[str, NDArray[np.float64]]] = {}
     # plans recorded before front_times existed carry the fronts at the capture time only
     times = getattr(msg, "front_times", None)
@@ -453,14 +457,14 @@ def reachability_plan_arrays(msg) -> PlanArrays:  # type: ignore[no-untyped-def]
             seconds_from_stamp(msg.header.stamp)
         times = [t_end] * len(msg.front_ids)
     for pid, t, segs in zip(msg.front_ids, times,
-                            _segments(msg.front_points, msg.front_segments)):
+                            _segments(msg.front_points, msg.front_segments, d)):
         fronts.setdefault(float(t), {})[pid] = segs
     usable = dict(zip((float(t) for t in getattr(msg, "usable_times", ())),
                       _segments(getattr(msg, "usable_points", ()),
-                                getattr(msg, "usable_segments", ()))))
-    snapshots = tuple(FrontSnapshot(t, fronts.get(t, {}), usable.get(t, np.zeros((0, 2, 2))))
+                                getattr(msg, "usable_segments", ()), d)))
+    snapshots = tuple(FrontSnapshot(t, fronts.get(t, {}), usable.get(t, np.zeros((0, 2, d))))
                       for t in sorted({*fronts, *usable}))
-    pts = np.array([[p.x, p.y] for p in msg.path_points]).reshape(-1, 2)
+    pts = np.array([[p.x, p.y, p.z][:d] for p in msg.path_points]).reshape(-1, d)
     paths: dict[str, NDArray[np.float64]] = {}
     k = 0
     for pid, n in zip(msg.path_ids, msg.path_lengths):

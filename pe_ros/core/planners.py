@@ -27,7 +27,10 @@ and the planner node get their planner here, so both run the same arithmetic.
   Zermelo-Voronoi diagram attached to each decision,
   :class:`~pe_ros.core.relay.multi_target_assignment.SequentialPlanner`;
 * ``reachability`` - chapter 4: the receding-horizon level-set capture game,
-  :class:`~pe_ros.core.capture_game.reachability_planner.ReachabilityPlanner`.
+  :class:`~pe_ros.core.capture_game.reachability_planner.ReachabilityPlanner`; in 3D with
+  several evaders, chapter 5's team game (the ``team`` mode);
+* ``team`` - chapter 5: Prop. 5.1 teams fixed at the first decision, then one receding-horizon
+  capture game per team, :class:`~pe_ros.core.capture_game.team_planner.TeamPlanner`.
 
 The controllers a scenario can name in ``controller.type`` (besides ``none``) are
 :data:`CONTROLLERS`, built by :func:`controller_for`; a controller is a planner that runs
@@ -72,10 +75,21 @@ def _zvd(scenario: Scenario, **_: object) -> Planner:
                                                 diagram=True))
 
 
+def _team(scenario: Scenario, *, reachability: object = None,
+          progress: Progress | None = None, **_: object) -> Planner:
+    from .capture_game.team_planner import TeamPlanner
+
+    return TeamPlanner(scenario.domain, scenario.simulation.capture_radius,
+                       reachability or reachability_settings(scenario),  # type: ignore[arg-type]
+                       progress=progress)
+
+
 def _reachability(scenario: Scenario, *, reachability: object = None,
                   progress: Progress | None = None, **_: object) -> Planner:
     from .capture_game.reachability_planner import ReachabilityPlanner
 
+    if scenario.dimension == 3 and len(scenario.evaders) > 1:     # chapter 5: teams
+        return _team(scenario, reachability=reachability, progress=progress)
     return ReachabilityPlanner(scenario.domain, scenario.simulation.capture_radius,
                                reachability or reachability_settings(scenario),  # type: ignore[arg-type]
                                progress=progress)
@@ -83,7 +97,7 @@ def _reachability(scenario: Scenario, *, reachability: object = None,
 
 #: planner.mode -> factory(scenario, **options) (the one list of mode names)
 MODES: dict[str, Callable[..., Planner]] = {
-    "relay": _relay, "zvd": _zvd, "reachability": _reachability}
+    "relay": _relay, "zvd": _zvd, "reachability": _reachability, "team": _team}
 
 
 def _gtddp(scenario: Scenario, **overrides: float) -> Planner:

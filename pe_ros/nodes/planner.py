@@ -22,6 +22,7 @@ from pe_ros_interfaces.msg import (
     ZermeloVoronoiCells,
 )
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 
 from .. import conversions as cv
 from ..core.capture_game.front_snapshots import front_snapshots
@@ -30,6 +31,7 @@ from ..core.relay.capture_guarantee import check_scenario
 from ..core.relay.zermelo_voronoi import ZermeloVoronoiDiagram
 from ..core.sim.scenario import PURSUER, Scenario
 from ..scenario_file import ScenarioError
+from ..viz.front_meshes import front_meshes
 from . import common
 from .capture_game_action import CaptureGameAction
 from .encounter_service import EncounterService
@@ -71,8 +73,12 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.cmd_pubs: dict[str, object] = {}
         self.cells_pub = self.create_publisher(ZermeloVoronoiCells, common.ZVD_CELLS,
                                                common.RELIABLE)
-        self.plan_pub = self.create_publisher(ReachabilityPlan, common.REACHABILITY_PLAN,
-                                              common.LATCHED)
+        # one plan per team (chapter 5) may go out at one state: keep one per evader
+        self.plan_pub = self.create_publisher(
+            ReachabilityPlan, common.REACHABILITY_PLAN,
+            QoSProfile(depth=max(1, len(scenario.evaders)),
+                       reliability=common.LATCHED.reliability, history=common.LATCHED.history,
+                       durability=common.LATCHED.durability))
         # latched history: a listener whose match with us completes a few steps late (the
         # monitor, the bridge) still gets every decision from t = 0
         self.assign_pub = self.create_publisher(AssignmentArray, common.ASSIGNMENTS,
@@ -156,10 +162,12 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.assign_pub.publish(cv.assignment_array_msg(decision, msg.header.stamp, self.mode))
         self.last_snapshot = snap
         if decision.new_plan and decision.plan is not None:
-            p = decision.plan
-            self.plan_pub.publish(cv.reachability_plan_msg(p.result, p.evader_id, p.time,
-                                                           front_snapshots(
-                p.result, self.front_count, p.capture_radius, evader_id=p.evader_id)))
+            # a team plan (chapter 5) holds one plan per team; 3D fronts go out as meshes
+            fronts = front_meshes if snap.positions.shape[1] == 3 else front_snapshots
+            for p in getattr(decision.plan, "new_plans", (decision.plan,)):
+                self.plan_pub.publish(cv.reachability_plan_msg(
+                    p.result, p.evader_id, p.time, fronts(
+                        p.result, self.front_count, p.capture_radius, evader_id=p.evader_id)))
         if decision.diagram is not None and snap.time >= self.next_cells - 1e-9:
             self.next_cells = snap.time + self.cells_period
             where = dict(zip(snap.ids, snap.positions))

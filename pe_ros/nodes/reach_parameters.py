@@ -23,6 +23,7 @@ REACH_PARAMETERS = {
     "guards_join": ("guards_join", "guards intercept the evader too (else they hold)"),
     "level_set_preset": ("preset", "fast | default | accurate"),
     "horizon": ("horizon", "solve horizon [s]"),
+    "level_set_grid": ("grid", "nodes on the domain's longest axis (0: the preset's grid)"),
 }
 
 

@@ -47,6 +47,7 @@ class MessageSink:
         self.logger.log_fleet(cv.snapshot_from_msg(msg))
 
     def flow_grid(self, msg) -> None:  # type: ignore[no-untyped-def]
+        self.logger.set_dimension(int(msg.dimension))
         pts, vel = cv.flow_grid_arrays(msg)
         self.logger.log_flow(cv.seconds_from_stamp(msg.header.stamp), pts, vel,
                              scale=self.arrow_scale)
@@ -56,6 +57,8 @@ class MessageSink:
         active = cv.active_pursuers(msg)
         self.logger.log_assignments(t, active, cv.predicted_capture_times(msg))
         self.logger.log_standby_roles(t, cv.standby_roles(msg))
+        self.logger.log_teams({a.pursuer_id: a.target_id for a in msg.assignments
+                               if a.target_id})
         for time_, tgt, p in self.log.update(t, active):
             self.logger.log_assignment_change(time_, tgt, p)
 
@@ -70,7 +73,8 @@ class MessageSink:
         self.logger.log_zvd(cv.seconds_from_stamp(msg.header.stamp), *cv.zvd_cells_arrays(msg))
 
     def reachability_plan(self, msg) -> None:  # type: ignore[no-untyped-def]
-        snapshots, paths = cv.reachability_plan_arrays(msg)
-        xf = cv.xyz(msg.capture_point, 2)
+        d = self.logger.dim         # known from the flow grid or the fleet state before
+        snapshots, paths = cv.reachability_plan_arrays(msg, d)
+        xf = cv.xyz(msg.capture_point, d)
         self.logger.log_reachability_plan(cv.seconds_from_stamp(msg.header.stamp), snapshots,
                                           paths, xf, evader_id=msg.evader_id)

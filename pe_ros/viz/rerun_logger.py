@@ -19,6 +19,9 @@ Entity layout (2D scenarios use the 2D archetypes, 3D ones the 3D archetypes):
                                        (Definition 4.3) at the same times, green
 * ``/world/predicted_paths/<id>``      chapter 4 backtracked optimal paths
 * ``/world/capture_point``             X_f of the last solve
+* ``/world/teams/<evader>/fronts/<id>``, ``.../usable_set``, ``.../predicted_paths/<id>``,
+  ``.../capture_point``                3D plans (chapter 5): each team's fronts and usable
+                                       set as meshes (``Mesh3D``) in the team's colour
 * ``/world/zvd``                       Zermelo-Voronoi cells (closed polygons, by pursuer)
 * ``/world/encounters``                chapter 3 zone of each assessed pair at the evader
                                        (green: capture zone, red: escape zone)
@@ -47,12 +50,20 @@ CAPTURED_COLOR = (150, 150, 150)
 USABLE_COLOR = (0, 160, 60)
 
 
-def default_blueprint() -> rrb.Blueprint:
-    """The viewer layout of a run: the 2D ``/world`` view beside the ``/metrics`` time series and
-    the ``/events`` log, time panel on ``sim_time``."""
+#: team colours (chapter 5): a team's fronts and paths take its evader's colour, by the
+#: evader's order of appearance
+TEAM_COLORS = ((230, 50, 40), (220, 170, 0), (150, 60, 200), (0, 150, 150), (240, 120, 0),
+               (120, 80, 40))
+
+
+def default_blueprint(dimension: int = 2) -> rrb.Blueprint:
+    """The viewer layout of a run: the ``/world`` view (2D, or 3D for ``dimension`` 3) beside
+    the ``/metrics`` time series and the ``/events`` log, time panel on ``sim_time``."""
+    world = rrb.Spatial2DView(origin="/world", name="World") if dimension == 2 else \
+        rrb.Spatial3DView(origin="/world", name="World")
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(origin="/world", name="World"),
+            world,
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/metrics", name="Distances and predictions"),
                 rrb.TextLogView(origin="/events", name="Events"),
@@ -77,7 +88,10 @@ class RerunLogger:
         self.zones: dict[tuple[str, str], bool] = {}
         self.plan_entities: set[str] = set()
         self.standby: dict[str, str] = {}      # pursuer -> guard | redundant (chapter 4)
+        self.team_of: dict[str, str] = {}      # pursuer -> its evader (chapter 5 teams)
+        self.team_colors: dict[str, tuple[int, int, int]] = {}   # evader -> colour
         self.dim = 2
+        self.sent_3d_layout = False
 
     def _time(self, t: float) -> None:
         self.rec.set_time(TIMELINE, duration=float(t))
@@ -96,9 +110,26 @@ class RerunLogger:
                            for r, c in zip(roles, captured)], dtype=np.uint8)
         return colors
 
+    def set_dimension(self, d: int) -> None:
+        """Take the run's dimension; the first 3D one sends the 3D default layout."""
+        self.dim = d
+        if d == 3 and not self.sent_3d_layout:    # the default layout is 2D until we know
+            self.rec.send_blueprint(default_blueprint(3))
+            self.sent_3d_layout = True
+
+    def team_color(self, evader_id: str) -> tuple[int, int, int]:
+        """The colour of ``evader_id``'s team (fixed at its first use)."""
+        if evader_id not in self.team_colors:
+            self.team_colors[evader_id] = TEAM_COLORS[len(self.team_colors) % len(TEAM_COLORS)]
+        return self.team_colors[evader_id]
+
+    def log_teams(self, team_of: dict[str, str]) -> None:
+        """``team_of``: pursuer -> evader of every assigned pursuer (any role)."""
+        self.team_of.update(team_of)
+
     def log_fleet(self, snap: FleetSnapshot) -> None:
         self._time(snap.time)
-        self.dim = snap.positions.shape[1]
+        self.set_dimension(snap.positions.shape[1])
         radius = 0.15 if self.dim == 2 else 1.0
         colors = self._vehicle_style(snap.ids, snap.roles, snap.captured)
         for role, path in ((PURSUER, "/world/pursuers"), (EVADER, "/world/evaders")):
@@ -131,7 +162,7 @@ class RerunLogger:
         """The whole run at once (offline conversion): same entities as :meth:`log_fleet`,
         sent as columns. positions (n, V, d), captured (n, V), one row per fleet state."""
         n, V, d = positions.shape
-        self.dim = d
+        self.set_dimension(d)
         P2, L2 = (rr.Points2D, rr.LineStrips2D) if d == 2 else (rr.Points3D, rr.LineStrips3D)
         idx_t = [rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=float))]
         radius = 0.15 if d == 2 else 1.0
@@ -291,6 +322,9 @@ class RerunLogger:
         usable-set boundaries, the predicted paths and X_f. Entities of the previous plan
         that this one lacks (another evader, a path that is no longer unique) are cleared."""
         self._time(t)
+        if self.dim == 3:
+            self._log_plan_3d(snapshots, paths, capture_point, evader_id)
+            return
         n = len(snapshots)
         # newest (the capture time) full colour and width, the oldest faded to 35 %
         fade = np.linspace(0.35, 1.0, n) if n > 1 else np.ones(n)
@@ -319,6 +353,55 @@ class RerunLogger:
         for path in sorted(self.plan_entities - logged):
             self.rec.log(path, rr.Clear(recursive=False))
         self.plan_entities = logged
+
+    def _log_plan_3d(self, snapshots: tuple[FrontSnapshot, ...],
+                     paths: dict[str, NDArray[np.float64]],
+                     capture_point: NDArray[np.float64] | None, evader_id: str) -> None:
+        """A 3D plan (chapter 5): fronts as meshes (triangles from
+        :func:`pe_ros.viz.front_meshes.triangles_from_segments`) under the team's path
+        ``/world/teams/<evader>/``: every player's front at the snapshot times (older ones
+        lighter), the usable set, the predicted paths and X_f, in the team's colour (the
+        evader's front white-blended). A team's entities that its new plan lacks are cleared."""
+        from .front_meshes import triangles_from_segments
+
+        team = f"/world/teams/{evader_id}"
+        color = np.array(self.team_color(evader_id), float)
+        n = len(snapshots)
+        fade = np.linspace(0.35, 1.0, n) if n > 1 else np.ones(n)
+        tris: dict[str, list] = defaultdict(list)  # type: ignore[type-arg]
+        shade: dict[str, list] = defaultdict(list)  # type: ignore[type-arg]
+        for f, snap in zip(fade, snapshots):
+            for pid, segs in (*snap.fronts.items(), ("usable_set", snap.usable)):
+                t = triangles_from_segments(segs)
+                tris[pid].append(t.reshape(-1, 3))
+                shade[pid].extend([f] * (3 * len(t)))
+        logged = set()
+        for pid, parts in tris.items():
+            path = f"{team}/fronts/{pid}" if pid != "usable_set" else f"{team}/usable_set"
+            verts = np.concatenate(parts) if parts else np.zeros((0, 3))
+            if not len(verts):
+                continue
+            base = np.array(USABLE_COLOR, float) if pid == "usable_set" else (
+                0.5 * color + 0.5 * 255.0 if pid == evader_id else color)
+            f = np.asarray(shade[pid], float).reshape(-1, 1)
+            rgb = np.round(255.0 - f * (255.0 - base)).astype(np.uint8)
+            alpha = np.full((len(rgb), 1), 90 if pid != "usable_set" else 160, np.uint8)
+            self.rec.log(path, rr.Mesh3D(vertex_positions=verts,
+                                         vertex_colors=np.hstack([rgb, alpha])))
+            logged.add(path)
+        for pid, pts in paths.items():
+            path = f"{team}/predicted_paths/{pid}"
+            self.rec.log(path, rr.LineStrips3D([pts], colors=[tuple(color.astype(int))],
+                                               radii=0.4, labels=[pid]))
+            logged.add(path)
+        if capture_point is not None and np.all(np.isfinite(capture_point)):
+            self.rec.log(f"{team}/capture_point", rr.Points3D(
+                [capture_point[:3]], colors=[(0, 0, 0)], radii=1.5, labels=[f"X_f {evader_id}"]))
+            logged.add(f"{team}/capture_point")
+        mine = {p for p in self.plan_entities if p.startswith(team + "/")}
+        for path in sorted(mine - logged):
+            self.rec.log(path, rr.Clear(recursive=False))
+        self.plan_entities = (self.plan_entities - mine) | logged
 
     def _faded_strips(self, path: str, strips: list, fade: list,  # type: ignore[type-arg]
                       color: tuple[int, int, int]) -> str:

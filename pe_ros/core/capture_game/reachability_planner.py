@@ -59,6 +59,7 @@ class ReachabilityPlannerSettings:
     horizon: float = 10.0               # [s] a solve that finds no capture by then: escape
     end_game_cells: float = 3.0         # closer than this many cells (+ r): intercept
     intercept_within: float = 0.0       # [s] capture possible this soon: intercept
+    grid: int = 0                       # nodes on the longest axis (0: the preset's grid)
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:
@@ -67,6 +68,17 @@ class ReachabilityPlannerSettings:
             raise ValueError("replan_period, deviation_tolerance and horizon must be > 0")
         if not (self.end_game_cells >= 0 and self.intercept_within >= 0):
             raise ValueError("end_game_cells and intercept_within must be >= 0")
+        if self.grid != 0 and self.grid < 11:
+            raise ValueError(f"grid must be 0 (the preset's) or >= 11 nodes, got {self.grid}")
+
+    def level_set(self, domain: Box) -> LevelSetSettings:
+        """The preset's solver settings; with ``grid``, that many nodes on the longest axis
+        of ``domain`` and (nearly) square cells on the others."""
+        if not self.grid:
+            return preset(self.preset)
+        lengths = np.subtract(domain.upper, domain.lower)
+        return preset(self.preset, grid_shape=tuple(
+            max(5, int(round(L / lengths.max() * (self.grid - 1))) + 1) for L in lengths))
 
 
 @dataclass(frozen=True)
@@ -111,7 +123,7 @@ class ReachabilityPlanner(Planner):
         self.domain = Domain.of(domain)
         self.capture_radius = capture_radius
         self.settings = settings
-        self.level_set = level_set or preset(settings.preset)
+        self.level_set = level_set or settings.level_set(domain)
         self.progress = progress
         self.current: Plan | None = None
         self.solves = 0
