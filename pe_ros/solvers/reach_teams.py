@@ -99,7 +99,9 @@ def team_output(res: TeamGameResult, path_points: int) -> dict[str, Any]:
         "entry_times": {"pursuers": list(entry.pursuers), "evaders": list(entry.evaders),
                         "times": [[_num(float(x)) for x in row] for row in entry.times],
                         "how": [list(row) for row in entry.how], "t_end": entry.t_end},
-        "predicted_capture_times": a.predicted, "predicted_overall": a.overall,
+        "predicted_capture_times": None if a.predicted is None else
+        {e: _num(t) for e, t in a.predicted.items()},
+        "predicted_overall": _num(a.overall),
         "roles": {p: str(r) for p, r in res.roles.items()},
         "games": {}, "timings": {**res.timings, "assignment": a.timings},
     }

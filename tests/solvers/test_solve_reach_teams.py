@@ -26,6 +26,14 @@ vehicles:
 """
 
 
+def strict_json(text: str) -> dict:
+    """json.loads without the Infinity / NaN extension (not JSON)."""
+    def refuse(name: str) -> None:
+        raise ValueError(f"not JSON: {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
 def reach(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "pe_ros.cli", "solve", "reach", *args],
                           capture_output=True, text=True, timeout=300)
@@ -44,10 +52,10 @@ def test_team_game_json(scenario: Path, tmp_path: Path) -> None:
     a too-short horizon is an escape with exit 1 and null times. Catches a JSON that drops
     the second evader (the 2D command plays only the first) or inf written as a number."""
     plot = tmp_path / "teams.png"
-    out = reach(str(scenario), "--grid", "21", "--rule", "min_max", "--json", "--quiet",
+    out = reach(str(scenario), "--grid", "17", "--rule", "min_max", "--json", "--quiet",
                 "--preset", "fast", "--plot", str(plot))
     assert out.returncode == 0, out.stderr
-    res = json.loads(out.stdout)
+    res = strict_json(out.stdout)
     assert res["plot"] == str(plot) and plot.stat().st_size > 10_000
     assert res["mode"] == "teams" and res["rule"] == "min_max" and res["status"] == "captured"
     assert res["teams"] == {"e1": ["p1", "p3"], "e2": ["p2"]}
@@ -64,10 +72,10 @@ def test_team_game_json(scenario: Path, tmp_path: Path) -> None:
     assert any(r["team"] == ["p1", "p3"] and r["evader"] == "e1" for r in res["team_table"])
     assert "point capture" in res["capture_note"]
 
-    short = reach(str(scenario), "--grid", "21", "--horizon", "1.0", "--json", "--quiet",
+    short = reach(str(scenario), "--grid", "11", "--horizon", "1.0", "--json", "--quiet",
                   "--preset", "fast", "--no-classify")
     assert short.returncode == 1, short.stderr
-    esc = json.loads(short.stdout)
+    esc = strict_json(short.stdout)
     assert esc["status"] == "escaped" and esc["overall_capture_time"] is None
     assert all(g["capture_time"] is None for g in esc["games"].values())
 

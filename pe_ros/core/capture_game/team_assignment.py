@@ -301,8 +301,9 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     the two steps around the sign change, as :func:`~.propagation.run_fronts` finds a
     one-evader capture time; the table stops when the least ``T_o`` over the partitions
     is decided (a team still uncovered at ``t`` is slower than ``t``: once some partition's
-    ``T_o <= t`` no later team can lower the minimum) and its unresolved teams stay
-    ``inf`` (``table.t_end`` says until when they were followed).
+    ``T_o <= t`` no later team can lower the minimum) and Prop. 5.1's teams have their
+    times (for the comparison); its unresolved teams stay ``inf`` (``table.t_end`` says
+    until when they were followed).
     """
     tic = _time.perf_counter()
     grid = Grid.from_box(problem.domain, settings.grid_shape)
@@ -355,11 +356,15 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         return float(mm)
 
     def table_decided(t: float) -> bool:
-        """The least T_o can no longer change (module docstring of the search)."""
+        """The least T_o can no longer change and Prop. 5.1's teams have their times."""
         if not todo.any():
             return True
         _, best = min_max_partition(T_tab)
-        return best <= t
+        if best > t or not np.isfinite(times).any(axis=1).all():
+            return False
+        first = np.argmin(times, axis=1)
+        masks = [sum(1 << i for i in range(n) if first[i] == j) for j in range(m)]
+        return not any(todo[masks[j], j] for j in range(m) if masks[j])
 
     c0 = _time.perf_counter()
     for s, j in zip(*np.nonzero(todo)):

@@ -14,6 +14,7 @@ every ``T_j`` is its own game's and ``T_o = max_j T_j``.
 from __future__ import annotations
 
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,7 +26,17 @@ from .problem import CANCELLED, CAPTURED, ESCAPED, Cancel, CaptureGameResult, Pr
 from .solve import solve_capture_game
 from .team_assignment import RULES, TeamAssignment, TeamGameProblem, assign_teams
 
-__all__ = ["RULES", "TeamGameProblem", "TeamGameResult", "solve_team_game"]
+__all__ = ["RULES", "CaptureAtFrontStartWarning", "TeamGameProblem", "TeamGameResult",
+           "solve_team_game"]
+
+
+class CaptureAtFrontStartWarning(UserWarning):
+    """A team's game was decided before its fronts started: ``T`` is only ``<= t_init``.
+
+    The fronts start when the slowest player's small-time set is a few cells wide
+    (:data:`~.propagation.PLAYER_MIN_RADIUS_CELLS`); with a slow evader on a coarse grid
+    that can be after the capture (the hurricane's E2 at 25^3: ``t_init = 0.80 s`` against
+    ``T = 0.74 s``). Refine the grid."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +129,13 @@ def solve_team_game(problem: TeamGameProblem, settings: LevelSetSettings | None 
     msg = "; ".join(parts)
     if overall is not None:
         msg += f"; T_o={overall:.3f} s"
+    early = [e for e, g in games.items() if g is not None and g.captured and
+             g.capture_time is not None and g.capture_time <= g.t_init]
+    if early:
+        note = (f"{', '.join(early)} captured when the fronts start (t_init): T is only "
+                "bounded by it on this grid; refine it")
+        msg += "; " + note
+        warnings.warn(note, CaptureAtFrontStartWarning, stacklevel=2)
     total = _time.perf_counter() - tic
     return TeamGameResult(status != CANCELLED, status, msg, assignment, games, times, points,
                           overall, roles, {"assignment_secs": t_assign,

@@ -143,3 +143,19 @@ def test_backtracked_paths_return_to_their_starts_and_replay_to_capture() -> Non
     assert checked >= 3
     with pytest.raises(ValueError, match="unknown assignment rule"):
         solve_team_game(prob, COARSE, rule="nearest")
+
+
+def test_a_game_decided_before_its_fronts_start_is_flagged() -> None:
+    """A slow evader (0.3 m/s) on a coarse grid: the fronts start when its initial set is
+    2.25 cells wide (here clamped to half the horizon, 2.5 s), after the closed-form
+    capture at 3.5 / 1.7 = 2.06 s; T = t_init is then only an upper bound and the result
+    says so. Catches that case reported as a plain capture time."""
+    from pe_ros.core.capture_game.team_game import CaptureAtFrontStartWarning
+
+    prob = TeamGameProblem(UniformFlow([0.0, 0.0, 0.0]), BOX, [("P1", (2.0, 5.0, 5.0), 2.0)],
+                           [("E1", (5.5, 5.0, 5.0), 0.3)], horizon=5.0)
+    with pytest.warns(CaptureAtFrontStartWarning, match="E1 captured when the fronts start"):
+        res = solve_team_game(prob, replace(COARSE, grid_shape=11), paths=False)
+    game = res.games["E1"]
+    assert game is not None and res.capture_times["E1"] == game.t_init == 2.5
+    assert "refine" in res.message
