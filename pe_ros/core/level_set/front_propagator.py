@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,9 @@ from .reinitialization_3d import reinit_3d
 from .settings import LevelSetFallbackWarning, LevelSetSettings
 from .time_integration import Rhs, cfl_time_step, stage_times, tvd_rk_step
 from .upwind import SCHEME_CODE, one_sided
+
+#: a thread of the 3D stages gets at least this many nodes (below, starting it costs more)
+MIN_NODES_PER_THREAD = 20_000
 
 
 class FrontPropagator:
@@ -74,6 +78,8 @@ class FrontPropagator:
         self._bands: list[Band] = []
         self._bands3: list[Band3D] = []
         self._dense3: list[NDArray[np.float64]] = []     # RK stage scratch, numba-3d
+        self._no_nodes = np.empty(0, np.int64)               # "every node" for the 3D kernels
+        self._pool: ThreadPoolExecutor | None = None         # settings.threads > 1 only
         self._all_active = np.ones(grid.shape, bool)
         self._w_cache: tuple[float, NDArray[np.float64]] | None = None
         self._w_pool: list[list] = []   # band-only flow (unsteady): [t, w, evaluated]
@@ -304,16 +310,31 @@ class FrontPropagator:
             beta = UNCLAMPED
             while len(self._dense3) < 2:
                 self._dense3.append(np.empty(shape))
-            runs = [(np.empty(0, np.int64), -1)] * len(phis)
+            runs = [(self._no_nodes, int(np.prod(shape)))] * len(phis)
         w0 = flow_at(t)
-        max_rate = max(rate_3d(u, w0, h, idx, n) for u, (idx, n) in zip(speeds, runs))
+        max_rate = max(rate_3d(u, w0, h, idx) if n else 0.0
+                       for u, (idx, n) in zip(speeds, runs))
         dt = cfl_time_step(max_rate, s.cfl, remaining=t_end - t)
         ws = [w0] + [flow_at(tt) for tt in stage_times(t, dt, s.rk_order)[1:]]
 
         def stage(cur: NDArray[np.float64], base: NDArray[np.float64], a: float,
-                  w: NDArray[np.float64], u: NDArray[np.float64], run: tuple,
-                  dst: NDArray[np.float64]) -> None:
-            stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, run[0], run[1], dst)
+                  w: NDArray[np.float64], u: NDArray[np.float64],
+                  run: tuple[NDArray[np.int64], int], dst: NDArray[np.float64]) -> None:
+            idx, n = run
+            parts = min(s.threads, max(1, n // MIN_NODES_PER_THREAD))
+            if parts == 1:
+                stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, idx, 0, n, dst)
+                return
+            # the kernel releases the GIL: equal parts of the nodes in threads at once
+            cuts = [n * q // parts for q in range(parts + 1)]
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=s.threads - 1)
+            jobs = [self._pool.submit(stage_3d, cur, base, a, dt, u, w, h, scheme, ham, bc,
+                                      beta, idx, cuts[q], cuts[q + 1], dst)
+                    for q in range(1, parts)]
+            stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, idx, 0, cuts[1], dst)
+            for job in jobs:
+                job.result()
 
         out = []
         for f, (p, u, run) in enumerate(zip(phis, speeds, runs)):

@@ -2,8 +2,11 @@
 
 The 3D counterparts of :func:`.hamiltonian.rhs_2d` and :func:`.narrow_band.band_stage`,
 written once for the dense grid and the narrow band (chapter 5, section 5.4.1): a kernel
-visits either every node (``n < 0``, C order) or the ``n`` flat node indices ``idx``
-(the band of :mod:`.narrow_band_3d`, ascending). Per node it computes the same scheme as
+visits the positions ``m0 <= m < m1`` of the flat node indices ``idx`` (the band of
+:mod:`.narrow_band_3d`, ascending) or, with an empty ``idx``, the flat indices
+``m0 .. m1 - 1`` themselves (dense, C order). Disjoint ranges can run in threads at once
+(the kernels release the GIL); each node's update reads ``cur`` and writes only its own
+``out``, so the result does not depend on the split. Per node it computes the same scheme as
 the numpy reference (:func:`.upwind.one_sided`, :func:`.hamiltonian.numerical_hamiltonian`):
 ENO2 / WENO5 one-sided derivatives along each axis (:func:`.upwind.derivs_1d`), the
 closed-form upwind or the local Lax-Friedrichs flux of ``H = u_bar |p| + p . w`` (eq. 114;
@@ -22,7 +25,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .upwind import derivs_1d
+from .upwind import derivs_1d, eno2, weno5
 
 #: ``beta`` for an unclamped (dense) stage: finite, since the kernels use fastmath
 UNCLAMPED = float(np.finfo(np.float64).max)
@@ -97,24 +100,63 @@ def flux_3d(dxm, dxp, dym, dyp, dzm, dzp, ax, ay, az, u, ham):  # pragma: no cov
                       + (u + abs(az)) * (dzp - dzm))
 
 
-@nb.njit(cache=True, fastmath=True)
-def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, n,
-             out):  # pragma: no cover - compiled
-    """One fused TVD-RK stage, ``out = a base + (1 - a) (cur + dt L(cur))`` clamped to
-    ``[-beta, beta]``, ``L = -H(X, grad phi)`` (eq. 114), at the nodes ``idx[:n]`` (flat
-    C-order indices) or at every node if ``n < 0``. Other nodes of ``out`` are not
-    touched. ``cur``, ``base``, ``speed``, ``out``: grid-shaped; ``w``: ``grid + (3,)``;
-    ``h``: spacing per axis (3,)."""
+# the 1D building blocks of :mod:`.upwind`, compiled to be inlined into the run loop
+_weno5 = nb.njit(inline="always", fastmath=True)(weno5.py_func)
+_eno2 = nb.njit(inline="always", fastmath=True)(eno2.py_func)
+
+
+@nb.njit(inline="always", fastmath=True)
+def _derivs(fm3, fm2, fm1, f0, fp1, fp2, fp3, h, scheme):  # pragma: no cover - compiled
+    """:func:`.upwind.derivs_1d` with its WENO5 / ENO2 blocks inlined."""
+    d1 = (fm2 - fm3) / h
+    d2 = (fm1 - fm2) / h
+    d3 = (f0 - fm1) / h
+    d4 = (fp1 - f0) / h
+    d5 = (fp2 - fp1) / h
+    d6 = (fp3 - fp2) / h
+    if scheme == 2:
+        return _weno5(d1, d2, d3, d4, d5), _weno5(d6, d5, d4, d3, d2)
+    if scheme == 1:
+        return _eno2(d2, d3, d4, h), _eno2(d5, d4, d3, h)
+    return d3, d4
+
+
+@nb.njit(cache=True, fastmath=True, nogil=True)
+def _run_stage(cur, base, a, dt, speed, w, h, scheme, ham, beta, i, j, ka, kb,
+               out):  # pragma: no cover - compiled
+    """The stage on the nodes ``(i, j, ka .. kb - 1)``, all at least 3 nodes from every
+    wall: the stencils are read through 1D views of the z lines (no index arithmetic,
+    no ghost tests per node; about 20 % faster than :func:`_wall_stage`)."""
+    hx, hy, hz = h[0], h[1], h[2]
+    xm3, xm2, xm1 = cur[i - 3, j, ka:kb], cur[i - 2, j, ka:kb], cur[i - 1, j, ka:kb]
+    xp1, xp2, xp3 = cur[i + 1, j, ka:kb], cur[i + 2, j, ka:kb], cur[i + 3, j, ka:kb]
+    ym3, ym2, ym1 = cur[i, j - 3, ka:kb], cur[i, j - 2, ka:kb], cur[i, j - 1, ka:kb]
+    yp1, yp2, yp3 = cur[i, j + 1, ka:kb], cur[i, j + 2, ka:kb], cur[i, j + 3, ka:kb]
+    zm3, zm2, zm1 = cur[i, j, ka - 3:kb - 3], cur[i, j, ka - 2:kb - 2], cur[i, j, ka - 1:kb - 1]
+    zp1, zp2, zp3 = cur[i, j, ka + 1:kb + 1], cur[i, j, ka + 2:kb + 2], cur[i, j, ka + 3:kb + 3]
+    c0, wl, ul = cur[i, j, ka:kb], w[i, j, ka:kb], speed[i, j, ka:kb]
+    bl, ol = base[i, j, ka:kb], out[i, j, ka:kb]
+    for t in range(kb - ka):
+        f0 = c0[t]
+        dxm, dxp = _derivs(xm3[t], xm2[t], xm1[t], f0, xp1[t], xp2[t], xp3[t], hx, scheme)
+        dym, dyp = _derivs(ym3[t], ym2[t], ym1[t], f0, yp1[t], yp2[t], yp3[t], hy, scheme)
+        dzm, dzp = _derivs(zm3[t], zm2[t], zm1[t], f0, zp1[t], zp2[t], zp3[t], hz, scheme)
+        v = f0 - dt * flux_3d(dxm, dxp, dym, dyp, dzm, dzp, wl[t, 0], wl[t, 1], wl[t, 2],
+                              ul[t], ham)
+        if a != 0.0:
+            v = a * bl[t] + (1.0 - a) * v
+        ol[t] = min(max(v, -beta), beta)
+
+
+@nb.njit(cache=True, fastmath=True, nogil=True)
+def _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, i, j, ka, kb,
+                out):  # pragma: no cover - compiled
+    """The stage on the nodes ``(i, j, ka .. kb - 1)``, any of them within 3 nodes of a
+    wall: each axis's stencil directly or, along an axis where it leaves the grid,
+    through the ghost rule (:func:`wall_derivs_3d`)."""
     nx, ny, nz = cur.shape
     hx, hy, hz = h[0], h[1], h[2]
-    nyz = ny * nz
-    count = nx * nyz if n < 0 else n
-    for m in range(count):
-        q = m if n < 0 else idx[m]
-        i = q // nyz
-        r = q - i * nyz
-        j = r // nz
-        k = r - j * nz
+    for k in range(ka, kb):
         f0 = cur[i, j, k]
         if 3 <= i < nx - 3:
             dxm, dxp = derivs_1d(cur[i - 3, j, k], cur[i - 2, j, k], cur[i - 1, j, k], f0,
@@ -141,22 +183,66 @@ def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, n,
         out[i, j, k] = min(max(v, -beta), beta)
 
 
-@nb.njit(cache=True)
-def rate_3d(speed, w, h, idx, n):  # pragma: no cover - compiled
-    """Max of the CFL rate ``sum_i (u_bar + |w_i|) / h_i`` [1/s] over the nodes
-    ``idx[:n]``, or over every node if ``n < 0`` (the band's adaptive step, section 5.4.1)."""
-    nx, ny, nz = speed.shape
+@nb.njit(cache=True, nogil=True)
+def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, m0, m1,
+             out):  # pragma: no cover - compiled
+    """One fused TVD-RK stage, ``out = a base + (1 - a) (cur + dt L(cur))`` clamped to
+    ``[-beta, beta]``, ``L = -H(X, grad phi)`` (eq. 114), at the nodes ``idx[m0:m1]``
+    (flat C-order indices, ascending) or, if ``idx`` is empty, at the flat indices
+    ``m0 .. m1 - 1``. Other nodes of ``out`` are not touched. ``cur``, ``base``,
+    ``speed``, ``out``: grid-shaped; ``w``: ``grid + (3,)``; ``h``: spacing per axis (3,).
+
+    The nodes are taken in runs of consecutive nodes of a z line; a run's part at least 3
+    nodes from every wall goes through :func:`_run_stage`, the rest through
+    :func:`_wall_stage` (the same arithmetic; the ghost rule where a stencil leaves the
+    grid).
+    """
+    nx, ny, nz = cur.shape
     nyz = ny * nz
-    count = nx * nyz if n < 0 else n
+    dense = idx.shape[0] == 0
+    m = m0
+    while m < m1:
+        q = m if dense else idx[m]
+        i = q // nyz
+        r = q - i * nyz
+        j = r // nz
+        k = r - j * nz
+        if dense:
+            e = min(m1, m + nz - k)
+        else:
+            e = m + 1
+            while e < m1 and k + (e - m) < nz and idx[e] == q + (e - m):
+                e += 1
+        kb = k + (e - m)
+        ka_in, kb_in = kb, kb           # the run's interior part (none near x / y walls)
+        if 3 <= i < nx - 3 and 3 <= j < ny - 3:
+            ka_in = min(max(k, 3), kb)
+            kb_in = max(min(kb, nz - 3), ka_in)
+        if k < ka_in:
+            _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, i, j, k,
+                        ka_in, out)
+        if ka_in < kb_in:
+            _run_stage(cur, base, a, dt, speed, w, h, scheme, ham, beta, i, j, ka_in, kb_in,
+                       out)
+        if kb_in < kb:
+            _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, i, j,
+                        max(kb_in, k), kb, out)
+        m = e
+
+
+@nb.njit(cache=True, nogil=True)
+def rate_3d(speed, w, h, idx):  # pragma: no cover - compiled
+    """Max of the CFL rate ``sum_i (u_bar + |w_i|) / h_i`` [1/s] over the nodes ``idx``,
+    or over every node if ``idx`` is empty (the band's adaptive step, section 5.4.1)."""
+    sf = speed.reshape(-1)
+    wf = w.reshape(-1, 3)
+    dense = idx.shape[0] == 0
+    count = sf.shape[0] if dense else idx.shape[0]
     r = 0.0
     for m in range(count):
-        q = m if n < 0 else idx[m]
-        i = q // nyz
-        j = (q - i * nyz) // nz
-        k = q - i * nyz - j * nz
-        u = speed[i, j, k]
-        s = ((u + abs(w[i, j, k, 0])) / h[0] + (u + abs(w[i, j, k, 1])) / h[1]
-             + (u + abs(w[i, j, k, 2])) / h[2])
+        q = m if dense else idx[m]
+        u = sf[q]
+        s = (u + abs(wf[q, 0])) / h[0] + (u + abs(wf[q, 1])) / h[1] + (u + abs(wf[q, 2])) / h[2]
         if s > r:
             r = s
     return r

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 _BIG = 1 << 30
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _interface(phi, i, j, k, nx, ny, nz):  # pragma: no cover - compiled
     """Whether the sign of ``phi > 0`` at (i, j, k) differs from a 6-neighbour's."""
     f = phi[i, j, k] > 0.0

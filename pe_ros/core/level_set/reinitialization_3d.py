@@ -15,6 +15,19 @@ import numpy as np
 from .kernels_3d import ghost_3d
 
 
+@nb.njit(inline="always")
+def _sq2(p, q):  # pragma: no cover - compiled
+    """``max(p^2, q^2)``, one term of the Godunov |grad phi| (faster to compile than
+    ``max(p ** 2, q ** 2)``)."""
+    return max(p * p, q * q)
+
+
+@nb.njit(inline="always")
+def _slope(fm, f, fp):  # pragma: no cover - compiled
+    """Russo-Smereka's slope bound ``max(|fp - fm| / 2, |fp - f|, |f - fm|, 1e-12)``."""
+    return max(max(abs(fp - fm) / 2, abs(fp - f)), max(abs(f - fm), 1e-12))
+
+
 @nb.njit(cache=True)
 def _fill_box(phi, i0, j0, k0, buf):  # pragma: no cover - compiled
     """``buf[a, b, c] = phi[i0 - 1 + a, j0 - 1 + b, k0 - 1 + c]``, the state-constraint
@@ -80,11 +93,15 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
                 if (f * fxm < 0 or f * fxp < 0 or f * fym < 0 or f * fyp < 0
                         or f * fzm < 0 or f * fzp < 0):
                     near[a - 1, b - 1, c - 1] = True
-                    dx = max(abs(fxp - fxm) / 2, abs(fxp - f), abs(f - fxm), 1e-12) / hx
-                    dy = max(abs(fyp - fym) / 2, abs(fyp - f), abs(f - fym), 1e-12) / hy
-                    dz = max(abs(fzp - fzm) / 2, abs(fzp - f), abs(f - fzm), 1e-12) / hz
+                    dx = _slope(fxm, f, fxp) / hx
+                    dy = _slope(fym, f, fyp) / hy
+                    dz = _slope(fzm, f, fzp) / hz
                     dist[a - 1, b - 1, c - 1] = f / np.sqrt(dx * dx + dy * dy + dz * dz)
-    new = phi[i0:i1, j0:j1, k0:k1].copy()
+    new = np.empty((na, nb_, nc))
+    for a in range(na):
+        for b in range(nb_):
+            for c in range(nc):
+                new[a, b, c] = phi0[a + 1, b + 1, c + 1]
     for it in range(iterations):
         if it > 0:
             _fill_box(phi, i0, j0, k0, buf)
@@ -107,13 +124,16 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
                     dzm = (f - buf[a, b, c - 1]) / hz
                     dzp = (buf[a, b, c + 1] - f) / hz
                     if s > 0:
-                        g2 = (max(max(dxm, 0.0) ** 2, min(dxp, 0.0) ** 2)
-                              + max(max(dym, 0.0) ** 2, min(dyp, 0.0) ** 2)
-                              + max(max(dzm, 0.0) ** 2, min(dzp, 0.0) ** 2))
+                        g2 = (_sq2(max(dxm, 0.0), min(dxp, 0.0))
+                              + _sq2(max(dym, 0.0), min(dyp, 0.0))
+                              + _sq2(max(dzm, 0.0), min(dzp, 0.0)))
                     else:
-                        g2 = (max(min(dxm, 0.0) ** 2, max(dxp, 0.0) ** 2)
-                              + max(min(dym, 0.0) ** 2, max(dyp, 0.0) ** 2)
-                              + max(min(dzm, 0.0) ** 2, max(dzp, 0.0) ** 2))
+                        g2 = (_sq2(min(dxm, 0.0), max(dxp, 0.0))
+                              + _sq2(min(dym, 0.0), max(dyp, 0.0))
+                              + _sq2(min(dzm, 0.0), max(dzp, 0.0)))
                     new[a - 1, b - 1, c - 1] = f - dtau * s * (np.sqrt(g2) - 1.0)
-        phi[i0:i1, j0:j1, k0:k1] = new
+        for a in range(na):
+            for b in range(nb_):
+                for c in range(nc):
+                    phi[i0 + a, j0 + b, k0 + c] = new[a, b, c]
     return phi

@@ -42,6 +42,8 @@ class LevelSetSettings:
     * ``flow_on_band``: with a band and a time-varying flow, evaluate w only at the band's
       nodes (the only ones the band kernels read) instead of the whole grid at every RK
       stage; False evaluates on the whole grid (the reference; same result, tests).
+    * ``threads``: threads of the compiled 3D stages (each stage's nodes split into
+      equal parts; the result is the same bit for bit); 1 runs them in the caller.
     * ``use_numba``: numba kernels (True) or the numpy reference path. The kernels exist
       for 2D and 3D (:mod:`.kernels_3d`); other dimensions always use the
       (dimension-generic) numpy path, which computes the same scheme
@@ -60,6 +62,7 @@ class LevelSetSettings:
     initial_radius_cells: float = 1.5
     history_interval: float | None = 0.05
     flow_on_band: bool = True
+    threads: int = 1
     use_numba: bool = True
 
     def __post_init__(self) -> None:
@@ -77,6 +80,8 @@ class LevelSetSettings:
             raise ValueError("settings: band_cells must be >= 5 (WENO5 stencil + cutoff)")
         if self.initial_radius_cells <= 0:
             raise ValueError("settings: initial_radius_cells must be > 0")
+        if not (isinstance(self.threads, int) and self.threads >= 1):
+            raise ValueError("settings: threads must be an integer >= 1")
 
     @classmethod
     def fast(cls, **kw: object) -> LevelSetSettings:

@@ -110,24 +110,33 @@ def test_compiled_stage_is_the_numpy_scheme_at_every_node_and_wall(scheme, ham, 
     ref = a * base + (1.0 - a) * (phi + dt * ref_l)
     out = np.empty(shape)
     stage_3d(phi, base, a, dt, speed, w, h, SCHEME_CODE[scheme], HAMILTONIAN_CODE[ham],
-             BC_CODE[bc], UNCLAMPED, np.empty(0, np.int64), -1, out)
+             BC_CODE[bc], UNCLAMPED, np.empty(0, np.int64), 0, phi.size, out)
     np.testing.assert_allclose(out, ref, rtol=1e-10, atol=1e-10)
+    # any split of the nodes (as the threads run them) writes the same bits
+    split = np.empty(shape)
+    for m0, m1 in ((0, 37), (37, 500), (500, phi.size)):
+        stage_3d(phi, base, a, dt, speed, w, h, SCHEME_CODE[scheme], HAMILTONIAN_CODE[ham],
+                 BC_CODE[bc], UNCLAMPED, np.empty(0, np.int64), m0, m1, split)
+    np.testing.assert_array_equal(split, out)
     # a subset of nodes by flat index: only those are written, each with its own value
     idx = np.sort(rng.choice(phi.size, 200, replace=False)).astype(np.int64)
     sub = np.full(shape, 7.0)
     stage_3d(phi, base, a, dt, speed, w, h, SCHEME_CODE[scheme], HAMILTONIAN_CODE[ham],
-             BC_CODE[bc], UNCLAMPED, idx, len(idx), sub)
+             BC_CODE[bc], UNCLAMPED, idx, 0, len(idx), sub)
+    np.testing.assert_array_equal(sub.reshape(-1)[idx], out.reshape(-1)[idx])
+    stage_3d(phi, base, a, dt, speed, w, h, SCHEME_CODE[scheme], HAMILTONIAN_CODE[ham],
+             BC_CODE[bc], UNCLAMPED, idx, 0, 0, sub)                 # an empty range
     np.testing.assert_array_equal(sub.reshape(-1)[idx], out.reshape(-1)[idx])
     rest = np.ones(phi.size, bool)
     rest[idx] = False
     assert np.all(sub.reshape(-1)[rest] == 7.0)
-    assert rate_3d(speed, w, h, np.empty(0, np.int64), -1) == pytest.approx(
+    assert rate_3d(speed, w, h, np.empty(0, np.int64)) == pytest.approx(
         cfl_rate(speed, w, h), rel=1e-14)
     sel = np.zeros(phi.size, bool)
     sel[idx] = True
     rate_sub = np.where(sel.reshape(shape), sum((speed + np.abs(w[..., i])) / h[i]
                                                 for i in range(3)), 0.0).max()
-    assert rate_3d(speed, w, h, idx, len(idx)) == pytest.approx(rate_sub, rel=1e-14)
+    assert rate_3d(speed, w, h, idx) == pytest.approx(rate_sub, rel=1e-14)
 
 
 def test_compiled_stage_clamps_to_the_band_level() -> None:
@@ -137,7 +146,7 @@ def test_compiled_stage_clamps_to_the_band_level() -> None:
     phi = 5.0 * rng.normal(size=(9, 9, 9))
     out = np.empty_like(phi)
     stage_3d(phi, phi, 0.0, 0.01, np.ones(phi.shape), np.zeros(phi.shape + (3,)),
-             np.ones(3), 2, 0, 0, 1.5, np.empty(0, np.int64), -1, out)
+             np.ones(3), 2, 0, 0, 1.5, np.empty(0, np.int64), 0, phi.size, out)
     assert out.max() == 1.5 and out.min() == -1.5
 
 
@@ -275,6 +284,21 @@ def test_unsteady_flow_sampled_on_the_band_only_gives_the_same_fronts() -> None:
         grid_shape=25, band_cells=6.0, flow_on_band=on), t_init=0.15)[0]
         for on in (True, False))
     np.testing.assert_array_equal(a, b)
+
+
+def test_threads_split_the_nodes_without_changing_a_bit(monkeypatch) -> None:
+    """``threads=2`` runs each stage's nodes in two threads at once (dense and band): the
+    fronts equal the one-thread fronts bit for bit. Catches overlapping or missing parts of
+    the split, and a kernel whose threads share state."""
+    from pe_ros.core.level_set import front_propagator
+
+    monkeypatch.setattr(front_propagator, "MIN_NODES_PER_THREAD", 500)
+    g = Grid.from_box(D128, 21)
+    for band in (float("inf"), 6.0):
+        a, b = (propagate(HURRICANE, g, np.array([60.0, 20.0, 30.0]), 30.0, 0.6,
+                          LevelSetSettings(grid_shape=21, band_cells=band, threads=threads))[0]
+                for threads in (1, 2))
+        np.testing.assert_array_equal(a, b)
 
 
 # --- the compiled path against the numpy path --------------------------------------------
