@@ -11,9 +11,12 @@ Two parts (docs/chapter5.md quotes both):
    at 15-20 m/s, ``--sizes`` pursuers x evaders (default 5x2 and 6x3). Printed: the
    distribution of ``T_o(greedy) - T_o(min-max)`` [s] (greedy's T_o is inf when it
    leaves an evader without a pursuer: counted apart), and how often the rules agree.
-2. ``--hurricane`` (default on; ``--grid`` nodes per axis, default 33): the shipped
-   ``chapter5_hurricane`` scenario by level sets, both rules: teams, the team table's
-   predicted T_j, and each rule's team game (``solve_team_game``: T_j, T_o).
+2. The shipped ``chapter5_hurricane`` scenario by level sets (``--grid`` nodes per axis,
+   default 33; ``--band`` cells, default dense; ``--no-hurricane`` skips it), both rules:
+   teams, the team table's predicted T_j, each rule's team game (``solve_team_game``: T_j,
+   T_o), and the second method: the Zermelo extremals' meeting of each sub-team's and the
+   evader's fronts near the level set's X_f
+   (:func:`~pe_ros.core.capture_game.zermelo_shooting.fronts_meet`).
 
     .venv/bin/python benchmarks/team_assignment.py                  # ~5 min on one core
     .venv/bin/python benchmarks/team_assignment.py --random 100 --no-hurricane
@@ -91,6 +94,28 @@ def random_part(count: int, sizes: list[tuple[int, int]], seed: int) -> None:
         print("  histogram [s]: " + ", ".join(f"{k}: {c}" for k, c in zip(labels, hist)))
 
 
+def extremal_meetings(prob, evader, team, game, near):  # type: ignore[no-untyped-def]
+    """Every sub-team (1..3 pursuers) whose fronts and the evader's meet within ``near``
+    [m] of the level set's X_f, by shooting from it (the second method)."""
+    import itertools
+
+    from pe_ros.core.capture_game.zermelo_shooting import fronts_meet
+
+    start = {p.id: (np.array(p.position), p.max_speed) for p in (*prob.pursuers,
+                                                                 *prob.evaders)}
+    out = []
+    for k in (1, 2, 3):
+        for sub in itertools.combinations(team, k):
+            try:
+                meet = fronts_meet(prob.flow, [start[p] for p in (*sub, evader)],
+                                   game.capture_point, game.capture_time)
+            except ValueError:
+                continue
+            if np.linalg.norm(meet.point - game.capture_point) < near:
+                out.append((sub, meet))
+    return out
+
+
 def hurricane_part(grid: int, preset: str, band: float) -> None:
     from dataclasses import replace
 
@@ -105,6 +130,7 @@ def hurricane_part(grid: int, preset: str, band: float) -> None:
                            horizon=sc.simulation.t_max)
     settings = replace(PRESETS[preset](), grid_shape=grid, band_cells=band,
                        history_interval=None)
+    h = 128.0 / (grid - 1)
     print(f"\nchapter5_hurricane by level sets, {grid}^3, preset {preset}, band {band} cells "
           f"(text: P1, P2, P5 -> E1, P3, P4 -> E2; T_1 = 1.20, T_2 = 0.76, T_o = 1.20)")
     for rule in ("prop_5_1", "min_max"):
@@ -120,6 +146,14 @@ def hurricane_part(grid: int, preset: str, band: float) -> None:
         if a.predicted is not None:
             print("            table's T_j: " + ", ".join(
                 f"{e}: {t:.3f}" for e, t in a.predicted.items()))
+        print("            by Zermelo extremals (fronts meeting within 2 cells of X_f):")
+        for e, game in res.games.items():
+            if game is not None and game.capture_point is not None:
+                for team, meet in extremal_meetings(prob, e, a.teams[e], game, 2 * h):
+                    print(f"              {e} with {', '.join(team)}: T = {meet.time:.4f} s "
+                          f"at {np.round(meet.point, 2).tolist()} (level set "
+                          f"{game.capture_time:.4f} s at "
+                          f"{np.round(game.capture_point, 2).tolist()})")
         if rule == "prop_5_1":
             print("            first-entry times [s] (rows " + ", ".join(a.entry.pursuers)
                   + f"; inf: after t_end = {a.entry.t_end:.3f}):")

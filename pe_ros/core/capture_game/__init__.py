@@ -34,7 +34,9 @@ Chapter 5, many pursuers against many evaders (in 2D or 3D):
 * :mod:`.affine_reach` - the exact reachable sets of an affine flow (support functions):
   fronts, first-entry times and one-pursuer capture times for the tests;
   :mod:`.ball_cover` - the closed forms of a uniform flow (balls covering a ball): the
-  cheap exact team capture time of the assignment benchmark and tests.
+  cheap exact team capture time of the assignment benchmark and tests;
+  :mod:`.zermelo_shooting` - Zermelo extremals by shooting in 2D/3D: minimum times to reach
+  (Problem 5.1) and where the team's fronts meet at capture (the hurricane's second method).
 """
 
 from .problem import CaptureGameProblem, CaptureGameResult, Player, problem_from_arrays

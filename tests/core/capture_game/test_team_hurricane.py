@@ -4,12 +4,11 @@ hurricane flow of eqs. (123)-(124), five pursuers, two evaders.
 The text reports Prop. 5.1's teams P1, P2, P5 -> E1 and P3, P4 -> E2 (and T_1 = 1.20,
 T_2 = 0.76, which docs/chapter5.md compares with the converged values; a grid this coarse
 decides the split, not the times). The second method is Zermelo's navigation problem solved
-by shooting (no level set): extremals ``dX/dt = u lambda / |lambda| + w``,
-``d lambda / dt = -J^T lambda`` give the minimum time-to-reach ``T*(X_P0, X_E0)`` of
-Problem 5.1 (proof 5.3.1 equates it with the first entry) and the fronts' meeting point
-at capture: where the evader's last uncovered pocket closes, its front and its active
-pursuers' fronts pass through one point ``X_f`` at ``T`` (four fronts: a vertex; three:
-a point where their normals are coplanar).
+by shooting (:mod:`pe_ros.core.capture_game.zermelo_shooting`, no level set): the minimum
+time-to-reach ``T*(X_P0, X_E0)`` of Problem 5.1 (proof 5.3.1 equates it with the first
+entry) and the fronts' meeting point at capture: where the evader's last uncovered pocket
+closes, its front and its active pursuers' fronts pass through one point ``X_f`` at ``T``
+(four fronts: a vertex; three: a point where their normals are coplanar).
 """
 
 from __future__ import annotations
@@ -19,72 +18,16 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-from scipy.optimize import least_squares
 
 from pe_ros.core.capture_game.team_assignment import INTERPOLATED
 from pe_ros.core.capture_game.team_game import TeamGameProblem, solve_team_game
+from pe_ros.core.capture_game.zermelo_shooting import (
+    fronts_meet,
+    meeting_time_tolerance,
+    min_time_to_reach,
+)
 from pe_ros.core.level_set.settings import LevelSetSettings
 from pe_ros.scenario_file import load
-
-
-def _extremal_ode(flow, u_bar):  # type: ignore[no-untyped-def]
-    def ode(t, y):  # type: ignore[no-untyped-def]
-        x, lam = y[:3], y[3:]
-        J = flow.jacobian(x[None, :], t)[0]
-        return np.concatenate([u_bar * lam / np.linalg.norm(lam) + flow.velocity(x, t),
-                               -J.T @ lam])
-    return ode
-
-
-def _shoot(flow, start, u_bar, angles, T):  # type: ignore[no-untyped-def]
-    """The extremal of initial heading ``angles`` (azimuth, elevation) at ``T``: (X,
-    unit costate = the front's outward normal there)."""
-    th, ph = angles
-    lam0 = np.array([np.cos(th) * np.cos(ph), np.sin(th) * np.cos(ph), np.sin(ph)])
-    sol = solve_ivp(_extremal_ode(flow, u_bar), (0.0, T), np.concatenate([start, lam0]),
-                    rtol=1e-9, atol=1e-9)
-    y = sol.y[:, -1]
-    return y[:3], y[3:] / np.linalg.norm(y[3:])
-
-
-def _angles(d: np.ndarray) -> list[float]:
-    d = d / np.linalg.norm(d)
-    return [float(np.arctan2(d[1], d[0])), float(np.arcsin(d[2]))]
-
-
-def _zermelo_time(flow, start, u_bar, target) -> tuple[float, np.ndarray]:  # type: ignore[no-untyped-def]
-    """Minimum time from ``start`` to ``target``: the initial heading and the time with
-    X(T) = target, from the straight line in still air. Returns (T, the normal there)."""
-    d = np.asarray(target, float) - np.asarray(start, float)
-    fit = least_squares(lambda p: _shoot(flow, start, u_bar, p[:2], p[2])[0] - target,
-                        [*_angles(d), np.linalg.norm(d) / u_bar], xtol=1e-12, ftol=1e-12)
-    assert np.max(np.abs(fit.fun)) < 1e-6
-    return float(fit.x[2]), _shoot(flow, start, u_bar, fit.x[:2], fit.x[2])[1]
-
-
-def _fronts_meet(flow, players, X0, T0):  # type: ignore[no-untyped-def]
-    """(X_f, T, normals, normal speeds) where the fronts of ``players`` ((start, u_bar)
-    pairs) pass through one point with linearly dependent normals: four fronts in 3D
-    always are (a vertex); for three the determinant is required to vanish. Newton from
-    the level set's (X0, T0)."""
-    def solve(p):  # type: ignore[no-untyped-def]
-        X, T = np.array(p[:3]), p[3]
-        ends = [_shoot(flow, x0, u, p[4 + 2 * k: 6 + 2 * k], T)
-                for k, (x0, u) in enumerate(players)]
-        r = [v for x, _ in ends for v in x - X]
-        if len(players) == 3:
-            r.append(np.linalg.det(np.array([n for _, n in ends])))
-        return np.array(r), ends
-
-    p0 = [*X0, T0, *[a for x0, _ in players for a in _angles(X0 - x0)]]
-    fit = least_squares(lambda p: solve(p)[0], p0, xtol=1e-12, ftol=1e-12)
-    assert np.max(np.abs(fit.fun)) < 1e-6
-    X, T = fit.x[:3], float(fit.x[3])
-    normals = np.array([n for _, n in solve(fit.x)[1]])
-    speeds = np.array([u + float(flow.velocity(X, T) @ n) for (_, u), n in
-                       zip(players, normals)])
-    return X, T, normals, speeds
 
 
 @pytest.mark.slow
@@ -126,8 +69,7 @@ def test_hurricane_teams_entry_and_capture_times_against_zermelo_extremals() -> 
         # start not entered by then (the front was followed to at least that time)
         assert np.isfinite(t[i]).sum() == 1 and entry.how[i].count(INTERPOLATED) == 1
         for k, e in enumerate(prob.evaders):
-            T, n = _zermelo_time(sc.flow, np.array(p.position), p.max_speed,
-                                 np.array(e.position))
+            T, n = min_time_to_reach(sc.flow, p.position, p.max_speed, e.position)
             tol = h / (p.max_speed + float(sc.flow.velocity(np.array(e.position), T) @ n))
             if np.isfinite(t[i, k]):
                 ratios[i, k] = abs(t[i, k] - T) / tol
@@ -140,12 +82,11 @@ def test_hurricane_teams_entry_and_capture_times_against_zermelo_extremals() -> 
     for e, team in res.teams.items():
         game = res.games[e]
         assert game is not None and game.capture_time is not None
-        X, T, normals, speeds = _fronts_meet(sc.flow, [start[k] for k in (*team, e)],
-                                             game.capture_point, game.capture_time)
-        c = np.linalg.svd(normals.T)[2][-1]          # sum_i c_i n_i = 0
-        tol = h * float(np.sum(np.abs(c))) / abs(float(c @ speeds))
-        print(f"{e}: T level set {game.capture_time:.4f} s, extremals {T:.4f} s "
+        meet = fronts_meet(sc.flow, [start[k] for k in (*team, e)], game.capture_point,
+                           game.capture_time)
+        tol = meeting_time_tolerance(meet, h)
+        print(f"{e}: T level set {game.capture_time:.4f} s, extremals {meet.time:.4f} s "
               f"(tolerance {tol:.4f} s); X_f {np.round(game.capture_point, 2)} vs "
-              f"{np.round(X, 2)}")
-        assert abs(game.capture_time - T) < tol
-        assert np.linalg.norm(game.capture_point - X) < 2 * h
+              f"{np.round(meet.point, 2)}")
+        assert abs(game.capture_time - meet.time) < tol
+        assert np.linalg.norm(game.capture_point - meet.point) < 2 * h
