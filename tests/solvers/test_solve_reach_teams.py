@@ -46,6 +46,7 @@ def scenario(tmp_path: Path) -> Path:
     return path
 
 
+@pytest.mark.slow     # two interpreters (~2 s of imports each), a min-max table, a figure
 def test_team_game_json(scenario: Path, tmp_path: Path) -> None:
     """Both evaders captured: T_o is the largest T_j, every pursuer has a role in the team
     the rule gave it, the entry matrix is pursuers x evaders, the 3D figure is written;
