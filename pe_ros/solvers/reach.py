@@ -70,6 +70,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "text's; min_max: least overall capture time)")
 
 
+def capture_radius_and_horizon(args: argparse.Namespace, sc: Any, spacing: Any
+                               ) -> tuple[float, float, dict[str, Any]]:
+    """The game's capture radius [m] and horizon [s] from the options or the scenario, and
+    notes: a scenario radius below half a grid cell is played as point capture."""
+    notes: dict[str, Any] = {"scenario_capture_radius": sc.simulation.capture_radius}
+    if args.capture_radius is not None:
+        r = float(args.capture_radius)
+    else:
+        r = sc.simulation.capture_radius
+        if r < 0.5 * float(spacing.max()):
+            notes["capture_note"] = (f"capture radius {r:g} m is below half a grid cell "
+                                     f"({0.5 * spacing.max():.3g} m): point capture")
+            r = 0.0
+    horizon = args.horizon if args.horizon is not None else sc.simulation.t_max
+    if not horizon > 0:
+        raise ValueError(f"--horizon must be > 0, got {horizon}")
+    return r, horizon, notes
+
+
 def grid_shape(lower: tuple[float, ...], upper: tuple[float, ...], n: int) -> tuple[int, ...]:
     """``n`` nodes on the longest axis, the other axes with (nearly) the same spacing."""
     lengths = np.subtract(upper, lower)
@@ -100,18 +119,7 @@ def build_problem(sc: Any, args: argparse.Namespace
     shape = grid_shape(sc.domain.lower, sc.domain.upper, n)
     settings = replace(settings, grid_shape=shape)
     spacing = (np.subtract(sc.domain.upper, sc.domain.lower)) / (np.array(shape) - 1)
-    notes: dict[str, Any] = {"scenario_capture_radius": sc.simulation.capture_radius}
-    if args.capture_radius is not None:
-        r = float(args.capture_radius)
-    else:
-        r = sc.simulation.capture_radius
-        if r < 0.5 * float(spacing.max()):
-            notes["capture_note"] = (f"capture radius {r:g} m is below half a grid cell "
-                                     f"({0.5 * spacing.max():.3g} m): point capture")
-            r = 0.0
-    horizon = args.horizon if args.horizon is not None else sc.simulation.t_max
-    if not horizon > 0:
-        raise ValueError(f"--horizon must be > 0, got {horizon}")
+    r, horizon, notes = capture_radius_and_horizon(args, sc, spacing)
     problem = CaptureGameProblem(flow, sc.domain, pursuers, Player(ev.id, ev.position,
                                                                    ev.max_speed),
                                  capture_radius=r, horizon=horizon)

@@ -35,7 +35,7 @@ DEFAULT_GRID_3D = 33
 def build_team_problem(sc: Any, args: argparse.Namespace
                        ) -> tuple[TeamGameProblem, LevelSetSettings, dict[str, Any]]:
     """Scenario + options -> (team problem, settings, notes for the output)."""
-    from .reach import grid_shape
+    from .reach import capture_radius_and_horizon, grid_shape
 
     if args.evader_bearing is not None:
         raise ScenarioError(sc.source, "--evader-bearing",
@@ -55,18 +55,7 @@ def build_team_problem(sc: Any, args: argparse.Namespace
     shape = grid_shape(sc.domain.lower, sc.domain.upper, n)
     settings = replace(PRESETS[args.preset](), grid_shape=shape)
     spacing = (np.subtract(sc.domain.upper, sc.domain.lower)) / (np.array(shape) - 1)
-    notes: dict[str, Any] = {"scenario_capture_radius": sc.simulation.capture_radius}
-    if args.capture_radius is not None:
-        r = float(args.capture_radius)
-    else:
-        r = sc.simulation.capture_radius
-        if r < 0.5 * float(spacing.max()):
-            notes["capture_note"] = (f"capture radius {r:g} m is below half a grid cell "
-                                     f"({0.5 * spacing.max():.3g} m): point capture")
-            r = 0.0
-    horizon = args.horizon if args.horizon is not None else sc.simulation.t_max
-    if not horizon > 0:
-        raise ValueError(f"--horizon must be > 0, got {horizon}")
+    r, horizon, notes = capture_radius_and_horizon(args, sc, spacing)
     evaders = tuple((v.id, v.position, v.max_speed) for v in sc.evaders)
     try:
         problem = TeamGameProblem(sc.flow, sc.domain, pursuers, evaders, capture_radius=r,
