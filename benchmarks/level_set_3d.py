@@ -21,7 +21,7 @@ step, steps, total time, band nodes per step and front error; dense per-step tim
 few steps.
 
 Usage: ``python benchmarks/level_set_3d.py [--repeats 5] [--sizes 65,129,257]
-[--no-hj] [--no-scaling]``
+[--no-hj] [--no-scaling] [--no-comparison]``
 """
 
 from __future__ import annotations
@@ -257,12 +257,14 @@ def main() -> None:
     ap.add_argument("--sizes", default="65,129,257", help="nodes per axis of the scaling study")
     ap.add_argument("--no-hj", action="store_true", help="skip the hj_reachability baseline")
     ap.add_argument("--no-scaling", action="store_true")
+    ap.add_argument("--no-comparison", action="store_true", help="the scaling study only")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         child(args.child, dense_steps=3)
         return
-    comparison(max(args.repeats, 5), not args.no_hj)
+    if not args.no_comparison:
+        comparison(max(args.repeats, 5), not args.no_hj)
     if not args.no_scaling:
         scaling([int(n) for n in args.sizes.split(",")])
 

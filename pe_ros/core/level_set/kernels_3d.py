@@ -25,7 +25,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .upwind import derivs_1d, eno2, weno5
+from .upwind import derivs_1d, weno5
 
 #: ``beta`` for an unclamped (dense) stage: finite, since the kernels use fastmath
 UNCLAMPED = float(np.finfo(np.float64).max)
@@ -100,52 +100,54 @@ def flux_3d(dxm, dxp, dym, dyp, dzm, dzp, ax, ay, az, u, ham):  # pragma: no cov
                       + (u + abs(az)) * (dzp - dzm))
 
 
-# the 1D building blocks of :mod:`.upwind`, compiled to be inlined into the run loop
-_weno5 = nb.njit(inline="always", fastmath=True)(weno5.py_func)
-_eno2 = nb.njit(inline="always", fastmath=True)(eno2.py_func)
+#: fast-math flags of the chunk loop: no FMA contraction and no reassociation, so that its
+#: SIMD body and its scalar remainder round alike and a node's value does not depend on
+#: where a chunk (or a thread's share of the nodes) starts
+EXACT_LANES = {"nnan", "ninf", "nsz", "arcp"}
+
+# WENO5 of :mod:`.upwind`, compiled to be inlined into the chunk loop (numpy's error
+# model: a division compiles without Python's zero test, which would keep the loop from
+# SIMD; no denominator can be zero, the WENO weights carry eps >= 1e-40)
+_weno5 = nb.njit(inline="always", fastmath=EXACT_LANES, error_model="numpy")(weno5.py_func)
 
 
-@nb.njit(inline="always", fastmath=True)
-def _derivs(fm3, fm2, fm1, f0, fp1, fp2, fp3, h, scheme):  # pragma: no cover - compiled
-    """:func:`.upwind.derivs_1d` with its WENO5 / ENO2 blocks inlined."""
-    d1 = (fm2 - fm3) / h
-    d2 = (fm1 - fm2) / h
-    d3 = (f0 - fm1) / h
-    d4 = (fp1 - f0) / h
-    d5 = (fp2 - fp1) / h
-    d6 = (fp3 - fp2) / h
-    if scheme == 2:
-        return _weno5(d1, d2, d3, d4, d5), _weno5(d6, d5, d4, d3, d2)
-    if scheme == 1:
-        return _eno2(d2, d3, d4, h), _eno2(d5, d4, d3, h)
-    return d3, d4
+#: interior nodes gathered per chunk (rows of :func:`_chunk_stage`'s ``S``; 128 x 24
+#: doubles stay in L1)
+CHUNK = 128
 
 
-@nb.njit(cache=True, fastmath=True, nogil=True)
-def _run_stage(cur, base, a, dt, speed, w, h, scheme, ham, beta, i, j, ka, kb,
-               out):  # pragma: no cover - compiled
-    """The stage on the nodes ``(i, j, ka .. kb - 1)``, all at least 3 nodes from every
-    wall: the stencils are read through 1D views of the z lines (no index arithmetic,
-    no ghost tests per node; about 20 % faster than :func:`_wall_stage`)."""
-    hx, hy, hz = h[0], h[1], h[2]
-    xm3, xm2, xm1 = cur[i - 3, j, ka:kb], cur[i - 2, j, ka:kb], cur[i - 1, j, ka:kb]
-    xp1, xp2, xp3 = cur[i + 1, j, ka:kb], cur[i + 2, j, ka:kb], cur[i + 3, j, ka:kb]
-    ym3, ym2, ym1 = cur[i, j - 3, ka:kb], cur[i, j - 2, ka:kb], cur[i, j - 1, ka:kb]
-    yp1, yp2, yp3 = cur[i, j + 1, ka:kb], cur[i, j + 2, ka:kb], cur[i, j + 3, ka:kb]
-    zm3, zm2, zm1 = cur[i, j, ka - 3:kb - 3], cur[i, j, ka - 2:kb - 2], cur[i, j, ka - 1:kb - 1]
-    zp1, zp2, zp3 = cur[i, j, ka + 1:kb + 1], cur[i, j, ka + 2:kb + 2], cur[i, j, ka + 3:kb + 3]
-    c0, wl, ul = cur[i, j, ka:kb], w[i, j, ka:kb], speed[i, j, ka:kb]
-    bl, ol = base[i, j, ka:kb], out[i, j, ka:kb]
-    for t in range(kb - ka):
-        f0 = c0[t]
-        dxm, dxp = _derivs(xm3[t], xm2[t], xm1[t], f0, xp1[t], xp2[t], xp3[t], hx, scheme)
-        dym, dyp = _derivs(ym3[t], ym2[t], ym1[t], f0, yp1[t], yp2[t], yp3[t], hy, scheme)
-        dzm, dzp = _derivs(zm3[t], zm2[t], zm1[t], f0, zp1[t], zp2[t], zp3[t], hz, scheme)
-        v = f0 - dt * flux_3d(dxm, dxp, dym, dyp, dzm, dzp, wl[t, 0], wl[t, 1], wl[t, 2],
-                              ul[t], ham)
-        if a != 0.0:
-            v = a * bl[t] + (1.0 - a) * v
-        ol[t] = min(max(v, -beta), beta)
+@nb.njit(inline="always", fastmath=EXACT_LANES, error_model="numpy")
+def _weno5_pass(S, n, r, h, D, d):  # pragma: no cover - compiled
+    """``D[d], D[d + 1]`` = WENO5 D^-phi, D^+phi of the ``n`` gathered nodes along the
+    axis whose stencil is in rows ``r .. r + 5`` of ``S`` (row 18: the centre)."""
+    for t in range(n):
+        f0 = S[18, t]
+        d1 = (S[r + 1, t] - S[r, t]) / h
+        d2 = (S[r + 2, t] - S[r + 1, t]) / h
+        d3 = (f0 - S[r + 2, t]) / h
+        d4 = (S[r + 3, t] - f0) / h
+        d5 = (S[r + 4, t] - S[r + 3, t]) / h
+        d6 = (S[r + 5, t] - S[r + 4, t]) / h
+        D[d, t] = _weno5(d1, d2, d3, d4, d5)
+        D[d + 1, t] = _weno5(d6, d5, d4, d3, d2)
+
+
+@nb.njit(cache=True, fastmath=EXACT_LANES, nogil=True, error_model="numpy")
+def _chunk_stage(S, n, a, dt, h, beta, D, R):  # pragma: no cover - compiled
+    """WENO5 with the upwind flux at ``n`` gathered nodes: ``R[t]`` = the stage at node
+    ``S[:, t]`` (rows 6 ax .. 6 ax + 5: the stencil along axis ``ax`` without the centre,
+    18 phi, 19-21 w, 22 u_bar, 23 base); ``D`` (6, CHUNK) scratch for D^-phi, D^+phi.
+    Loops over rows only, one per axis with its row numbers fixed, so they compile to
+    SIMD (the presets' scheme; the others take :func:`_wall_stage`)."""
+    _weno5_pass(S, n, 0, h[0], D, 0)
+    _weno5_pass(S, n, 6, h[1], D, 2)
+    _weno5_pass(S, n, 12, h[2], D, 4)
+    for t in range(n):
+        v = S[18, t] - dt * flux_3d(D[0, t], D[1, t], D[2, t], D[3, t], D[4, t], D[5, t],
+                                    S[19, t], S[20, t], S[21, t], S[22, t], 0)
+        # a = 0 leaves v as it is (0 * base = +-0), without a branch in the loop
+        v = a * S[23, t] + (1.0 - a) * v
+        R[t] = min(max(v, -beta), beta)
 
 
 @nb.njit(cache=True, fastmath=True, nogil=True)
@@ -192,42 +194,72 @@ def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, m0, m1
     ``m0 .. m1 - 1``. Other nodes of ``out`` are not touched. ``cur``, ``base``,
     ``speed``, ``out``: grid-shaped; ``w``: ``grid + (3,)``; ``h``: spacing per axis (3,).
 
-    The nodes are taken in runs of consecutive nodes of a z line; a run's part at least 3
-    nodes from every wall goes through :func:`_run_stage`, the rest through
-    :func:`_wall_stage` (the same arithmetic; the ghost rule where a stencil leaves the
-    grid).
+    With WENO5 and the upwind flux, nodes at least 3 nodes from every wall are gathered in
+    chunks of :data:`CHUNK` and updated by :func:`_chunk_stage`; the others (and every
+    node of the other schemes) in runs of a z line by :func:`_wall_stage` (the same
+    arithmetic, with the ghost rule where a stencil leaves the grid).
     """
     nx, ny, nz = cur.shape
     nyz = ny * nz
+    c = cur.reshape(-1)
+    b = base.reshape(-1)
+    o = out.reshape(-1)
+    uf = speed.reshape(-1)
+    wf = w.reshape(-1, 3)
+    S = np.empty((24, CHUNK))
+    D = np.empty((6, CHUNK))
+    R = np.empty(CHUNK)
+    Q = np.empty(CHUNK, np.int64)
+    chunked = scheme == 2 and ham == 0
     dense = idx.shape[0] == 0
-    m = m0
-    while m < m1:
+    i = j = k = 0
+    q_prev = -2
+    n = 0
+    wi = wj = wk0 = wk1 = 0            # a pending run of wall nodes (i, j, k0 .. k1 - 1)
+    for m in range(m0, m1):
         q = m if dense else idx[m]
-        i = q // nyz
-        r = q - i * nyz
-        j = r // nz
-        k = r - j * nz
-        if dense:
-            e = min(m1, m + nz - k)
+        if q == q_prev + 1 and k + 1 < nz:    # the next node of the same z line
+            k += 1
         else:
-            e = m + 1
-            while e < m1 and k + (e - m) < nz and idx[e] == q + (e - m):
-                e += 1
-        kb = k + (e - m)
-        ka_in, kb_in = kb, kb           # the run's interior part (none near x / y walls)
-        if 3 <= i < nx - 3 and 3 <= j < ny - 3:
-            ka_in = min(max(k, 3), kb)
-            kb_in = max(min(kb, nz - 3), ka_in)
-        if k < ka_in:
-            _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, i, j, k,
-                        ka_in, out)
-        if ka_in < kb_in:
-            _run_stage(cur, base, a, dt, speed, w, h, scheme, ham, beta, i, j, ka_in, kb_in,
-                       out)
-        if kb_in < kb:
-            _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, i, j,
-                        max(kb_in, k), kb, out)
-        m = e
+            i = q // nyz
+            r = q - i * nyz
+            j = r // nz
+            k = r - j * nz
+        q_prev = q
+        if not (chunked and 3 <= i < nx - 3 and 3 <= j < ny - 3 and 3 <= k < nz - 3):
+            if wk1 > wk0 and (wi != i or wj != j or wk1 != k):
+                _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, wi, wj,
+                            wk0, wk1, out)
+                wk1 = wk0
+            if wk1 == wk0:
+                wi, wj, wk0, wk1 = i, j, k, k
+            wk1 += 1
+            continue
+        for s in range(3):
+            S[s, n] = c[q - (3 - s) * nyz]
+            S[3 + s, n] = c[q + (s + 1) * nyz]
+            S[6 + s, n] = c[q - (3 - s) * nz]
+            S[9 + s, n] = c[q + (s + 1) * nz]
+            S[12 + s, n] = c[q - (3 - s)]
+            S[15 + s, n] = c[q + (s + 1)]
+            S[19 + s, n] = wf[q, s]
+        S[18, n] = c[q]
+        S[22, n] = uf[q]
+        S[23, n] = b[q]
+        Q[n] = q
+        n += 1
+        if n == CHUNK:
+            _chunk_stage(S, n, a, dt, h, beta, D, R)
+            for t in range(n):
+                o[Q[t]] = R[t]
+            n = 0
+    if n:
+        _chunk_stage(S, n, a, dt, h, beta, D, R)
+        for t in range(n):
+            o[Q[t]] = R[t]
+    if wk1 > wk0:
+        _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, wi, wj, wk0, wk1,
+                    out)
 
 
 @nb.njit(cache=True, nogil=True)

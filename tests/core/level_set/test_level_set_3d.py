@@ -301,6 +301,34 @@ def test_threads_split_the_nodes_without_changing_a_bit(monkeypatch) -> None:
         np.testing.assert_array_equal(a, b)
 
 
+def test_one_compiled_specialisation_serves_every_configuration() -> None:
+    """Dense and band, RK1/2/3, ENO2/WENO5, upwind/LF, a steady and an unsteady flow, an
+    obstacle, eq. (117)'s speed field per node and the re-initialisation all run the same
+    machine code: each 3D kernel holds one signature (a second one means a cold compile of
+    seconds more, e.g. a non-contiguous or float32 array, or an int where a float goes)."""
+    from pe_ros.core.domain import DiskObstacle, obstacle_distance
+    from pe_ros.core.level_set import kernels_3d, narrow_band_3d, reinitialization_3d
+
+    g = Grid.from_box(CUBE, 17)
+    od = obstacle_distance((DiskObstacle((0.5, 0.0, 0.0), 0.2),), g.points)
+    unsteady = build_flow("uniform_time_varying", {"velocity": ["0.4*cos(t)", "0.2", "0"]})
+    for band in (float("inf"), 6.0):
+        for flow, obstacle in ((UniformFlow(W), None), (unsteady, od), (HURRICANE, None)):
+            for scheme, rk, ham in (("eno2", 2, "upwind"), ("weno5", 3, "lax_friedrichs"),
+                                    ("first", 1, "upwind")):
+                s = LevelSetSettings(grid_shape=17, scheme=scheme, rk_order=rk, hamiltonian=ham,
+                                     band_cells=band, reinit_every=2)
+                prop = FrontPropagator(g, flow, s, obstacle)
+                phi = prop.initial(X0, 0.3)
+                u = np.where(phi < 0.1, 0.5, prop.speed_field(1.0))   # eq. (117)-like field
+                for _ in range(3):
+                    (phi,), _ = prop.step([phi], [u], 0.1, 0.5)
+    # the entry points called from Python (the helpers they call are linked into them)
+    kernels = (kernels_3d.stage_3d, kernels_3d.rate_3d, narrow_band_3d.build_band_3d,
+               reinitialization_3d.reinit_3d)
+    assert [len(k.signatures) for k in kernels] == [1] * len(kernels)
+
+
 # --- the compiled path against the numpy path --------------------------------------------
 def test_compiled_solve_equals_the_numpy_solve_in_the_hurricane() -> None:
     """Dense WENO5 + RK3 in the hurricane (eqs. 123-124) with re-initialisation every 10
