@@ -10,6 +10,7 @@
 * :mod:`.gridded_flow` - wind sampled on a grid, in space and time (section 5.5); files are
   read at the edge (:mod:`pe_ros.wind_files`).
 * :mod:`.flow_grid` - sampling a field on a grid (what the flow server publishes).
+* :mod:`.stochastic_flow` - drift + diffusion, W = F dt + G dw (eq. 126, chapter 6).
 * :mod:`.flow_integrator` - one step of dX/dt = u + w with u held (exact or DOP853).
 """
 

@@ -40,6 +40,8 @@ class FlowField(abc.ABC):
     * ``obstacles`` are the field's own solid regions (w = 0 there, vehicles cannot enter:
       the channel's island); the scenario's :class:`~pe_ros.core.domain.Domain` carries
       them, and consumers read the domain, never the flow.
+    * ``is_stochastic`` is True for a :class:`~.stochastic_flow.StochasticFlow` (drift plus
+      diffusion, eq. 126); its ``velocity`` is the drift, its ``diffusion`` the noise.
     * ``name`` is for messages and logs only; no behaviour depends on it.
     """
 
@@ -48,6 +50,7 @@ class FlowField(abc.ABC):
     is_steady: bool = False
     is_affine: bool = False
     time_vectorized: bool = False
+    is_stochastic: bool = False
     name: str = "flow"
 
     @property

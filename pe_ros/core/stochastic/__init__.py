@@ -1,0 +1,14 @@
+"""Chapter 6: pursuit-evasion in stochastic flows dX = (u + F(X)) dt + G(X) dw (eqs. 125-127).
+
+The stages, in the order a solve runs them:
+
+* :mod:`.moments` - the moment expansion (eqs. 129-135): the mean trajectory and its
+  covariance ODE dS/dt = D S + S D' + G G', the closed-form (Van Loan) covariance for a
+  constant D, chi-squared radii and the confidence ellipse (support function, boundary).
+* :mod:`.augmented_sets` - mean and augmented reachable sets (Defs. 6.1-6.3).
+* :mod:`.stochastic_game` - the expected capture time of Prop. 6.1 and its probability.
+* :mod:`.sampling` - Euler-Maruyama samples of eqs. (125)/(127) and Clopper-Pearson
+  intervals: the Monte Carlo check of every probability the chapter states.
+
+The flow itself (drift plus diffusion) is :class:`pe_ros.core.flow.stochastic_flow.StochasticFlow`.
+"""
