@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from .core.domain import Box, Domain
@@ -18,6 +19,13 @@ from .core.flow.expression import ExpressionError
 from .core.flow.flow_field import FlowField
 from .core.flow.flow_models import FLOW_MODELS, build_flow
 from .core.flow.gridded_flow import TIME_OUTSIDE, GriddedFlow, OutsideGridError
+from .core.flow.stochastic_flow import (
+    AffineDiffusion,
+    ConstantDiffusion,
+    Diffusion,
+    ExpressionDiffusion,
+    StochasticFlow,
+)
 from .core.level_set.settings import PRESETS as LEVEL_SET_PRESETS
 from .core.planners import CONTROLLERS as CONTROLLER_TYPES
 from .core.planners import MODES as PLANNER_MODES
@@ -141,9 +149,10 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     flow = _flow(r, data.get("flow"), dim, domain)
     domain = Domain.of(domain, flow.obstacles)
     sim = _simulation(r, data.get("simulation", {}))
-    if isinstance(flow, GriddedFlow):
+    drift = flow.drift if isinstance(flow, StochasticFlow) else flow
+    if isinstance(drift, GriddedFlow):
         try:
-            flow.check_time_covers(sim.t_max)
+            drift.check_time_covers(sim.t_max)
         except OutsideGridError as exc:
             raise r.fail("flow.file", f"{_wind_path(r, data['flow']['file'])}: {exc}") from None
     planner = r.mapping(data.get("planner", {}), "planner")
@@ -214,7 +223,7 @@ def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
     model = data.get("model")
     if model not in FLOW_MODELS:
         raise r.fail("flow.model", f"unknown model {model!r} (known: {', '.join(FLOW_MODELS)})")
-    params = {k: v for k, v in data.items() if k != "model"}
+    params = {k: v for k, v in data.items() if k not in ("model", "diffusion")}
     if model == "gridded":
         file = params.get("file")
         if file is not None and not (isinstance(file, str) and file):
@@ -243,7 +252,77 @@ def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
             flow.check_covers(domain)
         except OutsideGridError as exc:
             raise r.fail("flow.file", f"{params['file']}: {exc}") from None
+    if "diffusion" in data:
+        flow = StochasticFlow(flow, _diffusion(r, data["diffusion"], dim))
     return flow
+
+
+DIFFUSION_MODELS = {"constant": ("B",), "affine": ("G0", "G1"), "expression": ("G",)}
+
+
+def _diffusion(r: _Reader, data: Any, dim: int) -> Diffusion:
+    """``flow.diffusion``: G of a stochastic flow W = F dt + G dw (eq. 126), d x m.
+
+    ``{model: constant, B: d x m}`` | ``{model: affine, G0: d x m, G1: d x m x d}``
+    (G_ij = G0_ij + sum_k G1_ijk X_k) | ``{model: expression, G: d x m expressions in
+    x, y[, z], t}``."""
+    f = "flow.diffusion"
+    data = r.mapping(data, f)
+    model = data.get("model")
+    if model not in DIFFUSION_MODELS:
+        raise r.fail(f"{f}.model", f"unknown diffusion model {model!r} "
+                     f"(known: {', '.join(DIFFUSION_MODELS)})")
+    keys = DIFFUSION_MODELS[model]
+    unknown = set(data) - {"model", *keys}
+    if unknown:
+        raise r.fail(f"{f}.{sorted(unknown)[0]}", f"unknown field for model {model}")
+    for key in keys:
+        if key not in data:
+            raise r.fail(f"{f}.{key}", f"is required for diffusion model {model}")
+    if model == "expression":
+        entries = data["G"]
+        if not (isinstance(entries, list) and len(entries) == dim
+                and all(isinstance(row, list) and row for row in entries)):
+            raise r.fail(f"{f}.G", f"must be {dim} rows of expressions (d x m), got "
+                         f"{entries!r}")
+        try:
+            return ExpressionDiffusion(entries)
+        except ValueError as exc:          # ExpressionError included
+            raise r.fail(f"{f}.G", str(exc)) from None
+    arrays = {key: _numbers(r, data[key], f"{f}.{key}") for key in keys}
+    first = arrays[keys[0]]
+    if first.ndim != 2 or first.shape[0] != dim or first.shape[1] < 1:
+        raise r.fail(f"{f}.{keys[0]}", f"must be a {dim} x m matrix (m >= 1), got shape "
+                     f"{list(first.shape)}")
+    try:
+        if model == "constant":
+            return ConstantDiffusion(arrays["B"])
+        return AffineDiffusion(arrays["G0"], arrays["G1"])
+    except ValueError as exc:
+        key = "G1" if "G1" in str(exc) else keys[0]
+        raise r.fail(f"{f}.{key}", str(exc)) from None
+
+
+def _numbers(r: _Reader, value: Any, field: str) -> np.ndarray:
+    """A nested list of finite numbers (a matrix or a 3-index array) -> array."""
+    def check(v: Any, path: str) -> None:
+        if isinstance(v, list):
+            if not v:
+                raise r.fail(path, "must not be empty")
+            for k, item in enumerate(v):
+                check(item, f"{path}[{k}]")
+        elif isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise r.fail(path, f"must be a number, got {v!r}")
+        elif not math.isfinite(v):
+            raise r.fail(path, f"must be finite, got {v!r}")
+
+    if not isinstance(value, list):
+        raise r.fail(field, f"must be a nested list of numbers, got {value!r}")
+    check(value, field)
+    try:
+        return np.array(value, dtype=float)
+    except ValueError:
+        raise r.fail(field, "rows of different lengths (not a matrix)") from None
 
 
 def _wind_path(r: _Reader, file: str) -> str:
@@ -271,7 +350,14 @@ def _simulation(r: _Reader, data: Any) -> SimulationSettings:
                                   default=d.lockstep_timeout, positive=True),
         command_timeout=r.number(data, "command_timeout", "simulation",
                                  default=d.command_timeout, positive=True),
+        seed=_seed(r, data.get("seed", d.seed)),
     )
+
+
+def _seed(r: _Reader, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise r.fail("simulation.seed", f"must be an integer >= 0, got {value!r}")
+    return value
 
 
 def _linear_game(r: _Reader, data: Any) -> LinearGameSettings:

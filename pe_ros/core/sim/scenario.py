@@ -61,7 +61,8 @@ class SimulationSettings:
     """The fixed-step closed loop: step, time limit, capture radius and live pacing.
 
     An evader is captured within ``capture_radius`` of a pursuer (the ``epsilon``
-    of the capture time ``T_c``, section 2.3).
+    of the capture time ``T_c``, section 2.3). ``seed`` fixes the noise of a stochastic
+    flow (eq. 126): the same seed gives the same run, each vehicle its own noise stream.
     """
 
     dt: float = 0.05                  # fixed step [s]
@@ -71,6 +72,7 @@ class SimulationSettings:
     lockstep: bool = True             # wait for fresh commands before each step
     lockstep_timeout: float = 2.0     # wall seconds to wait before stepping anyway
     command_timeout: float = 0.5      # sim seconds after which a stale command becomes u = 0
+    seed: int = 0                     # noise of a stochastic flow (numpy SeedSequence)
 
 
 @dataclass(frozen=True)
