@@ -1,0 +1,183 @@
+"""Exact expected capture time of Prop. 6.1 in an affine drift with constant diffusion.
+
+The independent reference of :mod:`.stochastic_game` (no grid, no level set). In the drift
+``F(X) = A X + b`` (eq. 138: ``A (X - X_s)``) a player of speed ``u_bar`` starting at
+``X0`` at ``t0`` has the convex mean reachable set (Def. 6.1) of support function
+
+    h(l, t) = l . c(t) + u_bar int_0^tau |e^{A' s} l| ds,   c(t) = e^{A tau} X0 + ...,
+
+``tau = t - t0`` (:class:`~pe_ros.core.capture_game.affine_reach.AffineReachableSet`). With
+a constant ``G`` every mean trajectory has the same ``D = A``, so eq. (132) gives one
+covariance ``Sigma(tau) = int_0^tau e^{A s} G G' e^{A' s} ds`` for the whole set
+(:func:`~.moments.lyapunov_covariance`) and the augmented set of Def. 6.3 is the Minkowski
+sum of the mean set and the confidence ellipse ``{Y : Y' Sigma^-1 Y <= alpha}``: convex,
+with support function
+
+    h~(l, t) = h(l, t) + sqrt(alpha l' Sigma(tau) l).
+
+Containment of convex sets is the comparison of their support functions, so (one pursuer,
+``v_bar <= u_bar``, capture radius ``r`` dilating the pursuer's set by ``r |l|``) the time
+of Prop. 6.1 is the first root of
+
+    m(t) = max_{|l|=1}  l . (c_E - c_P) - (u_bar - v_bar) S(l, tau) - r
+                        + sqrt(alpha l' Sigma_E l) - sqrt(alpha l' Sigma_P l).
+
+**Equal covariances cancel.** Both players feel the same ``D = A`` and the same ``G`` and
+start with ``Sigma(t0) = 0``, so ``Sigma_P(t) = Sigma_E(t)`` at every t and the two ellipse
+terms cancel for every ``l``: the augmented game's T is exactly the mean game's (chapter 4's
+game in the drift F), whatever the confidence. Only players whose covariances differ (here:
+a diffusion per player, ``diffusion_p``/``diffusion_e``) give a T that depends on alpha.
+
+The maximum over directions is :func:`~pe_ros.core.capture_game.affine_reach.
+max_over_directions` (a lattice of 2000 directions refined six times around the best);
+the root is bracketed by a scan and solved by Brent's method.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+
+from ..capture_game.affine_reach import (
+    COARSE_DIRECTIONS,
+    AffineReachableSet,
+    Spread,
+    fibonacci_directions,
+    max_over_directions,
+)
+from .moments import lyapunov_covariance
+
+CovarianceOfTime = Callable[[float], NDArray[np.float64]]
+
+
+class AugmentedSpread(Spread):
+    """``l -> k S(l, tau) + r |l| + sqrt(alpha l' S_outer l) - sqrt(alpha l' S_inner l)``:
+    what the outer augmented set's support exceeds the inner one's by, less ``l . dc``."""
+
+    def __init__(self, A: NDArray[np.float64], k: float, tau: float,
+                 S_outer: NDArray[np.float64], S_inner: NDArray[np.float64], alpha: float,
+                 r: float = 0.0) -> None:
+        super().__init__(A, k, tau)
+        self.S_outer = np.asarray(S_outer, float)
+        self.S_inner = np.asarray(S_inner, float)
+        self.alpha, self.r = float(alpha), float(r)
+
+    def __call__(self, ell: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The excess for directions ``ell`` of shape ``(..., d)``."""
+        base = super().__call__(ell)
+
+        def ell_term(S: NDArray[np.float64]) -> NDArray[np.float64]:
+            q = np.einsum("...i,ij,...j->...", ell, S, ell)
+            return np.sqrt(self.alpha * np.clip(q, 0.0, None))
+
+        return (base + self.r * np.linalg.norm(ell, axis=-1) + ell_term(self.S_outer)
+                - ell_term(self.S_inner))
+
+
+@dataclass(frozen=True)
+class AffineStochasticGame:
+    """One pursuer and one evader in the drift ``A X + b`` with constant diffusions.
+
+    ``A`` ``(d, d)`` [1/s], ``b`` ``(d,)`` [m/s]; ``x_p``, ``x_e`` starts [m]; ``u_bar >=
+    v_bar`` [m/s]; ``GGt_p``, ``GGt_e``: ``G G'`` of each player [m^2/s] (equal in the
+    chapter's model, where the flow's noise acts on both); ``alpha``: chi-squared radius
+    (:func:`~.moments.chi2_radius`); ``capture_radius`` [m]; ``t0`` [s].
+    """
+
+    A: NDArray[np.float64]
+    b: NDArray[np.float64]
+    x_p: NDArray[np.float64]
+    u_bar: float
+    x_e: NDArray[np.float64]
+    v_bar: float
+    GGt_p: NDArray[np.float64]
+    GGt_e: NDArray[np.float64]
+    alpha: float
+    capture_radius: float = 0.0
+    t0: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.v_bar > self.u_bar:
+            raise ValueError("affine reference: needs v_bar <= u_bar (Prop. 6.1's setting)")
+        if not self.alpha >= 0 or self.capture_radius < 0:
+            raise ValueError("affine reference: alpha and capture_radius must be >= 0")
+
+    def _set(self, x0: NDArray[np.float64], speed: float) -> AffineReachableSet:
+        return AffineReachableSet(tuple(map(tuple, np.asarray(self.A, float))),
+                                  tuple(np.asarray(self.b, float)),
+                                  tuple(np.asarray(x0, float)), float(speed), self.t0)
+
+    @property
+    def pursuer(self) -> AffineReachableSet:
+        """The pursuer's mean reachable set (Def. 6.1)."""
+        return self._set(self.x_p, self.u_bar)
+
+    @property
+    def evader(self) -> AffineReachableSet:
+        """The evader's mean reachable set (Def. 6.1)."""
+        return self._set(self.x_e, self.v_bar)
+
+    def covariances(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(Sigma_P(t), Sigma_E(t))`` by eq. (132) in closed form (``D = A``)."""
+        tau = max(0.0, t - self.t0)
+        return (lyapunov_covariance(self.A, self.GGt_p, tau),
+                lyapunov_covariance(self.A, self.GGt_e, tau))
+
+    def augmented_support(self, directions: ArrayLike, t: float, *, who: str
+                          ) -> NDArray[np.float64]:
+        """``h~(l, t)`` of ``who`` (``"P"`` or ``"E"``) for directions ``(..., d)`` [m]."""
+        ell = np.asarray(directions, float)
+        S_p, S_e = self.covariances(t)
+        reach, S = (self.pursuer, S_p) if who == "P" else (self.evader, S_e)
+        q = np.einsum("...i,ij,...j->...", ell, S, ell)
+        return reach.support(ell, t) + np.sqrt(self.alpha * np.clip(q, 0.0, None))
+
+    def margin(self, t: float, **kw: int) -> float:
+        """``max_l h~_E(l, t) - h~_P(l, t) - r |l|`` [m]: ``<= 0`` iff the evader's augmented
+        set lies in the pursuer's (dilated by the capture radius) at ``t``."""
+        S_p, S_e = self.covariances(t)
+        dc = self.evader.center(t) - self.pursuer.center(t)
+        spread = AugmentedSpread(np.asarray(self.A, float), self.u_bar - self.v_bar,
+                                 t - self.t0, S_p, S_e, self.alpha, self.capture_radius)
+        return float(max_over_directions(dc, spread, **kw))
+
+    def capture_time(self, t_end: float, *, scan: int = 200) -> float:
+        """Prop. 6.1's ``T = inf {t : R~_E(t) <= R~_P(t)}`` [s] (``inf`` after ``t_end``):
+        the first root of :meth:`margin`, bracketed on ``scan`` steps, then Brent."""
+        return first_root(self.margin, self.t0, t_end, scan,
+                          lower=lambda t: self.margin(t, directions=COARSE_DIRECTIONS,
+                                                      stages=0))
+
+    def capture_direction(self, T: float) -> NDArray[np.float64]:
+        """The unit normal ``l*`` at which the two augmented sets touch at ``T`` (the
+        maximiser of :meth:`margin`), shape ``(d,)``; X_f is the support point of the
+        evader's mean set in that direction."""
+        L = fibonacci_directions(20000, len(self.x_p))
+        S_p, S_e = self.covariances(T)
+        dc = self.evader.center(T) - self.pursuer.center(T)
+        spread = AugmentedSpread(np.asarray(self.A, float), self.u_bar - self.v_bar,
+                                 T - self.t0, S_p, S_e, self.alpha, self.capture_radius)
+        return np.asarray(L[int(np.argmax(L @ dc - spread(L)))], float)
+
+
+def first_root(f: Callable[[float], float], t0: float, t_end: float, scan: int, *,
+               lower: Callable[[float], float] | None = None) -> float:
+    """The first ``t`` in ``[t0, t_end]`` with ``f(t) <= 0`` (``inf``: none at the scan
+    times): a scan of ``scan`` equal steps, then Brent's method on the first bracket.
+    ``lower``: a cheap lower bound of ``f`` (a coarse lattice of directions never exceeds
+    the maximum); where it is positive ``f`` is not evaluated."""
+    if f(t0) <= 0.0:
+        return float(t0)
+    ts = np.linspace(t0, t_end, scan + 1)
+    for a, b in zip(ts[:-1], ts[1:]):
+        if lower is not None and lower(b) > 0.0:
+            continue
+        fb = f(b)
+        if fb <= 0.0:
+            return float(b) if fb == 0.0 else float(brentq(f, a, b, xtol=1e-12, rtol=1e-12))
+    return math.inf

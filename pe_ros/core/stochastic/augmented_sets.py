@@ -1,0 +1,276 @@
+"""Augmented reachable sets on the grid (Def. 6.3, eqs. 136-137, section 6.3.1).
+
+The mean reachable set (Def. 6.1) is the level set of eqs. (139)-(140), which are eq. (94)
+with the drift F as the flow: :class:`~pe_ros.core.level_set.front_propagator.
+FrontPropagator` advances it (:mod:`.stochastic_game`). The augmented set is that set
+dilated by the confidence ellipse of each of its points,
+
+    R~ = R  union  U_{X in dR} (X + E_X),   E_X = {Y : Y' Sigma_X^-1 Y <= alpha},
+
+with ``alpha`` the chi-squared quantile (:func:`~.moments.chi2_radius`). As section 6.3.1
+says, the front's points suffice: the ellipse of an interior point lies inside the union.
+The ellipse is the quadratic form of ``Sigma`` (the text's ``g_P`` after Def. 6.3 uses the
+matrix ``[[c, s], [s, c]]``, not a rotation: :func:`~.moments.ellipse_points`).
+
+**On the grid.** The front is the zero contour of the mean field as segments (marching
+squares, :func:`~pe_ros.core.level_set.contour.zero_contour`; sub-cell by linear
+interpolation). Each segment ``k`` carries one covariance ``Sigma_k`` and its ellipse map
+``M_k = sqrt(alpha) Sigma_k^{1/2}``; the segment swept by its ellipse is the unit
+neighbourhood of the segment in the metric ``|M_k^-1 .|``, so for a node ``Y``
+
+    d_k(Y) = min_{X in segment k} |M_k^-1 (Y - X)|       (exact, closed form)
+
+and ``Y`` is in the swept segment iff ``d_k <= 1``. The augmented level function is
+
+    psi(Y) = min_k (d_k - 1) / |M_k^-1 n_k|       (Y outside the mean set)
+    psi(Y) = -min_k (d_k + 1) / |M_k^-1 n_k|      (Y inside)
+
+with ``n_k`` the unit direction of ``M_k^-1 (Y - X*)`` (``X*`` the nearest point): dividing
+by ``|grad d_k|`` makes ``psi`` a signed distance to first order at its zero set, as
+:func:`~pe_ros.core.capture_game.propagation.ellipse_level` does for one ellipse. Its zero
+set is the boundary of the augmented set of the polygonal front exactly (no sampling of the
+ellipses), so the containment test of Prop. 6.1 is as accurate as the front itself
+(``O(h^2)`` for a smooth front). A singular ``Sigma`` (``Sigma(t0) = 0``) is regularised by
+``(1e-4 h)^2 I``: ``psi`` is then the distance to the front less ``1e-4 h``.
+
+**Covariances** (:class:`UniformCovariance`, :class:`CharacteristicCovariance`): where the
+drift is affine and steady and ``G`` constant, ``D = dF/dX`` is the same along every mean
+trajectory and eq. (132) gives one ``Sigma(t)`` for the whole set (in closed form). Otherwise
+``Sigma`` differs from point to point and is carried along the characteristics of eq. (139)
+from the start: the extremals ``dX/dt = F + u_bar lambda / |lambda|``, ``dlambda/dt = -D'
+lambda`` with ``dSigma/dt = D Sigma + Sigma D' + G G'`` integrated along each (RK4), from
+``n`` initial directions of ``lambda``; every front point takes the ``Sigma`` of the nearest
+characteristic at that time. The extremal that ends at a front point is the mean trajectory
+of the time-optimal control that reaches it (Pontryagin), i.e. exactly the mean path along
+which eq. (132)'s ``D`` is to be evaluated; "nearest" instead of an interpolation between
+neighbouring characteristics costs ``O(spacing |grad Sigma|)``, small next to Sigma itself
+for ``n`` in the hundreds. Characteristics that cross (a shock of the front) are not
+removed: a front point then takes the nearer one, which may be the one that is no longer
+optimal there (a limit, docs/chapter6.md).
+"""
+
+from __future__ import annotations
+
+import abc
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import expm
+
+from ..flow.flow_field import FlowField
+from ..level_set.contour import zero_contour
+from ..level_set.grid import Grid
+from .moments import lyapunov_covariance
+
+#: regularisation of a singular covariance, in grid cells
+REGULARISE_CELLS = 1e-4
+
+
+class CovarianceModel(abc.ABC):
+    """``Sigma`` at front points: ``at(points, t) -> (k, 2, 2)`` [m^2]."""
+
+    @abc.abstractmethod
+    def at(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        """Covariances at ``points`` (shape ``(k, 2)``) at time ``t`` [s]."""
+
+    def largest_axis(self, t: float) -> float:
+        """An upper bound of the largest ellipse semi-axis / sqrt(alpha) at ``t`` [m]."""
+        return 0.0
+
+
+class UniformCovariance(CovarianceModel):
+    """One ``Sigma(t)`` for the whole set (eq. 132 with a constant ``D``, constant ``G G'``):
+    ``Sigma(t) = int_0^{t - t0} e^{D s} G G' e^{D' s} ds``.
+
+    Tabulated on steps of ``TABLE_STEP`` by the exact semigroup recursion ``Sigma_{k+1} =
+    Phi Sigma_k Phi' + Sigma(delta)`` (``Phi = e^{D delta}``, ``Sigma(delta)`` in closed form:
+    two matrix exponentials in all) and interpolated linearly, an error ``O(delta^2 |Sigma''|)``
+    (~1e-9 m^2 here); a matrix exponential per front step cost more than the step."""
+
+    TABLE_STEP = 1e-3
+
+    def __init__(self, D: NDArray[np.float64], GGt: NDArray[np.float64], t0: float = 0.0
+                 ) -> None:
+        self.D = np.asarray(D, float)
+        self.GGt = np.asarray(GGt, float)
+        self.t0 = float(t0)
+        delta = self.TABLE_STEP
+        self._phi = np.asarray(expm(self.D * delta), float)
+        self._s_delta = np.asarray(lyapunov_covariance(self.D, self.GGt, delta), float)
+        self._table = [np.zeros_like(self.D)]
+
+    def matrix(self, t: float) -> NDArray[np.float64]:
+        """``Sigma(t)``, shape ``(d, d)``."""
+        x = max(0.0, t - self.t0) / self.TABLE_STEP
+        k = int(x)
+        while len(self._table) < k + 2:
+            S = self._table[-1]
+            self._table.append(self._phi @ S @ self._phi.T + self._s_delta)
+        a = x - k
+        return (1 - a) * self._table[k] + a * self._table[k + 1]
+
+    def at(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        """The same ``Sigma(t)`` at every point."""
+        S = self.matrix(t)
+        return np.broadcast_to(S, (len(points), *S.shape)).copy()
+
+    def largest_axis(self, t: float) -> float:
+        """``sqrt(lambda_max(Sigma(t)))``."""
+        return float(np.sqrt(max(0.0, np.linalg.eigvalsh(self.matrix(t))[-1])))
+
+
+class CharacteristicCovariance(CovarianceModel):
+    """``Sigma`` carried along the extremals of eq. (139) from ``x0`` (module docstring).
+
+    ``flow``: the drift (a :class:`FlowField`); ``covariance_rate(x, t) -> (..., d, d)``:
+    ``G G'``; ``u_bar`` [m/s]; extremals from ``n`` initial directions on ``[t0, t_end]``
+    with RK4 steps of at most ``dt`` [s]. Stores ``X_j(t_i)`` and ``Sigma_j(t_i)``.
+    """
+
+    def __init__(self, flow: FlowField, covariance_rate, x0: ArrayLike,  # type: ignore[no-untyped-def]
+                 u_bar: float, t0: float, t_end: float, *, n: int = 512,
+                 dt: float = 0.01) -> None:
+        steps = max(1, int(np.ceil((t_end - t0) / dt)))
+        self.times = np.linspace(t0, t_end, steps + 1)
+        h = (t_end - t0) / steps
+        th = 2 * np.pi * np.arange(n) / n
+        X = np.broadcast_to(np.asarray(x0, float), (n, 2)).copy()
+        lam = np.stack([np.cos(th), np.sin(th)], -1)
+        S = np.zeros((n, 2, 2))
+        self.X = np.empty((steps + 1, n, 2))
+        self.S = np.empty((steps + 1, n, 2, 2))
+        self.X[0], self.S[0] = X, S
+
+        def rhs(t: float, X: NDArray[np.float64], lam: NDArray[np.float64],
+                S: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+            D = np.asarray(flow.jacobian(X, t), float)
+            Q = np.asarray(covariance_rate(X, t), float)
+            nl = lam / np.linalg.norm(lam, axis=-1, keepdims=True)
+            dX = np.asarray(flow.velocity(X, t), float) + u_bar * nl
+            dlam = -np.einsum("nji,nj->ni", D, lam)
+            DS = D @ S
+            return dX, dlam, DS + np.transpose(DS, (0, 2, 1)) + Q
+
+        for i in range(steps):
+            t = self.times[i]
+            k1 = rhs(t, X, lam, S)
+            k2 = rhs(t + h / 2, *(a + h / 2 * k for a, k in zip((X, lam, S), k1)))
+            k3 = rhs(t + h / 2, *(a + h / 2 * k for a, k in zip((X, lam, S), k2)))
+            k4 = rhs(t + h, *(a + h * k for a, k in zip((X, lam, S), k3)))
+            X, lam, S = (a + h / 6 * (p + 2 * q + 2 * r + s) for a, p, q, r, s in
+                         zip((X, lam, S), k1, k2, k3, k4))
+            lam = lam / np.linalg.norm(lam, axis=-1, keepdims=True)   # scale-free
+            self.X[i + 1], self.S[i + 1] = X, 0.5 * (S + np.transpose(S, (0, 2, 1)))
+
+    def _interp(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        i = int(np.clip(np.searchsorted(self.times, t) - 1, 0, len(self.times) - 2))
+        a = float(np.clip((t - self.times[i]) / (self.times[i + 1] - self.times[i]), 0, 1))
+        return ((1 - a) * self.X[i] + a * self.X[i + 1],
+                (1 - a) * self.S[i] + a * self.S[i + 1])
+
+    def at(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        """The ``Sigma`` of the characteristic nearest each point at ``t``."""
+        X, S = self._interp(t)
+        p = np.asarray(points, float)
+        d2 = np.sum((p[:, None, :] - X[None, :, :]) ** 2, axis=-1)
+        return S[np.argmin(d2, axis=1)]
+
+    def largest_axis(self, t: float) -> float:
+        """Largest ``sqrt(lambda_max)`` over the characteristics at ``t``."""
+        _, S = self._interp(t)
+        return float(np.sqrt(max(0.0, float(np.max(np.linalg.eigvalsh(S)[:, -1])))))
+
+
+def front_segments(grid: Grid, phi: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The zero contour of ``phi`` as segments ``(k, 2, 2)`` [m], found in the box of the
+    cells where ``phi`` changes sign (marching squares there only)."""
+    neg = phi <= 0.0
+    if not neg.any() or neg.all():
+        return np.zeros((0, 2, 2))
+    rows = np.flatnonzero(neg.any(axis=1))
+    cols = np.flatnonzero(neg.any(axis=0))
+    i0, i1 = max(0, rows[0] - 1), min(phi.shape[0], rows[-1] + 2)
+    j0, j1 = max(0, cols[0] - 1), min(phi.shape[1], cols[-1] + 2)
+    x, y = grid.axes
+    return zero_contour(x[i0:i1], y[j0:j1], phi[i0:i1, j0:j1])
+
+
+def ellipse_inverse_maps(S: NDArray[np.float64], alpha: float, h: float
+                         ) -> NDArray[np.float64]:
+    """``M^-1 = Sigma^{-1/2} / sqrt(alpha)`` for covariances ``(k, 2, 2)``: the ellipse
+    ``{Y : Y' Sigma^-1 Y <= alpha}`` is ``{Y : |M^-1 Y| <= 1}``. Symmetric square root by
+    eigen-decomposition; eigenvalues floored at ``(REGULARISE_CELLS h)^2 / alpha``."""
+    lam, V = np.linalg.eigh(0.5 * (S + np.transpose(S, (0, 2, 1))))
+    floor = (REGULARISE_CELLS * h) ** 2 / max(alpha, 1e-300)
+    lam = np.maximum(lam, floor)
+    return np.einsum("kij,kj,klj->kil", V, 1.0 / np.sqrt(alpha * lam), V)
+
+
+def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.float64],
+                    covariances: NDArray[np.float64], alpha: float, *,
+                    region: NDArray[np.bool_] | None = None, fill: float = 1.0
+                    ) -> NDArray[np.float64]:
+    """``psi`` of the module docstring on the grid's nodes (shape ``grid.shape``) [m].
+
+    ``phi``: the mean set's field (its sign says inside/outside); ``segments`` ``(k, 2, 2)``
+    its front; ``covariances`` ``(k, 2, 2)`` one per segment (or ``(2, 2)`` for all).
+    ``region``: nodes to compute (default all); elsewhere ``-fill`` inside the mean set and
+    ``+fill`` outside (values the capture test never needs, see :mod:`.stochastic_game`).
+    """
+    out = np.where(phi <= 0.0, -float(fill), float(fill))
+    k = len(segments)
+    if k == 0:
+        return out
+    S = np.asarray(covariances, float)
+    if S.ndim == 2:
+        S = np.broadcast_to(S, (k, 2, 2))
+    Minv = np.ascontiguousarray(ellipse_inverse_maps(S, alpha, grid.min_spacing))
+    seg = np.ascontiguousarray(segments, dtype=float)
+    a = np.einsum("kij,kj->ki", Minv, seg[:, 0])
+    b = np.einsum("kij,kj->ki", Minv, seg[:, 1])
+    flat = out.reshape(-1)
+    nodes = (np.arange(flat.size) if region is None else np.flatnonzero(region.reshape(-1)))
+    pts = np.ascontiguousarray(grid.points.reshape(-1, 2)[nodes])
+    inside = np.ascontiguousarray(phi.reshape(-1)[nodes] <= 0.0)
+    vals = np.empty(len(nodes))
+    _psi_kernel(pts, inside, Minv, np.ascontiguousarray(a), np.ascontiguousarray(b), vals)
+    flat[nodes] = vals
+    return out
+
+
+@nb.njit(cache=True)
+def _psi_kernel(pts, inside, Minv, a, b, out):  # pragma: no cover - compiled
+    """For each point: min over segments of the metric distance (module docstring)."""
+    for i in range(pts.shape[0]):
+        y0, y1 = pts[i, 0], pts[i, 1]
+        best = np.inf
+        for k in range(Minv.shape[0]):
+            m00, m01, m10, m11 = Minv[k, 0, 0], Minv[k, 0, 1], Minv[k, 1, 0], Minv[k, 1, 1]
+            p0 = m00 * y0 + m01 * y1
+            p1 = m10 * y0 + m11 * y1
+            e0 = b[k, 0] - a[k, 0]
+            e1 = b[k, 1] - a[k, 1]
+            ee = e0 * e0 + e1 * e1
+            s = 0.0
+            if ee > 0.0:
+                s = ((p0 - a[k, 0]) * e0 + (p1 - a[k, 1]) * e1) / ee
+                s = min(1.0, max(0.0, s))
+            n0 = p0 - a[k, 0] - s * e0
+            n1 = p1 - a[k, 1] - s * e1
+            d = np.sqrt(n0 * n0 + n1 * n1)
+            if d > 0.0:
+                n0 /= d
+                n1 /= d
+            elif ee > 0.0:                   # on the segment: its normal
+                ne = np.sqrt(ee)
+                n0, n1 = -e1 / ne, e0 / ne
+            else:
+                n0, n1 = 1.0, 0.0
+            g0 = m00 * n0 + m10 * n1         # M^-T n (M^-1 is symmetric: either)
+            g1 = m01 * n0 + m11 * n1
+            g = np.sqrt(g0 * g0 + g1 * g1)
+            v = (d + 1.0) / g if inside[i] else (d - 1.0) / g
+            if v < best:
+                best = v
+        out[i] = -best if inside[i] else best
