@@ -16,9 +16,9 @@ solves divided by the steps each took, and ratios against hj in the same run; th
 column is process CPU time / wall time (how many cores a solver kept busy).
 
 Then the same problem at 64^3, 128^3 and 256^3 cells (65, 129, 257 nodes; the sphere scales
-with the grid), one child process per size for the peak memory (``ru_maxrss``): time per
-step, steps, total time, band nodes per step and front error; dense per-step time from a
-few steps.
+with the grid), one child process per size for the peak memory (VmHWM, reset after the
+imports): time per step, steps, total time, band nodes per step and front error; dense
+per-step time from a few steps.
 
 Usage: ``python benchmarks/level_set_3d.py [--repeats 5] [--sizes 65,129,257]
 [--no-hj] [--no-scaling] [--no-comparison]``
@@ -201,6 +201,37 @@ def comparison(repeats: int, with_hj: bool) -> None:
               f"{cpu:4.1f} {nodes:10.0f} {err:13.4f}")
 
 
+def _reset_peak() -> bool:
+    """Reset this process's peak resident memory (Linux: ``5`` to /proc/self/clear_refs)."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _peak_mb() -> float:
+    """Peak resident memory [MB] since the last reset (VmHWM; ru_maxrss if unavailable)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _rss_mb() -> float:
+    """Current resident memory [MB] (VmRSS)."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return float(line.split()[1]) / 1024
+    return float("nan")
+
+
 def child(nodes: int, dense_steps: int) -> None:
     """One size of the scaling study, printed as one JSON line (run in its own process)."""
     prob = Problem(nodes)
@@ -209,11 +240,15 @@ def child(nodes: int, dense_steps: int) -> None:
                          band_cells=6.0)
     ours(Problem(33), LevelSetSettings(scheme="weno5", rk_order=3, reinit_every=0,
                                        grid_shape=33, band_cells=6.0))      # cache load
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    # the imports and the numba cache load peak near 0.6 GB before any solve: the peak is
+    # reset after them, so the figures below are the solve's own (plus the resident base)
+    rss0 = _rss_mb()
+    _reset_peak()
     phi, steps, wall, band_nodes = ours(prob, s)
     err = prob.error_cells(g, phi)
-    rss_band = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss_band = _peak_mb()
     del phi
+    _reset_peak()
     dense_ms = float("nan")
     if dense_steps:
         prop = FrontPropagator(g, UniformFlow(W), LevelSetSettings(
@@ -228,17 +263,18 @@ def child(nodes: int, dense_steps: int) -> None:
             times.append(time.perf_counter() - tic)
         dense_ms = 1e3 * float(np.median(times))
     print(json.dumps(dict(nodes=nodes, steps=steps, wall=wall, band_nodes=band_nodes,
-                          error_cells=err, rss0_mb=rss0 / 1024, rss_band_mb=rss_band / 1024,
-                          rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                          error_cells=err, rss0_mb=rss0, rss_band_mb=rss_band,
+                          rss_mb=_peak_mb(),
                           dense_ms=dense_ms)))
 
 
 def scaling(sizes: list[int]) -> None:
-    print("\nscaling, WENO5+RK3 band 6, 1 thread, one process per size (RSS: peak resident "
-          "memory after the band solve / after 3 dense steps too; RSS0 before the solve)")
+    print("\nscaling, WENO5+RK3 band 6, 1 thread, one process per size (RSS0: resident "
+          "memory before the solve, after imports and cache load; RSS band / RSS dense: peak "
+          "resident memory during the band solve / during 3 dense steps, base included)")
     print(f"{'cells':>7} {'steps':>5} {'ms/step':>8} {'total s':>8} {'band nodes':>10} "
           f"{'ns/node-stage':>13} {'error [cells]':>13} {'dense ms/step':>13} "
-          f"{'RSS0 MB':>7} {'RSS band MB':>11} {'RSS MB':>7}")
+          f"{'RSS0 MB':>7} {'RSS band MB':>11} {'RSS dense MB':>12}")
     for n in sizes:
         out = subprocess.run([sys.executable, __file__, "--child", str(n)], check=True,
                              capture_output=True, text=True).stdout.strip().splitlines()[-1]
@@ -248,7 +284,7 @@ def scaling(sizes: list[int]) -> None:
               f"{r['band_nodes']:10d} {1e9 * per / (3 * r['band_nodes']):13.0f} "
               f"{r['error_cells']:13.4f} {r['dense_ms']:13.0f} {r['rss0_mb']:7.0f} "
               f"{r['rss_band_mb']:11.0f} "
-              f"{r['rss_mb']:7.0f}")
+              f"{r['rss_mb']:12.0f}")
 
 
 def main() -> None:

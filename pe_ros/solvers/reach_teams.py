@@ -19,13 +19,12 @@ import json
 import math
 import sys
 import warnings
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ..core.capture_game.team_game import TeamGameProblem, TeamGameResult, solve_team_game
-from ..core.level_set import PRESETS, LevelSetSettings
+from ..core.level_set import LevelSetSettings
 from ..scenario_file import ScenarioError
 
 #: nodes along the longest axis of a 3D scenario unless ``--grid`` says otherwise
@@ -35,7 +34,7 @@ DEFAULT_GRID_3D = 33
 def build_team_problem(sc: Any, args: argparse.Namespace
                        ) -> tuple[TeamGameProblem, LevelSetSettings, dict[str, Any]]:
     """Scenario + options -> (team problem, settings, notes for the output)."""
-    from .reach import capture_radius_and_horizon, grid_shape
+    from .reach import capture_radius_and_horizon, grid_shape, settings_from_args
 
     if args.evader_bearing is not None:
         raise ScenarioError(sc.source, "--evader-bearing",
@@ -53,7 +52,7 @@ def build_team_problem(sc: Any, args: argparse.Namespace
     if n < 11:
         raise ValueError(f"--grid must be >= 11, got {n}")
     shape = grid_shape(sc.domain.lower, sc.domain.upper, n)
-    settings = replace(PRESETS[args.preset](), grid_shape=shape)
+    settings = settings_from_args(args, shape)
     spacing = (np.subtract(sc.domain.upper, sc.domain.lower)) / (np.array(shape) - 1)
     r, horizon, notes = capture_radius_and_horizon(args, sc, spacing)
     evaders = tuple((v.id, v.position, v.max_speed) for v in sc.evaders)
@@ -130,6 +129,8 @@ def run_teams(sc: Any, args: argparse.Namespace) -> int:
                            "horizon": problem.horizon,
                            "pursuers": [p.id for p in problem.pursuers],
                            "evaders": [e.id for e in problem.evaders], **notes}
+    if getattr(args, "band", None) is not None:   # the option as applied
+        out["band_cells"] = None if math.isinf(settings.band_cells) else settings.band_cells
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UserWarning)
         cb, close = _progress(args.quiet)

@@ -110,3 +110,22 @@ vehicles:
     assert "Warning" not in out.stderr and ".py:" not in out.stderr
     res = json.loads(out.stdout)
     assert len(res["warnings"]) == 2 and any("domain boundary" in w for w in res["warnings"])
+
+
+def test_band_option_matches_dense_and_is_reported() -> None:
+    """``--band`` reaches the solver (a band that was silently dropped would print no
+    ``band_cells`` and a dense run's timing); the banded game decides the same capture time
+    as the dense one within a step of front motion, and the JSON says which band ran.
+    ``--threads`` changes nothing in the numbers (the 3D split is bit-for-bit; in 2D the
+    option is accepted and unused)."""
+    dense = solved("chapter4_rankine_three_fast", "--band", "inf")
+    band = solved("chapter4_rankine_three_fast", "--band", "6", "--threads", "2")
+    assert band["band_cells"] == 6.0 and dense["band_cells"] is None   # null: dense
+    assert band["capture_time"] == pytest.approx(dense["capture_time"], abs=0.02)
+
+
+@pytest.mark.parametrize("opt, value", [("--band", "4"), ("--threads", "0")])
+def test_band_and_threads_refuse_bad_values(opt: str, value: str) -> None:
+    out = reach("chapter4_rankine_three_fast", opt, value, "--preset", "fast", "--quiet")
+    assert out.returncode == 2
+    assert opt in out.stderr and "Traceback" not in out.stderr

@@ -1,0 +1,145 @@
+"""The whole hurricane game of section 5.5 (eqs. 123-124): time and peak memory per grid.
+
+What ``pe-ros solve reach chapter5_hurricane --grid N --band B`` computes, timed in one child
+process per grid: Prop. 5.1's assignment (every pursuer's front until its first evader
+start point), then both teams' games (fronts, capture test, the redundant / active / guard
+classification of Definition 4.5 - one reduced game per removable pursuer - and the
+back-traced paths), WENO5 + TVD-RK3 (the ``default`` preset) on the 3D narrow band of
+``--band`` cells, point capture. Each child first solves the 25^3 game once (numba cache
+load and the import-time memory peak, excluded), then resets its peak resident memory
+(Linux VmHWM) and times ``--repeats`` solves (median); printed: the median wall time,
+its phases (assignment, fronts, classification, paths, other) from the solver's own
+timings, the steps, T_1 and T_2, and the peak resident memory of the solves (the process's
+resident base of imports included, printed apart).
+
+Baseline in the same run: the 33^3 dense game (the grid ``solve reach`` uses by default)
+and the ratio of each grid's time to it; the issue's goal is the 128^3 game in < 30 s on
+2 cores with peak memory < 2 GB.
+
+Usage: ``python benchmarks/hurricane_game_3d.py [--grids 33,65,129] [--band 8]
+[--threads 1] [--repeats 5]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+import warnings
+from dataclasses import replace
+
+import numpy as np
+
+from pe_ros.core.capture_game.team_assignment import TeamGameProblem
+from pe_ros.core.capture_game.team_game import solve_team_game
+from pe_ros.core.level_set.settings import LevelSetSettings
+from pe_ros.scenario_file import load
+from pe_ros.solvers.reach import grid_shape
+
+GOAL_S = 30.0
+GOAL_MB = 2048.0
+
+
+def _status(key: str) -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(key + ":"):
+                return float(line.split()[1]) / 1024
+    return float("nan")
+
+
+def _reset_peak() -> None:
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
+
+
+def _problem() -> tuple[TeamGameProblem, object]:
+    sc = load("chapter5_hurricane")
+    pursuers = tuple((v.id, v.position, v.max_speed) for v in sc.pursuers)
+    evaders = tuple((v.id, v.position, v.max_speed) for v in sc.evaders)
+    return TeamGameProblem(sc.flow, sc.domain, pursuers, evaders, capture_radius=0.0,
+                           horizon=sc.simulation.t_max), sc
+
+
+def _settings(sc: object, nodes: int, band: float, threads: int) -> LevelSetSettings:
+    d = sc.domain  # type: ignore[attr-defined]
+    return replace(LevelSetSettings.default(), grid_shape=grid_shape(d.lower, d.upper, nodes),
+                   band_cells=band, threads=threads)
+
+
+def _phases(res: object) -> dict[str, float]:
+    out = {"assignment": res.timings.get("assignment_secs", 0.0)}  # type: ignore[attr-defined]
+    for key in ("fronts", "classification", "paths"):
+        out[key] = sum(g.timings.get(f"{key}_secs", 0.0)
+                       for g in res.games.values() if g is not None)  # type: ignore[attr-defined]
+    return out
+
+
+def child(nodes: int, band: float, threads: int, repeats: int) -> None:
+    """One grid, printed as one JSON line (run in its own process)."""
+    problem, sc = _problem()
+    warnings.simplefilter("ignore")
+    solve_team_game(problem, _settings(sc, 25, band, threads))     # cache load
+    base = _status("VmRSS")
+    _reset_peak()
+    s = _settings(sc, nodes, band, threads)
+    walls, phases, res = [], [], None
+    for _ in range(repeats):
+        tic = time.perf_counter()
+        res = solve_team_game(problem, s)
+        walls.append(time.perf_counter() - tic)
+        phases.append(_phases(res))
+    assert res is not None
+    k = int(np.argsort(walls)[len(walls) // 2])
+    steps = sum(g.steps for g in res.games.values() if g is not None)
+    print(json.dumps(dict(nodes=nodes, wall=float(np.median(walls)), walls=walls,
+                          phases=phases[k], steps=steps,
+                          T={e: t for e, t in res.capture_times.items()},
+                          teams={e: list(t) for e, t in res.teams.items()},
+                          base_mb=base, peak_mb=_status("VmHWM"))))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--grids", default="33,65,129", help="nodes per axis (33 runs dense)")
+    ap.add_argument("--band", type=float, default=8.0, help="band half width [cells]")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        band = float("inf") if args.band <= 0 else args.band
+        child(args.child, band, args.threads, args.repeats)
+        return
+    print(f"chapter5_hurricane, whole team game (Prop. 5.1 + both teams: fronts, "
+          f"classification, paths), WENO5+RK3, {args.threads} thread(s), medians of "
+          f"{args.repeats}; 33^3 dense is the baseline")
+    print(f"{'grid':>6} {'band':>5} {'wall s':>8} {'x 33^3':>7} {'assign':>7} {'fronts':>7} "
+          f"{'classif':>7} {'paths':>6} {'steps':>6} {'T_1':>7} {'T_2':>7} "
+          f"{'base MB':>7} {'peak MB':>7}")
+    base_wall = None
+    for n in [int(x) for x in args.grids.split(",")]:
+        band = 0.0 if n == 33 else args.band
+        out = subprocess.run([sys.executable, __file__, "--child", str(n), "--band", str(band),
+                              "--threads", str(args.threads), "--repeats", str(args.repeats)],
+                             check=True, capture_output=True, text=True)
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        if n == 33:
+            base_wall = r["wall"]
+        ratio = f"{r['wall'] / base_wall:7.1f}" if base_wall else f"{'-':>7}"
+        p = r["phases"]
+        T = [t if t is not None else float("nan") for _, t in sorted(r["T"].items())]
+        print(f"{n - 1:>4}^3 {'dense' if band == 0 else f'{band:g}':>5} {r['wall']:8.1f} "
+              f"{ratio} {p['assignment']:7.1f} {p['fronts']:7.1f} {p['classification']:7.1f} "
+              f"{p['paths']:6.1f} {r['steps']:6d} {T[0]:7.4f} {T[1]:7.4f} "
+              f"{r['base_mb']:7.0f} {r['peak_mb']:7.0f}")
+        if n >= 129:
+            verdict = ("met" if r["wall"] < GOAL_S and r["peak_mb"] < GOAL_MB else "NOT met")
+            print(f"       goal (< {GOAL_S:.0f} s, < {GOAL_MB / 1024:.0f} GB at 128^3): "
+                  f"{verdict}: {r['wall'] / GOAL_S:.1f}x the time budget")
+
+
+if __name__ == "__main__":
+    main()
