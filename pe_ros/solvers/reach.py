@@ -36,6 +36,7 @@ import numpy as np
 
 from ..core.capture_game.closed_loop_pursuit import closed_loop_pursuit
 from ..core.capture_game.problem import CaptureGameProblem, CaptureGameResult, Player
+from ..core.capture_game.propagation import check_resolution
 from ..core.capture_game.solve import solve_capture_game
 from ..core.capture_game.team_assignment import RULES as TEAM_RULES
 from ..core.level_set import PRESETS, LevelSetSettings
@@ -146,6 +147,11 @@ def build_problem(sc: Any, args: argparse.Namespace
     problem = CaptureGameProblem(flow, sc.domain, pursuers, Player(ev.id, ev.position,
                                                                    ev.max_speed),
                                  capture_radius=r, horizon=horizon)
+    try:                    # before the progress bar starts (the solver checks it again)
+        check_resolution(np.array([p.position for p in pursuers], float),
+                         np.array(ev.position, float), r, spacing)
+    except ValueError as exc:
+        raise ValueError(f"--grid {n}: {exc}") from None
     if len(sc.evaders) > 1:
         notes["evader_note"] = f"only the first evader ({ev.id}) plays"
     return problem, settings, notes

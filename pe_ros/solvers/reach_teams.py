@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.capture_game.propagation import check_resolution
 from ..core.capture_game.team_game import TeamGameProblem, TeamGameResult, solve_team_game
 from ..core.level_set import LevelSetSettings
 from ..scenario_file import ScenarioError
@@ -56,6 +57,12 @@ def build_team_problem(sc: Any, args: argparse.Namespace
     spacing = (np.subtract(sc.domain.upper, sc.domain.lower)) / (np.array(shape) - 1)
     r, horizon, notes = capture_radius_and_horizon(args, sc, spacing)
     evaders = tuple((v.id, v.position, v.max_speed) for v in sc.evaders)
+    for e in evaders:       # before the progress bar: what every team's game would refuse
+        try:
+            check_resolution(np.array([p[1] for p in pursuers], float), np.array(e[1], float),
+                             r, spacing)
+        except ValueError as exc:
+            raise ValueError(f"--grid {n}: {exc} ({e[0]})") from None
     try:
         problem = TeamGameProblem(sc.flow, sc.domain, pursuers, evaders, capture_radius=r,
                                   horizon=horizon)

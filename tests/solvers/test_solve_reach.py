@@ -129,3 +129,19 @@ def test_band_and_threads_refuse_bad_values(opt: str, value: str) -> None:
     out = reach("chapter4_rankine_three_fast", opt, value, "--preset", "fast", "--quiet")
     assert out.returncode == 2
     assert opt in out.stderr and "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("scenario, extra", [
+    ("chapter4_rankine_three", ["--capture-radius", "0"]),      # 2D: pursuer within 3 cells
+    ("chapter4_rankine_three", ["--capture-radius", "0.1"]),    # 2D: cell > 2 x radius
+    ("chapter5_hurricane", []),                                 # 3D team game
+])
+def test_too_coarse_grid_is_one_line_before_any_progress(scenario: str, extra: list) -> None:
+    """A grid the game cannot resolve is refused before the solve starts: one ``error:``
+    line naming ``--grid``, exit 2 (the check used to run inside the solver, after the
+    progress bar had started and printed its 0 % line)."""
+    out = reach(scenario, "--grid", "11", *extra)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: --grid 11: grid too coarse")
+    assert "%|" not in out.stderr and "Traceback" not in out.stderr

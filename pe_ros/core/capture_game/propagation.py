@@ -145,6 +145,25 @@ def _disks_apart(problem: CaptureGameProblem, t0: float, t1: float, gap: float) 
     return True
 
 
+def check_resolution(pursuers: NDArray[np.float64], evader: NDArray[np.float64],
+                     capture_radius: float, spacing: NDArray[np.float64]) -> None:
+    """``ValueError`` if a cell (``spacing`` per axis) is wider than twice the capture
+    radius, or if the nearest of ``pursuers`` (shape ``(n, d)``) starts within 3 cells of
+    ``evader`` without capturing it. Needs no grid: callers check before any work starts."""
+    spacing = np.asarray(spacing, dtype=float)
+    h = float(spacing.min())
+    r = capture_radius
+    if 0.0 < r < 0.5 * float(spacing.max()):
+        raise ValueError(
+            f"grid too coarse for the capture radius: spacing {spacing.max():.4g} m > "
+            f"2 x capture_radius ({r:.4g} m); refine the grid or use capture_radius=0 "
+            "(point capture)")
+    dists = np.linalg.norm(np.atleast_2d(pursuers) - evader, axis=-1)
+    if np.all(dists > r) and np.min(dists) < 3 * h:
+        raise ValueError(f"grid too coarse: the closest pursuer is {np.min(dists):.3g} m "
+                         f"from the evader, less than 3 cells ({3 * h:.3g} m)")
+
+
 def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> None:
     """Refuse a grid that cannot resolve the game; warn where the flow outruns a player.
 
@@ -153,18 +172,8 @@ def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> 
     :class:`FlowFasterThanVehicleWarning` names the players slower than ``|w(X, t0)|`` at
     every node: their sets drift away from their starts (eq. 94 still holds).
     """
-    h = grid.min_spacing
-    r = problem.capture_radius
-    if 0.0 < r < 0.5 * float(grid.spacing.max()):
-        raise ValueError(
-            f"grid too coarse for the capture radius: spacing {grid.spacing.max():.4g} m > "
-            f"2 x capture_radius ({r:.4g} m); refine the grid or use capture_radius=0 "
-            "(point capture)")
-    positions = np.array([p.position for p in (*problem.pursuers, problem.evader)])
-    dists = np.linalg.norm(positions[:-1] - positions[-1], axis=-1)
-    if np.all(dists > r) and np.min(dists) < 3 * h:
-        raise ValueError(f"grid too coarse: the closest pursuer is {np.min(dists):.3g} m "
-                         f"from the evader, less than 3 cells ({3 * h:.3g} m)")
+    check_resolution(np.array([p.position for p in problem.pursuers]),
+                     np.array(problem.evader.position), problem.capture_radius, grid.spacing)
     w_norm = np.linalg.norm(prop.flow_on_grid(problem.t0), axis=-1)
     wmax = float(np.max(w_norm))
     slow = [p.id for p in (*problem.pursuers, problem.evader) if p.max_speed <= wmax]
