@@ -65,6 +65,9 @@ def _cases() -> dict[str, list[str]]:
     cases["reach-chapter4_flow107-bearing"] = [
         "reach", "chapter4_flow107", "--preset", "fast", "--evader-bearing", "1.5707963267948966",
         "--replan-dt", "0.1"]
+    # chapter 5 (3D team game): the hurricane at 25^3 (6 s; E2 is decided when its fronts
+    # start on this grid, the CaptureAtFrontStartWarning is part of the pinned output)
+    cases["reach-chapter5_hurricane-25"] = ["reach", "chapter5_hurricane", "--grid", "25"]
     for p in GTDDP_PROBLEMS:
         cases[f"gtddp-{p}"] = ["gtddp", p]
     return cases
