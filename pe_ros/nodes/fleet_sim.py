@@ -94,7 +94,9 @@ class FleetSim(Node):
         self.get_logger().info(
             f"scenario '{scenario.name}': {len(scenario.pursuers)} pursuers, "
             f"{len(scenario.evaders)} evaders, dt={sim.dt}, rtf={pacing.real_time_factor}, "
-            f"lockstep={pacing.lockstep}")
+            f"lockstep={pacing.lockstep}"
+            + (f", stochastic flow: Euler-Maruyama, seed {sim.seed}"
+               if self.fleet.stochastic else ""))
 
     def _on_cmd(self, vid: str, msg: Twist) -> None:
         u = cv.xyz(msg.linear)

@@ -8,6 +8,14 @@ Per step of fixed length dt each vehicle's control is held constant: the latest 
 (pursuers, ``external`` evaders; u = 0 once it is older than ``command_timeout``) or the
 built-in behaviour. |u| is clamped to the vehicle's max speed. Capture is tested at every
 step time: an evader within ``capture_radius`` of any pursuer is captured and stops.
+
+In a stochastic flow (eq. 126, :class:`~pe_ros.core.flow.stochastic_flow.StochasticFlow`)
+each step is integrated by Euler-Maruyama on ``ceil(dt / EM_SUBSTEP)`` equal sub-steps
+(eqs. 125, 127). Every vehicle has its own noise stream, spawned from
+``simulation.seed`` by ``numpy.random.SeedSequence(seed).spawn(n_vehicles)`` in declaration
+order, and draws its increments for every step whether it moves or not, so the same seed
+gives the same run and one vehicle's noise never depends on another's. Deterministic
+flows are integrated exactly as before (:func:`~pe_ros.core.flow.flow_integrator.advance`).
 """
 
 from __future__ import annotations
@@ -19,7 +27,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..flow.flow_field import FlowField
 from ..flow.flow_integrator import advance
+from ..stochastic.sampling import euler_maruyama_step
 from .scenario import EVADER, PURSUER, Scenario
+
+#: largest Euler-Maruyama sub-step [s] in a stochastic flow (weak error O(h): at 5 ms the
+#: bias of the section 6.4 statistics is a fraction of their Monte Carlo error at 10^4 runs)
+EM_SUBSTEP = 0.005
 
 
 @dataclass(frozen=True)
@@ -90,6 +103,8 @@ class Fleet:
             len(specs), scenario.dimension
         )
         self._index = {vid: i for i, vid in enumerate(self.ids)}
+        self.stochastic = bool(self.flow.is_stochastic)
+        self.em_substeps = max(1, int(np.ceil(self.sim.dt / EM_SUBSTEP - 1e-9)))
         self.reset()
 
     def _behaviour_control(self, v) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
@@ -113,7 +128,20 @@ class Fleet:
         self.command_time = np.full(len(specs), -np.inf)
         self.captured = np.zeros(len(specs), dtype=bool)
         self.captures: list[Capture] = []
+        if self.stochastic:
+            seeds = np.random.SeedSequence(self.sim.seed).spawn(len(specs))
+            self._noise = [np.random.default_rng(s) for s in seeds]
+            self._draw_increments()
         return self._detect_captures()
+
+    def _draw_increments(self) -> None:
+        """The Wiener increments of the coming step: ``(substeps, n, m)``, vehicle i's from
+        its own stream."""
+        m = self.flow.noise_dimension  # type: ignore[attr-defined]
+        k = self.em_substeps
+        h = self.sim.dt / k
+        self._dw = np.stack([g.standard_normal((k, m)) for g in self._noise], axis=1)
+        self._dw *= np.sqrt(h)
 
     @property
     def time(self) -> float:
@@ -175,14 +203,44 @@ class Fleet:
         :meth:`step` moves them; the fleet does not change."""
         u = self.controls()
         moving = ~(self.captured | self.frozen)
-        new = advance(self.positions, u, self.time, tau, self.flow,
-                      in_flow=self.in_flow & moving)
+        if self.stochastic:
+            new = self._euler_maruyama(u, tau, self.in_flow & moving)
+        else:
+            new = advance(self.positions, u, self.time, tau, self.flow,
+                          in_flow=self.in_flow & moving)
         return np.where(moving[:, None], new, self.positions)
+
+    def _euler_maruyama(self, u: NDArray[np.float64], tau: float,
+                        in_flow: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """Positions ``tau`` in [0, dt] ahead on this step's Euler-Maruyama path (the
+        increments drawn for the step); between sub-step nodes the path is interpolated
+        linearly, so ``preview`` is continuous in tau and ``preview(dt)`` is the step."""
+        k = self.em_substeps
+        h = self.sim.dt / k
+        out = self.positions + u * tau           # vehicles the flow does not act on
+        if not in_flow.any() or tau <= 0.0:
+            return out
+        x = self.positions[in_flow]
+        ui = u[in_flow]
+        frac = min(max(tau / h, 0.0), float(k))
+        full = min(int(np.floor(frac + 1e-12)), k)
+        for j in range(full):
+            x = euler_maruyama_step(self.flow, x, ui, self.time + j * h, h,
+                                    self._dw[j][in_flow])
+        rest = frac - full
+        if rest > 1e-12 and full < k:
+            nxt = euler_maruyama_step(self.flow, x, ui, self.time + full * h, h,
+                                      self._dw[full][in_flow])
+            x = x + rest * (nxt - x)
+        out[in_flow] = x
+        return out
 
     def step(self) -> list[Capture]:
         """Advance one dt; returns the captures detected at the new time."""
         self.positions = self.preview(self.sim.dt)
         self.step_index += 1
+        if self.stochastic:
+            self._draw_increments()
         return self._detect_captures()
 
     def _detect_captures(self) -> list[Capture]:
