@@ -17,4 +17,5 @@ SOLVERS = {
     "gtddp": "pe_ros.solvers.gtddp",
     "zvd": "pe_ros.solvers.zvd",
     "reach": "pe_ros.solvers.reach",
+    "stochastic": "pe_ros.solvers.stochastic",
 }

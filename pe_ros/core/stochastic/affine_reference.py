@@ -9,9 +9,9 @@ The independent reference of :mod:`.stochastic_game` (no grid, no level set). In
 ``tau = t - t0`` (:class:`~pe_ros.core.capture_game.affine_reach.AffineReachableSet`). With
 a constant ``G`` every mean trajectory has the same ``D = A``, so eq. (132) gives one
 covariance ``Sigma(tau) = int_0^tau e^{A s} G G' e^{A' s} ds`` for the whole set
-(:func:`~.moments.lyapunov_covariance`) and the augmented set of Def. 6.3 is the Minkowski
-sum of the mean set and the confidence ellipse ``{Y : Y' Sigma^-1 Y <= alpha}``: convex,
-with support function
+(Van Loan's block exponential, :func:`van_loan_covariance`) and the augmented set of Def.
+6.3 is the Minkowski sum of the mean set and the confidence ellipse ``{Y : Y' Sigma^-1 Y <=
+alpha}``: convex, with support function
 
     h~(l, t) = h(l, t) + sqrt(alpha l' Sigma(tau) l).
 
@@ -44,25 +44,67 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
 from ..capture_game.affine_reach import (
+    _GL_W,
+    _GL_X,
+    _PANEL_GROWTH,
     COARSE_DIRECTIONS,
     AffineReachableSet,
     Spread,
     fibonacci_directions,
     max_over_directions,
 )
-from .moments import lyapunov_covariance
 
 CovarianceOfTime = Callable[[float], NDArray[np.float64]]
 
 
+def batch_expm(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``e^M`` for a stack of small matrices ``(n, d, d)``: scaling by ``2^-j`` to a norm
+    below 1/2, Taylor to order 14 (truncation < 1e-19 relative), ``j`` squarings. Vectorised
+    over the stack; scipy's ``expm`` costs ~6 ms per 2x2 call here, more than a front step."""
+    M = np.asarray(M, float)
+    norm = float(np.max(np.abs(M).sum(axis=-1))) if M.size else 0.0
+    j = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
+    X = M / (2.0 ** j)
+    eye = np.broadcast_to(np.eye(M.shape[-1]), M.shape)
+    E = eye.copy()
+    term = eye.copy()
+    for n in range(1, 15):
+        term = term @ X / n
+        E = E + term
+    for _ in range(j):
+        E = E @ E
+    return E
+
+
+def van_loan_covariance(D: NDArray[np.float64], GGt: NDArray[np.float64], tau: float
+                        ) -> NDArray[np.float64]:
+    """``Sigma(tau) = int_0^tau e^{D s} G G' e^{D' s} ds`` (eq. 132, constant ``D``) by the
+    Van Loan block exponential, with :func:`batch_expm`."""
+    d = D.shape[0]
+    M = np.block([[-D, GGt], [np.zeros((d, d)), D.T]]) * tau
+    E = batch_expm(M[None])[0]
+    S = E[d:, d:].T @ E[:d, d:]
+    return np.asarray(0.5 * (S + S.T), float)
+
+
 class AugmentedSpread(Spread):
     """``l -> k S(l, tau) + r |l| + sqrt(alpha l' S_outer l) - sqrt(alpha l' S_inner l)``:
-    what the outer augmented set's support exceeds the inner one's by, less ``l . dc``."""
+    what the outer augmented set's support exceeds the inner one's by, less ``l . dc``.
+    The quadrature of ``S`` is :class:`~pe_ros.core.capture_game.affine_reach.Spread`'s
+    (12-point Gauss-Legendre panels of ``|A| s <= 0.25``), its exponentials by
+    :func:`batch_expm`."""
 
     def __init__(self, A: NDArray[np.float64], k: float, tau: float,
                  S_outer: NDArray[np.float64], S_inner: NDArray[np.float64], alpha: float,
                  r: float = 0.0) -> None:
-        super().__init__(A, k, tau)
+        self.k, self.tau = float(k), float(tau)
+        panels = max(1, math.ceil(float(np.linalg.norm(A, 2)) * abs(tau) / _PANEL_GROWTH))
+        edges = np.linspace(0.0, tau, panels + 1)
+        half = 0.5 * np.diff(edges)
+        mid = 0.5 * (edges[1:] + edges[:-1])
+        s = (mid[:, None] + half[:, None] * _GL_X).ravel()
+        self.weights = (half[:, None] * _GL_W).ravel()
+        self.E = batch_expm(A.T[None] * s[:, None, None])      # e^{A^T s} at every node
         self.S_outer = np.asarray(S_outer, float)
         self.S_inner = np.asarray(S_inner, float)
         self.alpha, self.r = float(alpha), float(r)
@@ -125,8 +167,9 @@ class AffineStochasticGame:
     def covariances(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(Sigma_P(t), Sigma_E(t))`` by eq. (132) in closed form (``D = A``)."""
         tau = max(0.0, t - self.t0)
-        return (lyapunov_covariance(self.A, self.GGt_p, tau),
-                lyapunov_covariance(self.A, self.GGt_e, tau))
+        A = np.asarray(self.A, float)
+        return (van_loan_covariance(A, np.asarray(self.GGt_p, float), tau),
+                van_loan_covariance(A, np.asarray(self.GGt_e, float), tau))
 
     def augmented_support(self, directions: ArrayLike, t: float, *, who: str
                           ) -> NDArray[np.float64]:

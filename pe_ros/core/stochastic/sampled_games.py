@@ -26,8 +26,11 @@ from the observed (noisy) states:
   ``"open_loop"``: the pursuer flies its mean-game path without looking (a contrast: the
   noise then decides alone).
 
-Both vehicles move by Euler-Maruyama ``X += (F(X) + u) dt + G sqrt(dt) xi`` with independent
-noise (``numpy.random.Generator`` seeded by ``seed``). Capture: ``|X_P - X_E| <= r`` at the
+Both vehicles move by the exact transition of the affine SDE over a step with the control
+held (zero-order hold): ``X' = e^{A dt} X + Phi (b + u) + Sigma(dt)^{1/2} xi``, ``Phi =
+int_0^dt e^{A s} ds``, ``Sigma(dt)`` of eq. (132) (Euler-Maruyama's O(dt) bias of the mean
+moved a noiseless capture one 5 ms step late), independent noise per vehicle and sample
+(``numpy.random.Generator`` seeded by ``seed``). Capture: ``|X_P - X_E| <= r`` at the
 closest approach within a step (relative motion linear over the step). The share captured by
 ``T`` gets a Clopper-Pearson interval (:func:`~.sampling.clopper_pearson`).
 """
@@ -41,7 +44,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import LinearNDInterpolator
 from scipy.linalg import expm
 
-from .affine_reference import AffineStochasticGame
+from .affine_reference import AffineStochasticGame, batch_expm, van_loan_covariance
 from .sampling import clopper_pearson
 
 STRATEGIES = ("feedback", "open_loop")
@@ -137,8 +140,8 @@ def sample_games(game: AffineStochasticGame, n: int, *, seed: int, T: float,
                  level: float = 0.99, chunk: int = 20000) -> SampledGames:
     """``n`` games of :class:`~.affine_reference.AffineStochasticGame` ``game``'s players
     (module docstring), captures counted up to ``T`` (and simulated to ``t_end``, default
-    ``T``). ``game.GGt_p``/``GGt_e`` are the noise: ``G = (G G')^{1/2}`` (the law of the
-    constant-G process depends on ``G G'`` only)."""
+    ``T``). ``game.GGt_p``/``GGt_e`` are the noise (the law of the constant-G process
+    depends on ``G G'`` only)."""
     if pursuer not in STRATEGIES:
         raise ValueError(f"pursuer strategy must be one of {STRATEGIES}, got {pursuer!r}")
     if int(n) != n or n < 1:
@@ -155,15 +158,22 @@ def sample_games(game: AffineStochasticGame, n: int, *, seed: int, T: float,
     law = FeedbackLaw(A, game.u_bar - game.v_bar, r, 2.0 * max(T0, t_end), ds=2e-3,
                       n_dir=180, n_tau=100) \
         if pursuer == "feedback" else None
-    G_p, G_e = _sqrt_psd(np.asarray(game.GGt_p, float)), _sqrt_psd(np.asarray(game.GGt_e,
-                                                                                float))
+    # the step's exact transition: [[A, I], [0, 0]] dt -> e^{A dt} and Phi
+    blk = np.zeros((4, 4))
+    blk[:2, :2], blk[:2, 2:] = A * dt, np.eye(2) * dt
+    EB = batch_expm(blk[None])[0]
+    E_dt, Phi = EB[:2, :2], EB[:2, 2:]
+    G_p = _sqrt_psd(van_loan_covariance(A, np.asarray(game.GGt_p, float), dt))
+    G_e = _sqrt_psd(van_loan_covariance(A, np.asarray(game.GGt_e, float), dt))
     rng = np.random.default_rng(seed)
     steps = int(np.ceil((t_end - game.t0) / dt))
     times = game.t0 + dt * np.arange(steps + 1)
     # the open-loop controls of the mean game's optimal paths (the evader's always)
-    def open_loop(speed: float, s: float) -> NDArray[np.float64]:
-        lam = expm(A.T * max(0.0, T0 - (s - game.t0))) @ l0
-        return np.asarray(speed * lam / np.linalg.norm(lam), float)
+    lam = batch_expm(A.T[None] * np.maximum(0.0, T0 - (times - game.t0))[:, None, None]) @ l0
+    unit = lam / np.linalg.norm(lam, axis=-1, keepdims=True)
+
+    def open_loop(speed: float, i: int) -> NDArray[np.float64]:
+        return np.asarray(speed * unit[i], float)
 
     cap = np.full(n, np.inf)
     final: dict[str, list[NDArray[np.float64]]] = {"P": [], "E": []}
@@ -176,17 +186,15 @@ def sample_games(game: AffineStochasticGame, n: int, *, seed: int, T: float,
         fin_p, fin_e = XP.copy(), XE.copy()
         for i in range(steps):
             t = times[i]
-            uE = open_loop(game.v_bar, t)
+            uE = open_loop(game.v_bar, i)
             if law is None:
-                uP = np.broadcast_to(open_loop(game.u_bar, t), (m, 2))
+                uP = np.broadcast_to(open_loop(game.u_bar, i), (m, 2))
             else:
                 _, d = law(XE - XP)
                 uP = game.u_bar * d
             z0 = XE - XP
-            XP = XP + (XP @ A.T + b + uP) * dt + np.sqrt(dt) * rng.standard_normal(
-                (m, G_p.shape[1])) @ G_p.T
-            XE = XE + (XE @ A.T + b + uE) * dt + np.sqrt(dt) * rng.standard_normal(
-                (m, G_e.shape[1])) @ G_e.T
+            XP = XP @ E_dt.T + (b + uP) @ Phi.T + rng.standard_normal((m, 2)) @ G_p.T
+            XE = XE @ E_dt.T + (b + uE) @ Phi.T + rng.standard_normal((m, 2)) @ G_e.T
             z1 = XE - XP
             dz = z1 - z0
             dd = np.sum(dz * dz, axis=-1)

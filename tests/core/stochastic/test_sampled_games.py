@@ -40,14 +40,16 @@ def test_feedback_table_gives_the_exact_capture_time_and_direction(T_mean: float
 @pytest.mark.parametrize("strategy", ["feedback", "open_loop"])
 def test_without_noise_every_game_ends_at_the_mean_game_time(T_mean: float,
                                                              strategy: str) -> None:
-    """Zero diffusion: every sampled game is captured by T + 2 dt and none by 0.9 T. Catches
-    a pursuer strategy that is not the mean game's optimum (late or never: fails the first),
-    an evader that does not play its optimum (caught early: fails the second), and a capture
-    test that misses in-step approaches."""
+    """Zero diffusion: every sampled game is captured by T + dt and none by 0.9 T; in fact
+    within 2 ms of T (measured 1e-4 s with dt = 0.01). Catches a pursuer strategy that is not
+    the mean game's optimum (late or never), an evader that does not play its optimum (caught
+    early), a biased step (Euler's O(dt) mean error was 5 ms at dt = 0.005) and a capture test
+    that misses in-step approaches."""
     s = sample_games(_game(0.0), 3, seed=0, T=T_mean, t_end=T_mean + 0.05, dt=0.01,
                      pursuer=strategy)
-    assert s.probability_by(T_mean + 0.02) == 1.0
+    assert s.probability_by(T_mean + 0.01) == 1.0
     assert s.probability_by(0.9 * T_mean) == 0.0
+    assert np.all(np.abs(s.capture_times - T_mean) < 2e-3), s.capture_times - T_mean
     assert s.mean_game_time == pytest.approx(T_mean, abs=1e-9)
 
 
