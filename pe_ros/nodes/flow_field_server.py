@@ -4,6 +4,8 @@ Publishes the field sampled on the scenario grid on ``/pe/flow/grid`` (latched),
 every ``publish_period`` of simulation time when the field varies in time (time from
 ``/clock``); publishes the flow felt by each vehicle on ``/<id>/flow`` (TwistStamped);
 answers ``/pe/flow/query`` (points + time -> velocities, optional Jacobians, status).
+For a stochastic flow (eq. 126) the velocities are the drift F (the mean field) and the
+grid and the query also carry the diffusion G (``noise_dimension``, ``diffusion``).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 
 from .. import conversions as cv
 from ..core.flow.flow_field import FlowField
-from ..core.flow.flow_grid import sample_on_grid
+from ..core.flow.flow_grid import grid_axes, sample_on_grid
 from ..core.sim.scenario import Scenario
 from . import common
 
@@ -55,14 +57,27 @@ class FlowFieldServer(Node):
     def _publish_grid(self, t: float) -> None:
         origin, spacing, values = sample_on_grid(self.flow, self.scenario.domain,
                                                  self.scenario.grid.shape, t)
-        self.grid_pub.publish(cv.flow_grid_msg(
-            t, self.flow.name, origin, spacing, values,
-            self.flow.speed_bound(self.scenario.domain)))
+        msg = cv.flow_grid_msg(t, self.flow.name, origin, spacing, values,
+                               self.flow.speed_bound(self.scenario.domain))
+        if self.flow.is_stochastic:
+            axes = grid_axes(self.scenario.domain, self.scenario.grid.shape)
+            nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+            msg.noise_dimension, msg.diffusion = self._diffusion(nodes, t)
+        self.grid_pub.publish(msg)
         self.next_publish = t + self.scenario.grid.publish_period
+
+    def _diffusion(self, pts: np.ndarray, t: float) -> tuple[int, list[float]]:
+        """(m, G at ``pts`` row-major (n, d, m)) of a stochastic flow."""
+        g = self.flow.diffusion  # type: ignore[attr-defined]
+        return int(g.noise_dimension), g.matrix(pts, t).ravel().tolist()
+
+    def _steady(self) -> bool:
+        return self.flow.is_steady and (not self.flow.is_stochastic
+                                        or self.flow.diffusion.is_steady)  # type: ignore[attr-defined]
 
     def _on_clock(self, msg: Clock) -> None:
         t = cv.seconds_from_stamp(msg.clock)
-        if not self.flow.is_steady and t >= self.next_publish - 1e-9:
+        if not self._steady() and t >= self.next_publish - 1e-9:
             self._publish_grid(t)
 
     def _on_fleet(self, msg: FleetState) -> None:
@@ -104,6 +119,8 @@ class FlowFieldServer(Node):
                 res.velocities = [cv.vector3(v) for v in vel]
                 if req.with_jacobian:
                     res.jacobians = self.flow.jacobian(pts, req.time).ravel().tolist()
+                if self.flow.is_stochastic:
+                    res.noise_dimension, res.diffusion = self._diffusion(pts, req.time)
                 res.status = QueryFlow.Response.STATUS_OK
                 res.message = f"{len(pts)} point(s)"
             except Exception as exc:  # noqa: BLE001 - a bad query must never stop the server

@@ -11,3 +11,7 @@ float64 speed_bound                 # upper bound of |w| over the domain and tim
 float64[] u                         # x component [m/s]
 float64[] v                         # y component [m/s]
 float64[] w                         # z component [m/s] (3D only)
+# A stochastic flow W = F dt + G dw (eq. 126): u, v, w above are the drift F (the mean field)
+# and G is sampled at the same nodes. Empty / 0 for a deterministic flow.
+uint32 noise_dimension              # m, the number of Wiener inputs
+float64[] diffusion                 # G, row-major (n_nodes, d, m), nodes in the order of u [m/s^0.5]
