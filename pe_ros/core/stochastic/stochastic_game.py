@@ -6,10 +6,13 @@ confidence of the ellipses). The mean fronts of every player are eq. (94)'s with
 small-time ellipses (:mod:`pe_ros.core.capture_game.propagation`: the same start time
 ``t_init``, the same validation). After every step each mean field is turned into its
 augmented level function (:mod:`.augmented_sets`) and the chapter 4 capture test runs on
-those: ``min_X max(psi_E, r - min_i psi_P^i)`` below the grid scale
+those: ``min_X max(psi_E, -min_i psi_P^i)`` below the grid scale
 (:func:`~pe_ros.core.capture_game.usable_set.usable_margin_subcell`), several pursuers by the
 union (the min) as in chapters 4-5. ``T`` is the secant root of that margin between the two
-steps around it and ``X_f`` its minimiser interpolated alike, as chapter 4 does.
+steps around it and ``X_f`` its minimiser interpolated alike, as chapter 4 does. A capture
+radius ``r`` dilates each pursuer's mean set before its ellipses (by the exact distance to
+its front): ``R_P + B(r) + E = R~_P + B(r)``, so the containment is Prop. 6.1's with capture
+within ``r``, and the pursuers' ``psi`` are those of the dilated sets.
 
 The augmented fields are computed only where the test can need them: the evader's in the
 box of its mean front widened by its largest ellipse and ``PAD_CELLS``; the pursuers' at
@@ -79,7 +82,8 @@ class StochasticGameResult:
     ``confidence``: ``beta``; ``alpha``: the chi-squared radius; ``capture_point``: X_f
     (``(2,)`` [m], where the augmented sets last overlapped). ``mean_fields`` /
     ``augmented_fields``: id -> field on ``grid`` (``grid.shape``) at ``T`` (at ``t_end`` if
-    not captured); the augmented ones on the whole grid. ``covariances``: id -> ``Sigma`` at
+    not captured); the augmented ones on the whole grid, the pursuers' with the capture
+    radius included. ``covariances``: id -> ``Sigma`` at
     ``T`` of the front point nearest X_f, ``(2, 2)`` [m^2]. ``covariance_mode``: uniform |
     characteristics | none (zero diffusion). ``margins``: ``(times, margin)`` after every
     step [s, m]. ``timings`` [s]: ``steps_secs``, ``augment_secs`` (fronts -> augmented
@@ -232,18 +236,34 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
         out[ev.id] = augmented_level(grid, ph[ev.id], seg_e, sigma(ev.id, seg_e, t), alpha,
                                      region=region, fill=pad)
         near = None if full else out[ev.id] < pad
+        box = None
         if near is not None and near.any():
             nodes = grid.points[near]
-            lo, hi = nodes.min(0), nodes.max(0)
+            box = (nodes.min(0), nodes.max(0))
         for i in pids:
-            seg = front_segments(grid, ph[i])
-            if near is not None and near.any() and len(seg):
+            reach = extent(i, t) + 2 * pad
+            phi_r = ph[i]
+            if r > 0.0:
+                # the capture radius dilates the mean set first, R_P + B(r) + E = R~_P + B(r),
+                # by the exact Euclidean distance to the mean front (psi of a disk of radius
+                # r: d_k r - r is the distance less r); the HJ field's own r-level is no
+                # distance (|grad phi| drifts from 1 in a straining flow: 10 ms on T here)
+                seg0 = front_segments(grid, ph[i])
+                region_r = None
+                if box is not None:
+                    P = grid.points
+                    region_r = np.all((P >= box[0] - reach - pad) & (P <= box[1] + reach + pad),
+                                      axis=-1)
+                phi_r = augmented_level(grid, ph[i], seg0, (r * r / alpha) * np.eye(2), alpha,
+                                        region=region_r, fill=pad + r)
+            seg = front_segments(grid, phi_r)
+            if box is not None and len(seg):
                 # only segments that can be nearest to a node of the region (psi is a
-                # distance to first order: farther ones give values above the pad)
-                reach = extent(i, t) + 2 * pad
+                # distance to first order: farther ones give values above the pad; this
+                # also drops the r-front's spurious pieces at the edge of region_r)
                 mid = 0.5 * (seg[:, 0] + seg[:, 1])
-                seg = seg[np.all((mid >= lo - reach) & (mid <= hi + reach), axis=-1)]
-            out[i] = augmented_level(grid, ph[i], seg, sigma(i, seg, t), alpha, region=near,
+                seg = seg[np.all((mid >= box[0] - reach) & (mid <= box[1] + reach), axis=-1)]
+            out[i] = augmented_level(grid, phi_r, seg, sigma(i, seg, t), alpha, region=near,
                                      fill=pad)
         clock["augment_secs"] += _time.perf_counter() - c0
         return out
@@ -251,7 +271,7 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
     def margin(psi: dict[str, NDArray[np.float64]], window: float | None = None
                ) -> tuple[float, NDArray[np.float64]]:
         c0 = _time.perf_counter()
-        m, x, _ = usable_margin_subcell(grid, psi[ev.id], [psi[i] for i in pids], r,
+        m, x, _ = usable_margin_subcell(grid, psi[ev.id], [psi[i] for i in pids], 0.0,
                                         window=window)
         clock["capture_test_secs"] += _time.perf_counter() - c0
         return float(m), x

@@ -69,18 +69,38 @@ def test_equal_covariances_match_the_deterministic_grid_game(equal_cov) -> None:
     assert abs(equal_cov.capture_time - det.capture_time) < 0.002
 
 
-@pytest.mark.parametrize("scale_p, scale_e", [(1.0, 4.0), (4.0, 1.0)])
+@pytest.mark.parametrize("scale_p, scale_e", [(4.0, 1.0)])
 def test_unequal_covariances_match_the_exact_reference(scale_p: float, scale_e: float) -> None:
-    """A noisier evader (G_E = 2 G_P: exact T = 2.3006 s) or a noisier pursuer (1.2883 s):
-    the ellipses no longer cancel and T moves by 0.6 / -0.4 s. Catches a wrong ellipse
-    (shape, orientation, alpha), covariances swapped between the players, or a covariance at
-    the wrong time. Measured at 81 nodes: 2.3040 and 1.2890 s (errors 3.3e-3, 8e-4 s)."""
+    """A noisier pursuer (G_P = 2 G_E: exact T = 1.2883 s; the noisier evader is the next
+    test's, with the capture radius): the ellipses no longer cancel and T moves by -0.4 s.
+    Catches a wrong ellipse (shape, orientation, alpha), covariances swapped between the
+    players, or a covariance at the wrong time. Measured at 81 nodes: 1.2890 s (error 8e-4 s;
+    the noisier evader with point capture: 2.3040 against 2.3006 s)."""
     GGt = 0.0625 * np.eye(2)
     T_exact = _reference(scale_p * GGt, scale_e * GGt)
     rates = {"P1": lambda x, t: np.broadcast_to(scale_p * GGt, np.shape(x)[:-1] + (2, 2)),
              "E": lambda x, t: np.broadcast_to(scale_e * GGt, np.shape(x)[:-1] + (2, 2))}
     res = solve_stochastic_game(_problem(DRIFT), _settings(), diffusions=rates)
     assert res.covariance_mode == "uniform"
+    assert abs(res.capture_time - T_exact) < 0.01, (res.capture_time, T_exact)
+
+
+def test_capture_radius_dilates_the_pursuers_augmented_set() -> None:
+    """The scenario's 0.5 m capture radius with a noisier evader: exact T = 2.0203 s (point
+    capture: 2.3006); measured 2.0232 s at 81 nodes. Catches a radius ignored or applied
+    twice, or applied through a field that is no distance: the HJ field's own r-level put T
+    13 ms early here (|grad phi| drifts from 1 in this straining flow), the first-order psi
+    6 ms late at 101 nodes with equal covariances."""
+    GGt = 0.0625 * np.eye(2)
+    ref = AffineStochasticGame(A, -A @ X_S, np.array([12.0, 12.0]), 3.0,
+                               np.array([14.0, 14.0]), 1.0, GGt, 4 * GGt, chi2_radius(0.95, 2),
+                               capture_radius=0.5)
+    T_exact = ref.capture_time(4.0, scan=40)
+    rates = {"P1": lambda x, t: np.broadcast_to(GGt, np.shape(x)[:-1] + (2, 2)),
+             "E": lambda x, t: np.broadcast_to(4 * GGt, np.shape(x)[:-1] + (2, 2))}
+    problem = problem_from_arrays(DRIFT, BOX, [[12.0, 12.0]], [3.0], [14.0, 14.0], 1.0,
+                                  horizon=4.0, capture_radius=0.5)
+    res = solve_stochastic_game(problem, _settings(), diffusions=rates)
     assert abs(res.capture_time - T_exact) < 0.01, (res.capture_time, T_exact)
 
 
