@@ -173,3 +173,19 @@ def test_clopper_pearson_tail_definition_and_edges() -> None:
         clopper_pearson(5, 10, 1.0)
     with pytest.raises(ValueError, match="k <= n"):
         clopper_pearson(11, 10, 0.9)
+
+
+def test_non_square_expression_diffusion_moves_along_its_one_column() -> None:
+    """d = 2, m = 1: G = [0.3, 0.1]' (an expression diffusion, the einsum path) in a zero
+    drift. Every sample's displacement is a multiple of G's column and its variance is
+    t |G|^2 (checked within 4 SE, seed 8). Catches increments drawn with d instead of m
+    columns or G applied transposed."""
+    from pe_ros.core.flow.flow_models import UniformFlow
+    from pe_ros.core.flow.stochastic_flow import ExpressionDiffusion
+
+    flow = StochasticFlow(UniformFlow([0.0, 0.0]), ExpressionDiffusion([["0.3"], ["0.1"]]))
+    n, t = 4000, 1.5
+    X = euler_maruyama(flow, X0, [0.0, 0.0], t, n_paths=n, dt=0.05, seed=8).terminal - X0
+    np.testing.assert_allclose(X[:, 0] * 0.1 - X[:, 1] * 0.3, 0.0, atol=1e-12)
+    s = X[:, 0] / 0.3                                   # the Wiener process at t
+    assert abs(np.var(s) - t) < 4 * t * np.sqrt(2.0 / n)
