@@ -125,7 +125,8 @@ class CharacteristicCovariance(CovarianceModel):
 
     ``flow``: the drift (a :class:`FlowField`); ``covariance_rate(x, t) -> (..., d, d)``:
     ``G G'``; ``u_bar`` [m/s]; extremals from ``n`` initial directions on ``[t0, t_end]``
-    with RK4 steps of at most ``dt`` [s]. Stores ``X_j(t_i)`` and ``Sigma_j(t_i)``.
+    with RK4 steps of at most ``dt`` [s]. Stores ``X_j(t_i)``, ``Sigma_j(t_i)`` and the unit
+    costates ``L_j(t_i)``.
     """
 
     def __init__(self, flow: FlowField, covariance_rate, x0: ArrayLike,  # type: ignore[no-untyped-def]
@@ -140,7 +141,9 @@ class CharacteristicCovariance(CovarianceModel):
         S = np.zeros((n, 2, 2))
         self.X = np.empty((steps + 1, n, 2))
         self.S = np.empty((steps + 1, n, 2, 2))
-        self.X[0], self.S[0] = X, S
+        #: unit costates: ``u_bar * L[i, j]`` is extremal j's control at ``times[i]``
+        self.L = np.empty((steps + 1, n, 2))
+        self.X[0], self.S[0], self.L[0] = X, S, lam
 
         def rhs(t: float, X: NDArray[np.float64], lam: NDArray[np.float64],
                 S: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
@@ -162,6 +165,7 @@ class CharacteristicCovariance(CovarianceModel):
                          zip((X, lam, S), k1, k2, k3, k4))
             lam = lam / np.linalg.norm(lam, axis=-1, keepdims=True)   # scale-free
             self.X[i + 1], self.S[i + 1] = X, 0.5 * (S + np.transpose(S, (0, 2, 1)))
+            self.L[i + 1] = lam
 
     def _interp(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         i = int(np.clip(np.searchsorted(self.times, t) - 1, 0, len(self.times) - 2))

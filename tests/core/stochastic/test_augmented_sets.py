@@ -8,7 +8,9 @@ import numpy as np
 
 from pe_ros.core.capture_game.affine_reach import AffineReachableSet
 from pe_ros.core.domain import Box
+from pe_ros.core.flow.flow_field import FlowField
 from pe_ros.core.flow.flow_models import AffineFlow
+from pe_ros.core.flow.stochastic_flow import AffineDiffusion, StochasticFlow
 from pe_ros.core.level_set.contour import zero_contour
 from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.stochastic.augmented_sets import (
@@ -17,6 +19,7 @@ from pe_ros.core.stochastic.augmented_sets import (
     augmented_level,
     front_segments,
 )
+from pe_ros.core.stochastic.sampling import euler_maruyama
 
 ALPHA = 5.991
 #: off-diagonal on purpose: an ellipse built with the text's g_P (matrix [[c, s], [s, c]],
@@ -151,3 +154,53 @@ def test_support_error_is_second_order_in_the_cell() -> None:
     covariance too large) that the one-grid test above could pass on a fine enough grid."""
     coarse, fine = _dilated_disk_support_error(61), _dilated_disk_support_error(121)
     assert fine < 0.4 * coarse, (coarse, fine)
+
+
+class _SwirlDrift(FlowField):
+    """A non-affine steady drift, F = (0.4 sin(y / 2), -0.3 sin(x / 2)): D varies along every
+    path (the test's own analytic Jacobian)."""
+
+    is_steady = True
+
+    def velocity(self, x, t):  # type: ignore[no-untyped-def]
+        p = np.asarray(x, float)
+        return np.stack([0.4 * np.sin(p[..., 1] / 2), -0.3 * np.sin(p[..., 0] / 2)], -1)
+
+    def jacobian(self, x, t, *, h: float = 0.0):  # type: ignore[no-untyped-def]
+        p = np.asarray(x, float)
+        J = np.zeros(p.shape + (2,))
+        J[..., 0, 1] = 0.2 * np.cos(p[..., 1] / 2)
+        J[..., 1, 0] = -0.15 * np.cos(p[..., 0] / 2)
+        return J
+
+    def speed_bound(self, domain):  # type: ignore[no-untyped-def]
+        return 0.5
+
+
+def test_characteristic_covariance_matches_sampled_paths_in_a_nonaffine_flow() -> None:
+    """Mode (b) where D and G vary: for three extremals of a non-affine drift with G(X) =
+    0.04 (1 + 0.15 x) I, 4000 Euler-Maruyama paths under the extremal's own control end with
+    a sample covariance within 12 % (Frobenius, relative) of the Sigma carried along it
+    (sampling error ~2 % per standard error, measured 2.8-3.3 %). Catches a covariance ODE
+    that uses D or G G' at the start instead of along the path (the start's G with D = 0 is
+    35-37 % off here), or a D' transposed."""
+    drift = _SwirlDrift()
+    G1 = np.zeros((2, 2, 2))
+    G1[0, 0, 0] = G1[1, 1, 0] = 0.04 * 0.15
+    diffusion = AffineDiffusion(0.04 * np.eye(2), G1)
+    flow = StochasticFlow(drift, diffusion)
+    cc = CharacteristicCovariance(drift, diffusion.covariance_rate, [1.0, 0.0], 2.0, 0.0, 2.0,
+                                  n=8, dt=0.005)
+    for j in (0, 1, 3):
+        def control(t, X, j=j):  # type: ignore[no-untyped-def]
+            i = min(int(round(t / 0.005)), len(cc.times) - 1)
+            return 2.0 * cc.L[i, j]
+
+        res = euler_maruyama(flow, [1.0, 0.0], control, 2.0, n_paths=4000, dt=0.005,
+                             seed=11 + j)
+        S_mc = np.cov(res.terminal.T)
+        S_lin = cc.S[-1, j]
+        rel = np.linalg.norm(S_mc - S_lin) / np.linalg.norm(S_lin)
+        assert rel < 0.12, (j, rel)
+        S_start = 2.0 * diffusion.covariance_rate(np.array([1.0, 0.0]), 0.0)   # D=0, G(x0)
+        assert np.linalg.norm(S_start - S_lin) / np.linalg.norm(S_lin) > 0.25
