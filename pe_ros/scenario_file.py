@@ -253,7 +253,18 @@ def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
         except OutsideGridError as exc:
             raise r.fail("flow.file", f"{params['file']}: {exc}") from None
     if "diffusion" in data:
-        flow = StochasticFlow(flow, _diffusion(r, data["diffusion"], dim))
+        diffusion = _diffusion(r, data["diffusion"], dim)
+        # G must be finite where the vehicles can be: sampled on an 11^d grid of the domain
+        # at t = 0 (an expression such as 1/(x - 5) passes at the origin and would put NaN
+        # into every trajectory that comes near x = 5)
+        axes = [np.linspace(lo, hi, 11) for lo, hi in zip(domain.lower, domain.upper)]
+        nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+        values = diffusion.matrix(nodes, 0.0)
+        bad = ~np.all(np.isfinite(values), axis=(-2, -1))
+        if bad.any():
+            raise r.fail("flow.diffusion", f"G is not finite at {nodes[bad][0].tolist()} "
+                         "(inside the domain, t = 0)")
+        flow = StochasticFlow(flow, diffusion)
     return flow
 
 

@@ -103,10 +103,13 @@ def test_bundled_chapter6_scenario_is_section_6_4() -> None:
     ('{model: expression, G: [["0.25", "0"], ["0", "q*x"]]}', "flow.diffusion.G"),
     ('{model: expression, G: [["0.25", "0"]]}', "flow.diffusion.G"),
     ("[[0.25, 0.0], [0.0, 0.25]]", "flow.diffusion"),
+    ('{model: expression, G: [["0.25", "0"], ["0", "1/(x - 6)"]]}', "flow.diffusion"),
+    ('{model: expression, G: [["sqrt(9 - y)", "0"], ["0", "0.25"]]}', "flow.diffusion"),
 ])
 def test_bad_diffusions_name_the_field(diffusion: str, field: str) -> None:
     """Catches a wrong shape, a NaN/inf or a non-number accepted (every sampled trajectory
-    would turn NaN later), and an unknown model or key silently ignored."""
+    would turn NaN later), an expression G finite at the origin but not inside the domain,
+    and an unknown model or key silently ignored."""
     with pytest.raises(scenario_file.ScenarioError) as info:
         _parse(diffusion)
     assert info.value.field == field, str(info.value)
