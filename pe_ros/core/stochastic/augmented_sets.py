@@ -186,17 +186,28 @@ class CharacteristicCovariance(CovarianceModel):
         return float(np.sqrt(max(0.0, float(np.max(np.linalg.eigvalsh(S)[:, -1])))))
 
 
-def front_segments(grid: Grid, phi: NDArray[np.float64]) -> NDArray[np.float64]:
+def front_segments(grid: Grid, phi: NDArray[np.float64], window: tuple[NDArray[np.float64],
+                   NDArray[np.float64]] | None = None) -> NDArray[np.float64]:
     """The zero contour of ``phi`` as segments ``(k, 2, 2)`` [m], found in the box of the
-    cells where ``phi`` changes sign (marching squares there only)."""
-    neg = phi <= 0.0
+    cells where ``phi`` changes sign (marching squares there only); ``window`` ``(lo, hi)``
+    [m]: only the cells that meet that box."""
+    x, y = grid.axes
+    a0, a1, b0, b1 = 0, phi.shape[0], 0, phi.shape[1]
+    if window is not None:
+        lo, hi = window
+        a0 = max(0, int(np.searchsorted(x, lo[0])) - 1)
+        a1 = min(phi.shape[0], int(np.searchsorted(x, hi[0])) + 1)
+        b0 = max(0, int(np.searchsorted(y, lo[1])) - 1)
+        b1 = min(phi.shape[1], int(np.searchsorted(y, hi[1])) + 1)
+        if a1 - a0 < 2 or b1 - b0 < 2:
+            return np.zeros((0, 2, 2))
+    neg = phi[a0:a1, b0:b1] <= 0.0
     if not neg.any() or neg.all():
         return np.zeros((0, 2, 2))
-    rows = np.flatnonzero(neg.any(axis=1))
-    cols = np.flatnonzero(neg.any(axis=0))
-    i0, i1 = max(0, rows[0] - 1), min(phi.shape[0], rows[-1] + 2)
-    j0, j1 = max(0, cols[0] - 1), min(phi.shape[1], cols[-1] + 2)
-    x, y = grid.axes
+    rows = np.flatnonzero(neg.any(axis=1)) + a0
+    cols = np.flatnonzero(neg.any(axis=0)) + b0
+    i0, i1 = max(a0, rows[0] - 1), min(a1, rows[-1] + 2)
+    j0, j1 = max(b0, cols[0] - 1), min(b1, cols[-1] + 2)
     return zero_contour(x[i0:i1], y[j0:j1], phi[i0:i1, j0:j1])
 
 
@@ -221,6 +232,10 @@ def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.f
     its front; ``covariances`` ``(k, 2, 2)`` one per segment (or ``(2, 2)`` for all).
     ``region``: nodes to compute (default all); elsewhere ``-fill`` inside the mean set and
     ``+fill`` outside (values the capture test never needs, see :mod:`.stochastic_game`).
+    Computed values are clipped to ``[-fill, fill]``: a segment whose lower bound (``q =
+    dist / a_max - 1`` times ``a_min`` if ``q >= 0``, else ``a_max``; ``dist`` to its bounding
+    box, ``a`` its ellipse's semi-axes: ``d_k >= dist / a_max`` and ``1 / |M^-1 n|`` lies in
+    ``[a_min, a_max]``) is not below the best value so far is skipped.
     """
     out = np.where(phi <= 0.0, -float(fill), float(fill))
     k = len(segments)
@@ -230,7 +245,10 @@ def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.f
     if S.ndim == 2:
         S = np.broadcast_to(S, (k, 2, 2))
     Minv = np.ascontiguousarray(ellipse_inverse_maps(S, alpha, grid.min_spacing))
+    sv = np.linalg.svd(Minv, compute_uv=False)            # 1 / semi-axes, descending
+    axes = np.ascontiguousarray(np.stack([1.0 / sv[:, 1], 1.0 / sv[:, 0]], -1))  # max, min
     seg = np.ascontiguousarray(segments, dtype=float)
+    bbox = np.ascontiguousarray(np.concatenate([seg.min(axis=1), seg.max(axis=1)], -1))
     a = np.einsum("kij,kj->ki", Minv, seg[:, 0])
     b = np.einsum("kij,kj->ki", Minv, seg[:, 1])
     flat = out.reshape(-1)
@@ -238,18 +256,27 @@ def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.f
     pts = np.ascontiguousarray(grid.points.reshape(-1, 2)[nodes])
     inside = np.ascontiguousarray(phi.reshape(-1)[nodes] <= 0.0)
     vals = np.empty(len(nodes))
-    _psi_kernel(pts, inside, Minv, np.ascontiguousarray(a), np.ascontiguousarray(b), vals)
+    _psi_kernel(pts, inside, Minv, np.ascontiguousarray(a), np.ascontiguousarray(b), bbox, axes,
+                float(fill), vals)
     flat[nodes] = vals
     return out
 
 
 @nb.njit(cache=True)
-def _psi_kernel(pts, inside, Minv, a, b, out):  # pragma: no cover - compiled
-    """For each point: min over segments of the metric distance (module docstring)."""
+def _psi_kernel(pts, inside, Minv, a, b, bbox, axes, cutoff, out):  # pragma: no cover
+    """For each point: min over segments of the metric distance (module docstring), clipped
+    at ``cutoff``; segments whose lower bound exceeds it are skipped."""
     for i in range(pts.shape[0]):
         y0, y1 = pts[i, 0], pts[i, 1]
-        best = np.inf
+        best = cutoff
         for k in range(Minv.shape[0]):
+            dx = max(bbox[k, 0] - y0, 0.0, y0 - bbox[k, 2])
+            dy = max(bbox[k, 1] - y1, 0.0, y1 - bbox[k, 3])
+            dist = np.sqrt(dx * dx + dy * dy)
+            q = dist / axes[k, 0] + (1.0 if inside[i] else -1.0)
+            lb = q * axes[k, 1] if q >= 0.0 else q * axes[k, 0]   # 1/g in [a_min, a_max]
+            if lb >= best:
+                continue
             m00, m01, m10, m11 = Minv[k, 0, 0], Minv[k, 0, 1], Minv[k, 1, 0], Minv[k, 1, 1]
             p0 = m00 * y0 + m01 * y1
             p1 = m10 * y0 + m11 * y1

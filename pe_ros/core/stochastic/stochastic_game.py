@@ -242,27 +242,27 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
             box = (nodes.min(0), nodes.max(0))
         for i in pids:
             reach = extent(i, t) + 2 * pad
+            window = None if box is None else (box[0] - reach, box[1] + reach)
             phi_r = ph[i]
             if r > 0.0:
                 # the capture radius dilates the mean set first, R_P + B(r) + E = R~_P + B(r),
                 # by the exact Euclidean distance to the mean front (psi of a disk of radius
                 # r: d_k r - r is the distance less r); the HJ field's own r-level is no
                 # distance (|grad phi| drifts from 1 in a straining flow: 10 ms on T here)
-                seg0 = front_segments(grid, ph[i])
                 region_r = None
+                window0 = window
                 if box is not None:
+                    wide = reach + pad
                     P = grid.points
-                    region_r = np.all((P >= box[0] - reach - pad) & (P <= box[1] + reach + pad),
-                                      axis=-1)
+                    region_r = np.all((P >= box[0] - wide) & (P <= box[1] + wide), axis=-1)
+                    window0 = (box[0] - wide - r - pad, box[1] + wide + r + pad)
+                seg0 = front_segments(grid, ph[i], window0)
                 phi_r = augmented_level(grid, ph[i], seg0, (r * r / alpha) * np.eye(2), alpha,
                                         region=region_r, fill=pad + r)
-            seg = front_segments(grid, phi_r)
-            if box is not None and len(seg):
-                # only segments that can be nearest to a node of the region (psi is a
-                # distance to first order: farther ones give values above the pad; this
-                # also drops the r-front's spurious pieces at the edge of region_r)
-                mid = 0.5 * (seg[:, 0] + seg[:, 1])
-                seg = seg[np.all((mid >= box[0] - reach) & (mid <= box[1] + reach), axis=-1)]
+            # only the front pieces that can be nearest to a node of the region (psi is a
+            # distance to first order: farther ones give values above the pad; the window
+            # also keeps out the r-front's spurious pieces at the edge of region_r)
+            seg = front_segments(grid, phi_r, window)
             out[i] = augmented_level(grid, phi_r, seg, sigma(i, seg, t), alpha, region=near,
                                      fill=pad)
         clock["augment_secs"] += _time.perf_counter() - c0
