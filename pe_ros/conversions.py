@@ -404,17 +404,38 @@ def _append_segments(points: list[Point], segs: NDArray[np.float64]) -> int:
 
 
 def reachability_plan_msg(result, evader_id: str, t_solve: float,  # type: ignore[no-untyped-def]
-                          snapshots: tuple[FrontSnapshot, ...]) -> ReachabilityPlan:
+                          snapshots: tuple[FrontSnapshot, ...], *, stochastic=None,
+                          augmented: tuple[FrontSnapshot, ...] = (),
+                          ellipses=()) -> ReachabilityPlan:
     """A chapter 4 plan: ``result`` (a ``CaptureGameResult``) solved at ``t_solve`` [s],
     with the fronts and usable-set boundaries of ``snapshots``
-    (:func:`pe_ros.core.capture_game.front_snapshots.front_snapshots`)."""
-    msg = ReachabilityPlan(evader_id=evader_id, status=result.status)
+    (:func:`pe_ros.core.capture_game.front_snapshots.front_snapshots`).
+
+    Chapter 6: ``stochastic`` (a ``StochasticGameResult`` of the same state) makes the
+    status, capture time and X_f Prop. 6.1's and fills confidence and probability;
+    ``augmented`` (:func:`pe_ros.core.stochastic.stochastic_planner.augmented_snapshots`)
+    and ``ellipses`` (``VehicleEllipse`` s, :func:`~pe_ros.core.stochastic.
+    stochastic_planner.vehicle_ellipses`) the augmented sets and the covariance ellipses.
+    Without ``stochastic`` those fields are empty and confidence/probability NaN."""
+    game = result if stochastic is None else stochastic
+    msg = ReachabilityPlan(evader_id=evader_id, status=game.status)
     msg.header.stamp = stamp_from_seconds(t_solve)
     msg.header.frame_id = "world"
-    captured = result.capture_time is not None
-    msg.capture_time = float(result.capture_time) if captured else math.nan
-    msg.capture_point = point(result.capture_point) if captured else Point(
+    captured = game.capture_time is not None
+    msg.capture_time = float(game.capture_time) if captured else math.nan
+    msg.capture_point = point(game.capture_point) if captured else Point(
         x=math.nan, y=math.nan, z=math.nan)
+    msg.confidence = math.nan if stochastic is None else float(stochastic.confidence)
+    msg.probability = math.nan if stochastic is None else float(stochastic.probability)
+    for snap in augmented:
+        for pid, segs in snap.fronts.items():
+            msg.augmented_ids.append(pid)
+            msg.augmented_times.append(float(snap.time))
+            msg.augmented_segments.append(_append_segments(msg.augmented_points, segs))
+    for e in ellipses:
+        msg.ellipse_ids.append(e.vehicle_id)
+        msg.ellipse_centers.append(point(e.center))
+        msg.ellipse_covariances.extend(float(v) for v in np.asarray(e.covariance).ravel())
     ids, times, counts, pts = [], [], [], []
     u_times, u_counts, u_pts = [], [], []
     for snap in snapshots:
@@ -432,6 +453,30 @@ def reachability_plan_msg(result, evader_id: str, t_solve: float,  # type: ignor
         msg.path_lengths.append(len(path.positions))
         msg.path_points.extend(point(p) for p in path.positions)
     return msg
+
+
+StochasticPlanArrays = tuple[float, float, tuple[FrontSnapshot, ...],
+                             dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]]
+
+
+def stochastic_plan_arrays(msg) -> StochasticPlanArrays:  # type: ignore[no-untyped-def]
+    """(confidence, probability, augmented snapshots in increasing time, ellipses: id ->
+    (center (2,) [m], Sigma (2, 2) [m^2])) of a 2D plan message (chapter 6 fields).
+    Deterministic plans and plans recorded before these fields: ``(nan, nan, (), {})``."""
+    conf = float(getattr(msg, "confidence", math.nan))
+    prob = float(getattr(msg, "probability", math.nan))
+    aug: dict[float, dict[str, NDArray[np.float64]]] = {}
+    for pid, t, segs in zip(getattr(msg, "augmented_ids", ()),
+                            getattr(msg, "augmented_times", ()),
+                            _segments(getattr(msg, "augmented_points", ()),
+                                      getattr(msg, "augmented_segments", ()))):
+        aug.setdefault(float(t), {})[pid] = segs
+    snaps = tuple(FrontSnapshot(t, aug[t]) for t in sorted(aug))
+    covs = np.asarray(getattr(msg, "ellipse_covariances", ()), float).reshape(-1, 2, 2)
+    centers = getattr(msg, "ellipse_centers", ())
+    ellipses = {pid: (np.array([c.x, c.y]), covs[i])
+                for i, (pid, c) in enumerate(zip(getattr(msg, "ellipse_ids", ()), centers))}
+    return conf, prob, snaps, ellipses
 
 
 def _segments(points, counts, d: int = 2) -> list[NDArray[np.float64]]:  # type: ignore[no-untyped-def]

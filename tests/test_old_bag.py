@@ -85,8 +85,8 @@ def test_bag_of_this_build_has_the_same_definition(tmp_path: Path) -> None:
     with BagReader(tmp_path / "new") as reader:
         assert reader.topics()[REACHABILITY_PLAN].same_definition
         assert reader.select(None, replay=True) == [REACHABILITY_PLAN]
-        # rmw pads this message's end by 4 bytes (no paths, as after an escape), more
-        # than rosbags' own decoder accepts
+        # rmw's length passes this message's end by 8 bytes (no paths, as after an escape),
+        # more than rosbags' own decoder accepts
         ((_, _, msg),) = list(reader.decoded())
         assert list(msg.front_times) == [1.0]
     data = serialize_message(ReachabilityPlan(front_times=[1.0]))
@@ -94,5 +94,5 @@ def test_bag_of_this_build_has_the_same_definition(tmp_path: Path) -> None:
         typestore().deserialize_cdr(data, PLAN)
     assert list(deserialize(typestore(), data, PLAN).front_times) == [1.0]
     with pytest.raises(SerdeError, match="size mismatch"):   # not padding: still an error
-        deserialize(typestore(), data + bytes(8), PLAN)
+        deserialize(typestore(), data + bytes(16), PLAN)
     assert typestore() is typestore()         # the build's store is shared, not rebuilt

@@ -39,13 +39,20 @@ def known(msgtype: str) -> bool:
     return msgtype in typestore().fielddefs
 
 
+#: bytes past a message's last field that :func:`deserialize` takes as rmw's (see there)
+END_SLACK = 16
+
+
 def deserialize(store: Typestore, data: bytes, msgtype: str) -> object:
     """``store.deserialize_cdr`` that also takes rmw's end padding.
 
-    The ROS 2 serializer (Fast CDR) pads a message's end to 8 bytes (with whatever was in
-    memory); rosbags accepts at most 3 bytes past the last field, so e.g. a
-    ReachabilityPlan with no paths (4 bytes of padding) failed with "size mismatch".
-    Here a message may end up to 7 bytes before the data does; more is still an error."""
+    The ROS 2 serializer (rmw over Fast CDR) gives a message the length of its size
+    estimate, which can pass the last field (the rest is whatever was in memory); rosbags
+    accepts at most 3 bytes past the last field, so e.g. a ReachabilityPlan with no paths
+    (4 bytes past) failed with "size mismatch". With chapter 6's fields a ReachabilityPlan
+    ends 0, 4, 8, 12 or 16 bytes early (3000 random plans: 86 %, 0.6 %, 13 %, 0.03 %,
+    0.6 %). Here a message may end up to ``END_SLACK`` bytes before the data does; more is
+    still an error."""
     try:
         return store.deserialize_cdr(data, msgtype)
     except SerdeError as exc:
@@ -53,7 +60,7 @@ def deserialize(store: Typestore, data: bytes, msgtype: str) -> object:
             raise
         msgdef = store.get_msgdef(msgtype)
         message, pos = msgdef.deserialize_cdr_le(data[4:], 0, msgdef.cls, store)
-        if len(data) - (pos + 4) >= 8:
+        if len(data) - (pos + 4) > END_SLACK:
             raise
         return message
 

@@ -26,7 +26,7 @@ from rclpy.qos import QoSProfile
 
 from .. import conversions as cv
 from ..core.capture_game.front_snapshots import front_snapshots
-from ..core.planners import planner_for
+from ..core.planners import planner_for, stochastic_note
 from ..core.relay.capture_guarantee import check_scenario
 from ..core.relay.zermelo_voronoi import ZermeloVoronoiDiagram
 from ..core.sim.scenario import PURSUER, Scenario
@@ -106,6 +106,9 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.reach_settings, self.policy = settings, policy
         self.last_step, self.next_cells = -1, 0.0
         self.reach.report(settings)
+        note = stochastic_note(scenario, mode)
+        if note:
+            self.get_logger().info(note)
         for v in scenario.pursuers:
             if v.id not in self.cmd_pubs:
                 self.cmd_pubs[v.id] = self.create_publisher(
@@ -165,9 +168,8 @@ class Planner(CaptureGameAction, EncounterService, Node):
             # a team plan (chapter 5) holds one plan per team; 3D fronts go out as meshes
             fronts = front_meshes if snap.positions.shape[1] == 3 else front_snapshots
             for p in getattr(decision.plan, "new_plans", (decision.plan,)):
-                self.plan_pub.publish(cv.reachability_plan_msg(
-                    p.result, p.evader_id, p.time, fronts(
-                        p.result, self.front_count, p.capture_radius, evader_id=p.evader_id)))
+                self.plan_pub.publish(self._plan_msg(p, fronts(
+                    p.result, self.front_count, p.capture_radius, evader_id=p.evader_id)))
         if decision.diagram is not None and snap.time >= self.next_cells - 1e-9:
             self.next_cells = snap.time + self.cells_period
             where = dict(zip(snap.ids, snap.positions))
@@ -177,6 +179,20 @@ class Planner(CaptureGameAction, EncounterService, Node):
         if self.assess_pairs and snap.time >= self.next_assessment - 1e-9:
             self.next_assessment = snap.time + self.assess_period
             self._publish_encounters(snap, decision.active_pursuer_of(), msg.header)
+
+    @staticmethod
+    def _plan_msg(p, fronts):  # type: ignore[no-untyped-def]
+        """The plan message of ``p`` (a ``Plan``); chapter 6's fields when it holds Prop.
+        6.1's game (augmented sets at the fronts' times, ellipses at T)."""
+        sto = getattr(p, "stochastic", None)
+        if sto is None:
+            return cv.reachability_plan_msg(p.result, p.evader_id, p.time, fronts)
+        from ..core.stochastic.stochastic_planner import augmented_snapshots, vehicle_ellipses
+
+        return cv.reachability_plan_msg(
+            p.result, p.evader_id, p.time, fronts, stochastic=sto.result,
+            augmented=augmented_snapshots(p.result, sto, fronts),
+            ellipses=vehicle_ellipses(p.result, sto))
 
     def _in_domain(self, diagram: ZermeloVoronoiDiagram) -> ZermeloVoronoiDiagram:
         """The same diagram with its cells clipped to the scenario domain, as the message

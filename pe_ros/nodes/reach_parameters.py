@@ -24,6 +24,7 @@ REACH_PARAMETERS = {
     "level_set_preset": ("preset", "fast | default | accurate"),
     "horizon": ("horizon", "solve horizon [s]"),
     "level_set_grid": ("grid", "nodes on the domain's longest axis (0: the preset's grid)"),
+    "confidence": ("confidence", "stochastic flows: beta of Prop. 6.1's ellipses, in (0, 1)"),
 }
 
 

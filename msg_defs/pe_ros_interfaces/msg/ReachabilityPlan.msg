@@ -24,3 +24,21 @@ geometry_msgs/Point[] usable_points
 string[] path_ids
 uint32[] path_lengths
 geometry_msgs/Point[] path_points
+# Chapter 6 (a stochastic flow; all empty, and confidence/probability NaN, for a
+#   deterministic plan). capture_time above is then Prop. 6.1's expected capture time T,
+#   capture_point its X_f; the fronts and paths are the mean game's (eqs. 139-140).
+float64 confidence                  # beta of the ellipses (alpha = chi-squared quantile)
+float64 probability                 # beta^2: the probability Prop. 6.1 gives capture by T
+# augmented sets (Def. 6.3, R + E, pursuers without the capture radius): boundary of player
+#   augmented_ids[i] at augmented_times[i] [s] (the front times), augmented_segments[i]
+#   segments (2 points each) of augmented_points
+string[] augmented_ids
+float64[] augmented_times
+uint32[] augmented_segments
+geometry_msgs/Point[] augmented_points
+# confidence ellipses at T: vehicle ellipse_ids[i], mean position ellipse_centers[i] [m],
+#   covariance Sigma = ellipse_covariances[4i:4i+4] (2x2 row-major) [m^2]; the ellipse is
+#   (Y - c)' Sigma^-1 (Y - c) <= chi2 quantile of confidence (2 dof)
+string[] ellipse_ids
+float64[] ellipse_covariances
+geometry_msgs/Point[] ellipse_centers

@@ -24,6 +24,13 @@ still chase this way (roles ``idle``).
 
 With several evaders the game of chapter 4 is played against the free evader nearest to
 any pursuer; the other evaders are left alone until it is captured.
+
+Stochastic flow (chapter 6, 2D). A replan also plays Prop. 6.1's game from the same observed
+(noisy) state (:mod:`pe_ros.core.stochastic.stochastic_planner`): the plan carries its
+expected capture time ``T``, ``beta^2`` and ``beta`` (``settings.confidence``) in
+``Plan.stochastic``, while the commands are the mean game's above (the flow's velocity is the
+drift F). Where Prop. 6.1's game does not apply (3D) the plan is the mean game's alone, and
+``notes`` says so.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,6 +54,9 @@ from .interception import FrozenFlowIntercept, frozen_flow_intercept
 from .problem import CaptureGameProblem, CaptureGameResult, Player
 from .solve import solve_capture_game
 
+if TYPE_CHECKING:
+    from ..stochastic.stochastic_planner import StochasticPlan
+
 
 @dataclass(frozen=True)
 class ReachabilityPlannerSettings:
@@ -60,6 +71,7 @@ class ReachabilityPlannerSettings:
     end_game_cells: float = 3.0         # closer than this many cells (+ r): intercept
     intercept_within: float = 0.0       # [s] capture possible this soon: intercept
     grid: int = 0                       # nodes on the longest axis (0: the preset's grid)
+    confidence: float = 0.95            # beta of Prop. 6.1's ellipses (stochastic flows)
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:
@@ -68,6 +80,8 @@ class ReachabilityPlannerSettings:
             raise ValueError("replan_period, deviation_tolerance and horizon must be > 0")
         if not (self.end_game_cells >= 0 and self.intercept_within >= 0):
             raise ValueError("end_game_cells and intercept_within must be >= 0")
+        if not 0.0 < self.confidence < 1.0:
+            raise ValueError(f"confidence must lie in (0, 1), got {self.confidence}")
         if self.grid != 0 and self.grid < 11:
             raise ValueError(f"grid must be 0 (the preset's) or >= 11 nodes, got {self.grid}")
 
@@ -83,12 +97,14 @@ class ReachabilityPlannerSettings:
 
 @dataclass(frozen=True)
 class Plan:
-    """The current solve: made at ``time`` for ``evader_id`` with ``capture_radius`` [m]."""
+    """The current solve: made at ``time`` for ``evader_id`` with ``capture_radius`` [m].
+    ``stochastic``: Prop. 6.1's game of the same state (a stochastic flow; else ``None``)."""
 
     time: float
     evader_id: str
     result: CaptureGameResult
     capture_radius: float
+    stochastic: StochasticPlan | None = None
 
 
 def _path_control(path, t: float, u_bar: float) -> NDArray[np.float64]:  # type: ignore[no-untyped-def]
@@ -156,6 +172,25 @@ class ReachabilityPlanner(Planner):
                                         if issubclass(w.category, UserWarning)))
         return res
 
+    def solve_stochastic(self, snap: FleetSnapshot, flow: FlowField, evader_id: str
+                         ) -> StochasticPlan | None:
+        """Prop. 6.1's game of ``snap`` (module docstring) for a stochastic 2D flow, else
+        ``None``; a game that cannot be played adds its reason to ``notes``."""
+        if not flow.is_stochastic:
+            return None
+        if snap.positions.shape[1] != 2:
+            self.notes.append("stochastic flow in 3D: the plan is the mean game's (Prop. "
+                              "6.1's augmented sets are 2D)")
+            return None
+        from ..stochastic.stochastic_planner import play_stochastic_game
+
+        try:
+            return play_stochastic_game(self.problem(snap, flow, evader_id), self.level_set,
+                                        self.settings.confidence)
+        except ValueError as exc:
+            self.notes.append(f"Prop. 6.1's game not played (mean game only): {exc}")
+            return None
+
     def _target(self, snap: FleetSnapshot) -> str | None:
         free = [i for i in snap.index(EVADER) if not snap.captured[i]]
         if not free:
@@ -195,8 +230,9 @@ class ReachabilityPlanner(Planner):
         new_plan = False
         if target is not None and not end and self.needs_replan(snap, target):
             try:
-                self.current = Plan(snap.time, target, self.solve(snap, flow, target),
-                                    self.capture_radius)
+                mean = self.solve(snap, flow, target)
+                self.current = Plan(snap.time, target, mean, self.capture_radius,
+                                    self.solve_stochastic(snap, flow, target))
                 self.error, new_plan = None, True
             except ValueError as exc:     # e.g. the evader left the domain: chase, report
                 self.current, self.error = None, str(exc)
