@@ -130,3 +130,21 @@ def test_bad_input_is_refused() -> None:
     with pytest.raises(ValueError, match="uniform"):
         solve_stochastic_game(_problem(flow), _settings(31), covariance_mode="uniform",
                               diffusions=rates)
+
+
+def test_two_pursuers_by_the_union_match_chapter_4_without_noise() -> None:
+    """Teams: two pursuers (one on each side of the evader) and no diffusion: the augmented
+    sets are the mean sets and T is chapter 4's on the same grid, where the union of the
+    pursuers' sets covers the evader's (neither alone would by then). Catches a capture test
+    on one pursuer's field only, or a union taken as an intersection. Measured at 61 nodes:
+    1.3571 vs 1.3565 s (P1 alone: 1.7225 s)."""
+    problem = problem_from_arrays(DRIFT, BOX, [[12.0, 12.0], [16.5, 15.5]], [3.0, 2.5],
+                                  [14.0, 14.0], 1.0, horizon=4.0)
+    res = solve_stochastic_game(problem, _settings(61))
+    det = solve_capture_game(problem, _settings(61), classify=False, paths=False)
+    assert res.covariance_mode == "none" and res.captured
+    assert abs(res.capture_time - det.capture_time) < 0.003, (res.capture_time,
+                                                               det.capture_time)
+    alone = solve_capture_game(problem.with_pursuers(["P1"]), _settings(61), classify=False,
+                               paths=False)
+    assert alone.capture_time > res.capture_time + 0.1
