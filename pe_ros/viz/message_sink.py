@@ -76,5 +76,9 @@ class MessageSink:
         d = self.logger.dim         # known from the flow grid or the fleet state before
         snapshots, paths = cv.reachability_plan_arrays(msg, d)
         xf = cv.xyz(msg.capture_point, d)
+        conf, prob, augmented, ellipses = (cv.stochastic_plan_arrays(msg) if d == 2
+                                           else (float("nan"), float("nan"), (), {}))
         self.logger.log_reachability_plan(cv.seconds_from_stamp(msg.header.stamp), snapshots,
-                                          paths, xf, evader_id=msg.evader_id)
+                                          paths, xf, evader_id=msg.evader_id,
+                                          augmented=augmented, ellipses=ellipses,
+                                          confidence=conf, probability=prob)

@@ -19,6 +19,15 @@ Entity layout (2D scenarios use the 2D archetypes, 3D ones the 3D archetypes):
                                        (Definition 4.3) at the same times, green
 * ``/world/predicted_paths/<id>``      chapter 4 backtracked optimal paths
 * ``/world/capture_point``             X_f of the last solve
+* ``/world/augmented/<id>``            chapter 6 (stochastic flow): augmented reachable set
+                                       (Def. 6.3, R + E) of each player at the fronts' times,
+                                       nested like the fronts (pursuers cyan, evader orange)
+* ``/world/ellipses/<id>``             chapter 6: each vehicle's confidence ellipse
+                                       (chi-squared, at the plan's confidence) around its mean
+                                       position at the expected capture time T (magenta)
+* ``/metrics/capture_probability/<evader>``  chapter 6: beta^2 of the last plan (Prop. 6.1)
+* ``/world/monte_carlo/<id>``          positions at T of sampled games (offline,
+                                       :mod:`pe_ros.viz.stochastic_result`)
 * ``/world/teams/<evader>/fronts/<id>``, ``.../usable_set``, ``.../predicted_paths/<id>``,
   ``.../capture_point``                3D plans (chapter 5): each team's fronts and usable
                                        set as meshes (``Mesh3D``) in the team's colour
@@ -44,10 +53,15 @@ from ..core.sim.fleet import Capture, FleetSnapshot
 from ..core.sim.scenario import EVADER, PURSUER
 
 TIMELINE = "sim_time"
+#: id -> (center (2,) [m], covariance (2, 2) [m^2]) of a confidence ellipse (chapter 6)
+Ellipses = dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]
 PURSUER_COLOR = (40, 120, 255)
 EVADER_COLOR = (240, 60, 40)
 CAPTURED_COLOR = (150, 150, 150)
 USABLE_COLOR = (0, 160, 60)
+AUGMENTED_PURSUER_COLOR = (0, 180, 220)
+AUGMENTED_EVADER_COLOR = (255, 150, 0)
+ELLIPSE_COLOR = (200, 0, 200)
 
 
 #: team colours (chapter 5): a team's fronts and paths take its evader's colour, by the
@@ -316,11 +330,19 @@ class RerunLogger:
     def log_reachability_plan(self, t: float, snapshots: tuple[FrontSnapshot, ...],
                               paths: dict[str, NDArray[np.float64]],
                               capture_point: NDArray[np.float64] | None,
-                              evader_id: str = "") -> None:
+                              evader_id: str = "", *,
+                              augmented: tuple[FrontSnapshot, ...] = (),
+                              ellipses: Ellipses | None = None,
+                              confidence: float = float("nan"),
+                              probability: float = float("nan")) -> None:
         """A chapter 4 plan at its solve time ``t``: every player's fronts at all snapshot
         times as nested rings (older ones lighter and thinner, as in Figs. 21-31), the
         usable-set boundaries, the predicted paths and X_f. Entities of the previous plan
-        that this one lacks (another evader, a path that is no longer unique) are cleared."""
+        that this one lacks (another evader, a path that is no longer unique) are cleared.
+
+        Chapter 6 (2D): ``augmented`` snapshots (the augmented sets' boundaries),
+        ``ellipses`` (id -> (center, Sigma)) drawn at ``confidence``, and ``probability``
+        (beta^2, a metric); a deterministic plan has none, and clears the last ones."""
         self._time(t)
         if self.dim == 3:
             self._log_plan_3d(snapshots, paths, capture_point, evader_id)
@@ -350,9 +372,46 @@ class RerunLogger:
             self.rec.log("/world/capture_point", rr.Points2D(
                 [capture_point[:2]], colors=[(0, 0, 0)], radii=0.12, labels=["X_f"]))
             logged.add("/world/capture_point")
+        logged |= self._log_stochastic(augmented, ellipses or {}, confidence, evader_id)
+        if np.isfinite(probability):
+            self.rec.log(f"/metrics/capture_probability/{evader_id}", rr.Scalars([probability]))
         for path in sorted(self.plan_entities - logged):
             self.rec.log(path, rr.Clear(recursive=False))
         self.plan_entities = logged
+
+    def _log_stochastic(self, augmented: tuple[FrontSnapshot, ...], ellipses: Ellipses,
+                        confidence: float, evader_id: str) -> set[str]:
+        """Augmented sets (nested like the fronts) and confidence ellipses; the paths."""
+        logged = set()
+        n = len(augmented)
+        fade = np.linspace(0.35, 1.0, n) if n > 1 else np.ones(n)
+        per_player: dict[str, tuple[list, list]] = defaultdict(lambda: ([], []))
+        for f, snap in zip(fade, augmented):
+            for pid, segs in snap.fronts.items():
+                per_player[pid][0].extend(segs)
+                per_player[pid][1].extend([f] * len(segs))
+        for pid, (strips, fs) in per_player.items():
+            color = AUGMENTED_EVADER_COLOR if pid == evader_id else AUGMENTED_PURSUER_COLOR
+            logged.add(self._faded_strips(f"/world/augmented/{pid}", strips, fs, color))
+        if ellipses and np.isfinite(confidence):
+            logged |= self.log_ellipses(ellipses, confidence)
+        return logged
+
+    def log_ellipses(self, ellipses: Ellipses, confidence: float) -> set[str]:
+        """``/world/ellipses/<id>``: ``{Y : (Y - c)' Sigma^-1 (Y - c) <= alpha}`` for each
+        id -> (c, Sigma), alpha the chi-squared quantile of ``confidence`` (2 dof), as
+        closed strips; returns the entity paths."""
+        from ..core.stochastic.moments import chi2_radius, ellipse_points
+
+        alpha = chi2_radius(confidence, 2)
+        out = set()
+        for vid, (c, S) in ellipses.items():
+            e = ellipse_points(S, alpha, 72, center=np.asarray(c, float)[:2])
+            path = f"/world/ellipses/{vid}"
+            self.rec.log(path, rr.LineStrips2D([np.vstack([e, e[:1]])], colors=[ELLIPSE_COLOR],
+                                               radii=0.02, labels=[vid]))
+            out.add(path)
+        return out
 
     def _log_plan_3d(self, snapshots: tuple[FrontSnapshot, ...],
                      paths: dict[str, NDArray[np.float64]],

@@ -1,0 +1,205 @@
+"""Chapter 6 live and visible: the section 6.4 scenario (chapter6_stochastic) run by real
+nodes over DDS (the fleet steps the flow by seeded Euler-Maruyama), its recorded plans
+against the exact affine reference (support functions, no grid) from the very states the
+planner observed, and the chapter 6 entities of the .rrd (the live bridge's and an offline
+solve's with its sampled games), read back with Rerun's own reader."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pe_ros import conversions as cv
+from pe_ros import scenario_file
+from pe_ros.bags.bag_reader import BagReader
+from pe_ros.core.capture_game.front_snapshots import front_snapshots
+from pe_ros.core.planners import planner_for
+from pe_ros.core.sim.fleet import Fleet
+from pe_ros.core.stochastic.affine_reference import AffineStochasticGame, van_loan_covariance
+from pe_ros.core.stochastic.moments import chi2_radius
+from pe_ros.core.stochastic.sampled_games import sample_games
+from pe_ros.core.stochastic.stochastic_game import solve_stochastic_game
+from pe_ros.core.stochastic.stochastic_planner import augmented_snapshots, vehicle_ellipses
+from pe_ros.topics import FLEET_STATE, REACHABILITY_PLAN
+from pe_ros.viz.message_sink import MessageSink
+from pe_ros.viz.rerun_logger import RerunLogger
+from pe_ros.viz.rrd_reader import read_rrd
+from pe_ros.viz.stochastic_result import log_stochastic_result
+
+NAME = "chapter6_stochastic"
+A = np.array([[0.2, 0.3], [-0.15, 0.1]])           # eq. (138), section 6.4
+X_S = np.array([15.0, 15.0])
+Q = 0.25 ** 2 * np.eye(2)                          # B B'
+STRIPS = "rerun.archetypes.LineStrips2D"
+# Prop. 6.1's T on the planner's grid against the exact reference: a tenth of a cell
+# (h = 0.3 m at the fast preset's 101 nodes) at the closing speed u - v = 2 m/s
+T_TOL = 0.02
+
+
+def _reference(x_p, x_e, t0: float) -> AffineStochasticGame:  # type: ignore[no-untyped-def]
+    return AffineStochasticGame(A, -A @ X_S, np.asarray(x_p, float), 3.0,
+                                np.asarray(x_e, float), 1.0, Q, Q, chi2_radius(0.95, 2),
+                                capture_radius=0.5, t0=t0)
+
+
+@pytest.fixture(scope="module")
+def first_plan():  # type: ignore[no-untyped-def]
+    """The scenario's planner at its first state, as the node runs it (offline)."""
+    sc = scenario_file.load(NAME)
+    planner = planner_for(sc)
+    d = planner.plan(Fleet(sc).snapshot(), sc.flow)
+    return sc, planner, d.plan
+
+
+def test_plan_message_carries_the_stochastic_game(first_plan) -> None:  # type: ignore[no-untyped-def]
+    """Message round trip of chapter 6's fields: T, beta, beta^2 the stochastic game's; the
+    augmented sets segment for segment at the fronts' times; the ellipses' covariance
+    row-major. A deterministic plan: NaN and empty. Catches a field left unfilled, segment
+    counts out of step with the points, a transposed covariance (Sigma is symmetric, so
+    the check uses the order of the ids as well), and stale fields on deterministic plans."""
+    sc, _, p = first_plan
+    fronts = front_snapshots(p.result, 5, p.capture_radius, evader_id=p.evader_id)
+    aug = augmented_snapshots(p.result, p.stochastic, fronts)
+    els = vehicle_ellipses(p.result, p.stochastic)
+    msg = cv.reachability_plan_msg(p.result, p.evader_id, p.time, fronts,
+                                   stochastic=p.stochastic.result, augmented=aug,
+                                   ellipses=els)
+    assert msg.capture_time == p.stochastic.result.capture_time
+    conf, prob, back, ellipses = cv.stochastic_plan_arrays(msg)
+    assert (conf, prob) == (0.95, pytest.approx(0.9025))
+    assert [s.time for s in back] == [s.time for s in aug]
+    for a, b in zip(aug, back):
+        assert set(a.fronts) == set(b.fronts) == {"p1", "e1"}
+        for k in a.fronts:
+            np.testing.assert_allclose(b.fronts[k], a.fronts[k][:, :, :2])
+    assert list(ellipses) == [e.vehicle_id for e in els]
+    for e in els:
+        np.testing.assert_allclose(ellipses[e.vehicle_id][1], e.covariance)
+        np.testing.assert_allclose(ellipses[e.vehicle_id][0], e.center)
+    det = cv.reachability_plan_msg(p.result, p.evader_id, p.time, fronts)
+    assert math.isnan(det.confidence) and math.isnan(det.probability)
+    assert cv.stochastic_plan_arrays(det)[2:] == ((), {})
+    assert det.capture_time == p.result.capture_time
+
+
+def test_rrd_of_a_stochastic_plan_and_of_an_offline_solve(first_plan, tmp_path: Path) -> None:
+    """Through the live bridge's sink (MessageSink) a stochastic plan draws augmented sets,
+    ellipses and beta^2 on their own entities, and the next, deterministic plan clears them
+    (a viewer would otherwise show stale ellipses); an offline solve with 2000 sampled games
+    (seeded) writes its mean fronts, augmented sets, ellipses and samples. Read back with
+    Rerun's RrdReader. Catches entities not logged, logged under another archetype, or
+    never cleared."""
+    import rerun as rr
+
+    from pe_ros.viz.rrd_reader import read_column
+
+    sc, planner, p = first_plan
+    fronts = front_snapshots(p.result, 3, p.capture_radius, evader_id=p.evader_id)
+    msg = cv.reachability_plan_msg(
+        p.result, p.evader_id, p.time, fronts, stochastic=p.stochastic.result,
+        augmented=augmented_snapshots(p.result, p.stochastic, fronts),
+        ellipses=vehicle_ellipses(p.result, p.stochastic))
+    later = cv.reachability_plan_msg(p.result, p.evader_id, p.time + 0.25, fronts)
+    later.header.stamp = cv.stamp_from_seconds(p.time + 0.25)
+    path = tmp_path / "plan.rrd"
+    rec = rr.RecordingStream("pe_ros_test")
+    rec.save(str(path))
+    sink = MessageSink(RerunLogger(rec))
+    sink.handle(REACHABILITY_PLAN, msg)
+    sink.handle(REACHABILITY_PLAN, later)
+    rec.flush()
+    rec.disconnect()
+    got = read_rrd(path)
+    for e in ("/world/augmented/p1", "/world/augmented/e1", "/world/ellipses/p1",
+              "/world/ellipses/e1"):
+        assert STRIPS in got.archetypes.get(e, ()), e
+        assert "rerun.archetypes.Clear" in got.archetypes[e], e    # by the later plan
+    assert read_column(path, "/world/ellipses/e1", "LineStrips2D:labels")[0] == ["e1"]
+    assert "rerun.archetypes.Scalars" in got.archetypes["/metrics/capture_probability/e1"]
+
+    prob = planner.problem(Fleet(sc).snapshot(), sc.flow, "e1")
+    res = solve_stochastic_game(prob, planner.level_set)
+    game = _reference((12.0, 12.0), (14.0, 14.0), 0.0)
+    samples = sample_games(game, 2000, seed=sc.simulation.seed, T=float(res.capture_time),
+                           dt=0.01)
+    off = tmp_path / "offline.rrd"
+    rec = rr.RecordingStream("pe_ros_test")
+    rec.save(str(off))
+    log_stochastic_result(rec, res, samples, evader_id="e1")
+    rec.flush()
+    rec.disconnect()
+    got = read_rrd(off)
+    for e in ("/world/fronts/p1", "/world/fronts/e1", "/world/augmented/p1",
+              "/world/augmented/e1", "/world/ellipses/p1", "/world/ellipses/e1"):
+        assert STRIPS in got.archetypes.get(e, ()), e
+    for who in ("p1", "e1"):
+        pts = read_column(off, f"/world/monte_carlo/{who}", "Points2D:positions")
+        assert len(pts) == 1 and len(pts[0]) == 2000
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_live_run_plays_prop_6_1_from_the_observed_states(tmp_path: Path) -> None:
+    """`pe-ros launch chapter6_stochastic --record --in-process`: real nodes, lockstep, the
+    fleet's noise seeded by the scenario. The simulator captures the evader; every recorded
+    plan carries beta = 0.95, beta^2 and augmented sets of both players; each resolved plan
+    (its mean game has paths) has two ellipses, its T lies within T_TOL of the exact
+    reference from the fleet state of the plan's stamp (the noisy observed one), and its
+    ellipses' Sigma is eq. (132) in closed form at T - t_solve. The first plan is the
+    offline solve_stochastic_game of the initial state (the same grid: a regression of the
+    wiring, not a second method). Catches replans from the noise-free nominal path or the
+    initial state, plans that lose the chapter 6 fields on DDS or in the bag, a covariance
+    clock at absolute time, and a run the simulator does not end in a capture. Both the
+    .rrd and the bag are the live ones. Measured (seed 0): 4 resolved plans, |T - T_ref|
+    <= 0.0061 s; capture at 1.65 s (1.50 s without the noise)."""
+    sc = scenario_file.load(NAME)
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "pe_ros.cli", "launch", NAME, "--output",
+                           str(out), "--quiet", "--timeout", "120", "--record",
+                           "--in-process"],     # 12 s instead of 23 s in separate processes
+                          capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "all_captured", summary
+    states, plans = {}, []
+    with BagReader(out / "bag") as reader:
+        for topic, _, msg in reader.decoded([FLEET_STATE, REACHABILITY_PLAN]):
+            if topic == FLEET_STATE:
+                snap = cv.snapshot_from_msg(msg)
+                states[round(snap.time, 9)] = snap
+            else:
+                plans.append(msg)
+    assert plans
+    resolved = 0
+    for msg in plans:
+        t = cv.seconds_from_stamp(msg.header.stamp)
+        assert msg.confidence == 0.95 and msg.probability == pytest.approx(0.9025)
+        assert {"p1", "e1"} <= set(msg.augmented_ids)
+        if not msg.path_ids:        # a game below the grid's resolution: T = t_init
+            continue
+        resolved += 1
+        snap = states[round(t, 9)]
+        ref = _reference(snap.positions[0], snap.positions[1], t)
+        T_ref = ref.capture_time(t + 10.0, scan=100)
+        assert msg.capture_time == pytest.approx(T_ref, abs=T_TOL), t
+        _, _, _, ellipses = cv.stochastic_plan_arrays(msg)
+        assert set(ellipses) == {"p1", "e1"}
+        S = van_loan_covariance(A, Q, msg.capture_time - t)
+        for _, cov in ellipses.values():
+            np.testing.assert_allclose(cov, S, atol=1e-6)
+    assert resolved >= 2
+    planner = planner_for(sc)
+    first = solve_stochastic_game(planner.problem(Fleet(sc).snapshot(), sc.flow, "e1"),
+                                  planner.level_set)
+    assert cv.seconds_from_stamp(plans[0].header.stamp) == 0.0
+    assert plans[0].capture_time == pytest.approx(first.capture_time, abs=1e-9)
+    contents = read_rrd(out / f"{NAME}.rrd")
+    for e in ("/world/augmented/p1", "/world/augmented/e1", "/world/ellipses/p1",
+              "/world/ellipses/e1", "/world/fronts/p1"):
+        assert STRIPS in contents.archetypes.get(e, ()), e
