@@ -18,11 +18,11 @@ COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:b
 def plot_stochastic_game(problem: CaptureGameProblem, result: StochasticGameResult,
                          path: Path | str, *, samples: Any = None, arrows: int = 20,
                          max_points: int = 2000) -> Path:
-    """At T (or the last time): the pursuers' augmented sets light grey and the evader's dark
-    grey (Fig. 40), the mean fronts as lines (Fig. 38's green curve), each player's
-    confidence ellipse at X_f (magenta), the drift's arrows, and, with ``samples`` (a
-    :class:`~pe_ros.core.stochastic.sampled_games.SampledGames`), up to ``max_points``
-    sampled positions at T (Fig. 39's cyan points; pursuers red)."""
+    """At T (or the last time): the pursuers' augmented sets (dilated by the capture radius
+    too) light grey and the evader's dark grey (Fig. 40), the mean fronts as lines (Fig. 38's
+    green curve), each player's confidence ellipse at X_f (magenta), the drift's arrows,
+    and, with ``samples`` (a :class:`~pe_ros.core.stochastic.sampled_games.SampledGames`),
+    up to ``max_points`` sampled positions at T (Fig. 39's cyan points; pursuers red)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -78,7 +78,9 @@ def plot_stochastic_game(problem: CaptureGameProblem, result: StochasticGameResu
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    title = result.message + " - grey: augmented sets (pursuers light, evader dark)"
+    title = result.message + " - grey: augmented sets (pursuers light, with the capture " \
+        f"radius {problem.capture_radius:g} m; evader dark); lines: mean fronts; magenta: " \
+        "95 % ellipses at X_f"
     if samples is not None:
         title += (f"; {samples.n} sampled games: {samples.probability:.3f} captured by T "
                   f"(seed {samples.seed})")
