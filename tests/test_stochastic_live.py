@@ -18,19 +18,18 @@ import pytest
 from pe_ros import conversions as cv
 from pe_ros import scenario_file
 from pe_ros.bags.bag_reader import BagReader
+from pe_ros.cli import main
 from pe_ros.core.capture_game.front_snapshots import front_snapshots
 from pe_ros.core.planners import planner_for
 from pe_ros.core.sim.fleet import Fleet
 from pe_ros.core.stochastic.affine_reference import AffineStochasticGame, van_loan_covariance
 from pe_ros.core.stochastic.moments import chi2_radius
-from pe_ros.core.stochastic.sampled_games import sample_games
 from pe_ros.core.stochastic.stochastic_game import solve_stochastic_game
 from pe_ros.core.stochastic.stochastic_planner import augmented_snapshots, vehicle_ellipses
 from pe_ros.topics import FLEET_STATE, REACHABILITY_PLAN
 from pe_ros.viz.message_sink import MessageSink
 from pe_ros.viz.rerun_logger import RerunLogger
 from pe_ros.viz.rrd_reader import read_rrd
-from pe_ros.viz.stochastic_result import log_stochastic_result
 
 NAME = "chapter6_stochastic"
 A = np.array([[0.2, 0.3], [-0.15, 0.1]])           # eq. (138), section 6.4
@@ -88,7 +87,8 @@ def test_plan_message_carries_the_stochastic_game(first_plan) -> None:  # type: 
     assert det.capture_time == p.result.capture_time
 
 
-def test_rrd_of_a_stochastic_plan_and_of_an_offline_solve(first_plan, tmp_path: Path) -> None:
+def test_rrd_of_a_stochastic_plan_and_of_an_offline_solve(
+        first_plan, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Through the live bridge's sink (MessageSink) a stochastic plan draws augmented sets,
     ellipses and beta^2 on their own entities, and the next, deterministic plan clears them
     (a viewer would otherwise show stale ellipses); an offline solve with 2000 sampled games
@@ -99,7 +99,7 @@ def test_rrd_of_a_stochastic_plan_and_of_an_offline_solve(first_plan, tmp_path: 
 
     from pe_ros.viz.rrd_reader import read_column
 
-    sc, planner, p = first_plan
+    _, _, p = first_plan
     fronts = front_snapshots(p.result, 3, p.capture_radius, evader_id=p.evader_id)
     msg = cv.reachability_plan_msg(
         p.result, p.evader_id, p.time, fronts, stochastic=p.stochastic.result,
@@ -123,24 +123,17 @@ def test_rrd_of_a_stochastic_plan_and_of_an_offline_solve(first_plan, tmp_path: 
     assert read_column(path, "/world/ellipses/e1", "LineStrips2D:labels")[0] == ["e1"]
     assert "rerun.archetypes.Scalars" in got.archetypes["/metrics/capture_probability/e1"]
 
-    prob = planner.problem(Fleet(sc).snapshot(), sc.flow, "e1")
-    res = solve_stochastic_game(prob, planner.level_set)
-    game = _reference((12.0, 12.0), (14.0, 14.0), 0.0)
-    samples = sample_games(game, 2000, seed=sc.simulation.seed, T=float(res.capture_time),
-                           dt=0.01)
     off = tmp_path / "offline.rrd"
-    rec = rr.RecordingStream("pe_ros_test")
-    rec.save(str(off))
-    log_stochastic_result(rec, res, samples, evader_id="e1")
-    rec.flush()
-    rec.disconnect()
+    assert main(["solve", "stochastic", NAME, "--grid", "61", "--monte-carlo", "1000",
+                 "--rrd", str(off), "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["rrd"] == str(off)
     got = read_rrd(off)
     for e in ("/world/fronts/p1", "/world/fronts/e1", "/world/augmented/p1",
               "/world/augmented/e1", "/world/ellipses/p1", "/world/ellipses/e1"):
         assert STRIPS in got.archetypes.get(e, ()), e
     for who in ("p1", "e1"):
         pts = read_column(off, f"/world/monte_carlo/{who}", "Points2D:positions")
-        assert len(pts) == 1 and len(pts[0]) == 2000
+        assert len(pts) == 1 and len(pts[0]) == 1000
 
 
 @pytest.mark.ros

@@ -25,6 +25,7 @@ import json
 import math
 import sys
 import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--confidence", type=float, default=0.95,
                    help="confidence beta of the ellipses, in (0, 1) (default 0.95: alpha = "
                         "5.991 in 2D, probability beta^2 = 0.9025)")
+    p.add_argument("--rrd", type=Path, default=None, metavar="FILE",
+                   help="write the result to a Rerun .rrd: mean fronts, augmented sets, "
+                        "ellipses at X_f and, with --monte-carlo, the sampled positions at T")
     p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
                    help="sample N noisy games and report the share captured by T (affine "
                         "drift, constant diffusion, one pursuer)")
@@ -106,7 +110,8 @@ def _affine_game(problem: Any, confidence: float) -> AffineStochasticGame | None
 
 
 def run(args: argparse.Namespace) -> int:
-    """Solve, print (JSON with ``--json``) and plot (``--plot``); 0 on capture, else 1."""
+    """Solve, print (JSON with ``--json``), plot (``--plot``) and write an .rrd (``--rrd``);
+    0 on capture, else 1."""
     _check(args)
     sc = load(args.scenario)
     if sc.dimension != 2:
@@ -166,6 +171,11 @@ def run(args: argparse.Namespace) -> int:
 
         plot_stochastic_game(problem, res, args.plot, samples=mc)
         out["plot"] = str(args.plot)
+    if args.rrd is not None:
+        from ..viz.stochastic_result import write_stochastic_rrd
+
+        write_stochastic_rrd(args.rrd, res, mc, evader_id=problem.evader.id)
+        out["rrd"] = str(args.rrd)
     if args.json:
         print(json.dumps(out, indent=2))
     else:

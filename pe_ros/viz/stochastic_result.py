@@ -13,6 +13,7 @@ sampled games captured by T).
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,7 @@ from .rerun_logger import (
     PURSUER_COLOR,
     TIMELINE,
     RerunLogger,
+    default_blueprint,
 )
 
 
@@ -66,3 +68,17 @@ def log_stochastic_result(rec: rr.RecordingStream, result: Any, samples: Any = N
                 rr.Points2D(pts, colors=[color], radii=0.015))
     rec.log(f"/metrics/capture_probability/{evader_id}/sampled",
             rr.Scalars([samples.probability]))
+
+
+def write_stochastic_rrd(path: str | Path, result: Any, samples: Any = None, *,
+                         evader_id: str) -> Path:
+    """:func:`log_stochastic_result` into a new .rrd file ``path`` (``pe-ros solve
+    stochastic --rrd``); returns the path."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rec = rr.RecordingStream("pe_ros", recording_id="solve_stochastic")
+    rec.save(str(out), default_blueprint=default_blueprint(2))
+    log_stochastic_result(rec, result, samples, evader_id=evader_id)
+    rec.flush()
+    rec.disconnect()
+    return out
