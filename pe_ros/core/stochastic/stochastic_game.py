@@ -254,7 +254,10 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
                 if box is not None:
                     wide = reach + pad
                     P = grid.points
-                    region_r = np.all((P >= box[0] - wide) & (P <= box[1] + wide), axis=-1)
+                    # the r-front lies r outside the mean set: nodes more than two cells
+                    # inside it only need their sign (the fill)
+                    region_r = np.all((P >= box[0] - wide) & (P <= box[1] + wide), axis=-1) \
+                        & (ph[i] > -2.0 * h)
                     window0 = (box[0] - wide - r - pad, box[1] + wide + r + pad)
                 seg0 = front_segments(grid, ph[i], window0)
                 phi_r = augmented_level(grid, ph[i], seg0, (r * r / alpha) * np.eye(2), alpha,
@@ -263,7 +266,12 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
             # distance to first order: farther ones give values above the pad; the window
             # also keeps out the r-front's spurious pieces at the edge of region_r)
             seg = front_segments(grid, phi_r, window)
-            out[i] = augmented_level(grid, phi_r, seg, sigma(i, seg, t), alpha, region=near,
+            region = near
+            if near is not None and r > 0.0:
+                # phi_r is a distance: psi_P <= phi_r there, so nodes deeper than the pad
+                # would be clipped to -pad anyway
+                region = near & (phi_r > -pad)
+            out[i] = augmented_level(grid, phi_r, seg, sigma(i, seg, t), alpha, region=region,
                                      fill=pad)
         clock["augment_secs"] += _time.perf_counter() - c0
         return out
