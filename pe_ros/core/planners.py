@@ -147,18 +147,19 @@ def planner_for(scenario: Scenario, *, mode: str | None = None,
     return MODES[mode](scenario, reachability=reachability, progress=progress)
 
 
-def stochastic_note(scenario: Scenario, mode: str | None = None) -> str | None:
+def stochastic_note(scenario: Scenario, mode: str | None = None, *,
+                    confidence: float | None = None) -> str | None:
     """How ``mode`` (default the scenario's) treats a stochastic flow (chapter 6), as one
     log line; ``None`` for a deterministic flow. ``reachability`` and ``team`` in 2D play
     Prop. 6.1's game beside the mean game (per team); every other mode (and 3D) plans on
     the mean field F alone (a :class:`~pe_ros.core.flow.stochastic_flow.StochasticFlow`'s
-    velocity is F, eq. 130)."""
+    velocity is F, eq. 130). ``confidence``: the planner's beta (default the settings')."""
     flow = scenario.flow
     if not flow.is_stochastic:
         return None
     mode = mode or scenario.planner.mode
     if mode in ("reachability", "team") and scenario.dimension == 2:
-        c = reachability_settings(scenario).confidence
+        c = reachability_settings(scenario).confidence if confidence is None else confidence
         return (f"stochastic flow: {mode} plays Prop. 6.1's game (augmented sets, "
                 f"confidence {c:g}) at every replan; commands follow the mean game")
     where = "in 3D" if mode in ("reachability", "team") else f"mode {mode!r}"

@@ -106,7 +106,7 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.reach_settings, self.policy = settings, policy
         self.last_step, self.next_cells = -1, 0.0
         self.reach.report(settings)
-        note = stochastic_note(scenario, mode)
+        note = stochastic_note(scenario, mode, confidence=settings.confidence)
         if note:
             self.get_logger().info(note)
         for v in scenario.pursuers:
