@@ -1,23 +1,23 @@
 """The whole hurricane game of section 5.5 (eqs. 123-124): time and peak memory per grid.
 
-What ``pe-ros solve reach chapter5_hurricane --grid N --band B`` computes, timed in one child
-process per grid: Prop. 5.1's assignment (every pursuer's front until its first evader
+What ``pe-ros solve reach chapter5_hurricane --grid N --band B`` computes, timed in one
+child process per grid: Prop. 5.1's assignment (every pursuer's front until its first evader
 start point), then both teams' games (fronts, capture test, the redundant / active / guard
-classification of Definition 4.5 - one reduced game per removable pursuer - and the
-back-traced paths), WENO5 + TVD-RK3 (the ``default`` preset) on the 3D narrow band of
-``--band`` cells, point capture. Each child first solves the 25^3 game once (numba cache
-load and the import-time memory peak, excluded), then resets its peak resident memory
-(Linux VmHWM) and times ``--repeats`` solves (median); printed: the median wall time,
-its phases (assignment, fronts, classification, paths, other) from the solver's own
+classification of Definition 4.5 - one reduced game per removable pursuer - and the back-
+traced paths), WENO5 + TVD-RK3 (the ``default`` preset; ``--preset fast``: ENO2 + RK2) on
+the 3D narrow band of ``--band`` cells, point capture. Each child first solves the 25^3 game
+once (numba cache load and the import-time memory peak, excluded), then resets its peak
+resident memory (Linux VmHWM) and times ``--repeats`` solves (median); printed: the median
+wall time, its phases (assignment, fronts, classification, paths) from the solver's own
 timings, the steps, T_1 and T_2, and the peak resident memory of the solves (the process's
 resident base of imports included, printed apart).
 
-Baseline in the same run: the 33^3 dense game (the grid ``solve reach`` uses by default)
-and the ratio of each grid's time to it; the issue's goal is the 128^3 game in < 30 s on
-2 cores with peak memory < 2 GB.
+Baseline in the same run: the 33^3 dense game (the grid ``solve reach`` uses by default) and
+the ratio of each grid's time to it; the issue's goal is the 128^3 game in < 30 s on 2 cores
+with peak memory < 2 GB.
 
-Usage: ``python benchmarks/hurricane_game_3d.py [--grids 33,65,129] [--band 8]
-[--threads 1] [--repeats 5]``
+Usage: ``python benchmarks/hurricane_game_3d.py [--grids 33,65,129] [--band 8] [--threads 1]
+[--repeats 5] [--preset default]``
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import numpy as np
 
 from pe_ros.core.capture_game.team_assignment import TeamGameProblem
 from pe_ros.core.capture_game.team_game import solve_team_game
-from pe_ros.core.level_set.settings import LevelSetSettings
+from pe_ros.core.level_set.settings import PRESETS, LevelSetSettings
 from pe_ros.scenario_file import load
 from pe_ros.solvers.reach import grid_shape
 
@@ -63,9 +63,10 @@ def _problem() -> tuple[TeamGameProblem, object]:
                            horizon=sc.simulation.t_max), sc
 
 
-def _settings(sc: object, nodes: int, band: float, threads: int) -> LevelSetSettings:
+def _settings(sc: object, nodes: int, band: float, threads: int,
+              preset: str = "default") -> LevelSetSettings:
     d = sc.domain  # type: ignore[attr-defined]
-    return replace(LevelSetSettings.default(), grid_shape=grid_shape(d.lower, d.upper, nodes),
+    return replace(PRESETS[preset](), grid_shape=grid_shape(d.lower, d.upper, nodes),
                    band_cells=band, threads=threads)
 
 
@@ -77,16 +78,17 @@ def _phases(res: object) -> dict[str, float]:
     return out
 
 
-def child(nodes: int, band: float, threads: int, repeats: int) -> None:
+def child(nodes: int, band: float, threads: int, repeats: int, preset: str) -> None:
     """One grid, printed as one JSON line (run in its own process)."""
     problem, sc = _problem()
     warnings.simplefilter("ignore")
-    solve_team_game(problem, _settings(sc, 25, band, threads))     # cache load
+    solve_team_game(problem, _settings(sc, 25, band, threads, preset))     # cache load
     base = _status("VmRSS")
     _reset_peak()
-    s = _settings(sc, nodes, band, threads)
+    s = _settings(sc, nodes, band, threads, preset)
     walls, phases, res = [], [], None
     for _ in range(repeats):
+        res = None          # the previous result (its path history) is not part of the peak
         tic = time.perf_counter()
         res = solve_team_game(problem, s)
         walls.append(time.perf_counter() - tic)
@@ -107,14 +109,16 @@ def main() -> None:
     ap.add_argument("--band", type=float, default=8.0, help="band half width [cells]")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--preset", choices=sorted(PRESETS), default="default",
+                    help="level-set scheme preset (default: WENO5 + RK3; fast: ENO2 + RK2)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         band = float("inf") if args.band <= 0 else args.band
-        child(args.child, band, args.threads, args.repeats)
+        child(args.child, band, args.threads, args.repeats, args.preset)
         return
     print(f"chapter5_hurricane, whole team game (Prop. 5.1 + both teams: fronts, "
-          f"classification, paths), WENO5+RK3, {args.threads} thread(s), medians of "
+          f"classification, paths), preset {args.preset}, {args.threads} thread(s), medians of "
           f"{args.repeats}; 33^3 dense is the baseline")
     print(f"{'grid':>6} {'band':>5} {'wall s':>8} {'x 33^3':>7} {'assign':>7} {'fronts':>7} "
           f"{'classif':>7} {'paths':>6} {'steps':>6} {'T_1':>7} {'T_2':>7} "
@@ -123,7 +127,8 @@ def main() -> None:
     for n in [int(x) for x in args.grids.split(",")]:
         band = 0.0 if n == 33 else args.band
         out = subprocess.run([sys.executable, __file__, "--child", str(n), "--band", str(band),
-                              "--threads", str(args.threads), "--repeats", str(args.repeats)],
+                              "--threads", str(args.threads), "--repeats", str(args.repeats),
+                              "--preset", args.preset],
                              check=True, capture_output=True, text=True)
         r = json.loads(out.stdout.strip().splitlines()[-1])
         if n == 33:

@@ -17,6 +17,7 @@ evader and the result says so.
 from __future__ import annotations
 
 import bisect
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,9 +27,63 @@ from ..flow.flow_field import FlowField
 from ..level_set.grid import Grid
 
 
+class Snapshots(Sequence[NDArray[np.float32]]):
+    """One player's snapshots, stored losslessly cropped: ``snaps[k]`` is the full float32
+    field (grid shape) of snapshot ``k``.
+
+    A narrow-band solve clamps phi to ``+band h`` away from its fronts (and a set grown from
+    a point is small for a long time), so each snapshot keeps only the bounding box of the
+    nodes below the field's maximum, plus that maximum: every node outside the box holds
+    it, and ``snaps[k]`` rebuilds the field exactly (a dense field's box is the whole grid,
+    stored as before). The last two fields rebuilt are kept (a path reads snapshots k and
+    k + 1 at every step). Without this, the 3D hurricane game at 129^3 kept ~1 GB of
+    snapshots per team (Known limits in docs/chapter5.md).
+    """
+
+    def __init__(self, shape: tuple[int, ...]) -> None:
+        self._shape = shape
+        self._boxes: list[tuple[tuple[slice, ...], NDArray[np.float32], np.float32]] = []
+        self._cache: dict[int, NDArray[np.float32]] = {}
+
+    def append(self, values: NDArray[np.float64]) -> None:
+        """Store one snapshot (float32) of a field of the grid's shape."""
+        v = np.asarray(values).astype(np.float32)
+        top = v.max() if v.size else np.float32(0.0)
+        below = np.nonzero(v < top)
+        if not np.isfinite(top):                # NaN or inf somewhere: keep it all
+            box = tuple(slice(0, n) for n in v.shape)
+        elif below[0].size == 0:
+            box: tuple[slice, ...] = tuple(slice(0, 0) for _ in v.shape)
+        else:
+            box = tuple(slice(int(ix.min()), int(ix.max()) + 1) for ix in below)
+        self._boxes.append((box, np.ascontiguousarray(v[box]), top))
+
+    def __len__(self) -> int:
+        return len(self._boxes)
+
+    def __getitem__(self, k: int) -> NDArray[np.float32]:  # type: ignore[override]
+        k = range(len(self._boxes))[k]
+        hit = self._cache.get(k)
+        if hit is not None:
+            return hit
+        box, part, top = self._boxes[k]
+        out = np.full(self._shape, top, dtype=np.float32)
+        out[box] = part            # writable, as the compiled samplers expect (one type)
+        if len(self._cache) >= 2:
+            self._cache.pop(next(iter(self._cache)))
+        self._cache[k] = out
+        return out
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the stored boxes."""
+        return sum(part.nbytes for _, part, _ in self._boxes)
+
+
 @dataclass
 class FieldHistory:
-    """Snapshots ``fields[id][k]`` (float32, grid shape) at ``times[k]`` [s].
+    """Snapshots ``fields[id][k]`` (float32, grid shape; stored cropped, see
+    :class:`Snapshots`) at ``times[k]`` [s].
 
     Values and gradients between snapshots are linear in time. The gradient at a point is
     the interpolated second-order finite-difference gradient of the snapshots
@@ -37,14 +92,19 @@ class FieldHistory:
 
     grid: Grid
     times: list[float] = field(default_factory=list)
-    fields: dict[str, list[NDArray[np.float32]]] = field(default_factory=dict)
+    fields: dict[str, Snapshots] = field(default_factory=dict)
 
     def append(self, t: float, phis: dict[str, NDArray[np.float64]]) -> None:
         if self.times and t <= self.times[-1]:
             return
         self.times.append(float(t))
         for k, v in phis.items():
-            self.fields.setdefault(k, []).append(v.astype(np.float32))
+            self.fields.setdefault(k, Snapshots(tuple(self.grid.shape))).append(v)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by all stored snapshots."""
+        return sum(s.nbytes for s in self.fields.values())
 
     def _bracket(self, t: float) -> tuple[int, float]:
         ts = self.times

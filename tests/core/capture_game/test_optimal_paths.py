@@ -45,3 +45,29 @@ def test_history_gradient_is_the_interpolated_grid_gradient_linear_in_time() -> 
             for x in rng.uniform(-0.2, 3.2, size=(50, d)):
                 ref = (1 - a) * g.interpolate(snaps[k], x) + a * g.interpolate(snaps[k + 1], x)
                 np.testing.assert_array_equal(hist.gradient("P1", t, x), ref)
+
+
+def test_cropped_snapshots_rebuild_every_field_exactly() -> None:
+    """Snapshots keep the box of nodes below the field's maximum: a banded field (clamped
+    to +band h away from its front) must come back bit for bit and take less memory; a
+    dense field, a field with a NaN and a constant field must come back unchanged too (a
+    box one node short, or a fill value other than the maximum, fails here)."""
+    from pe_ros.core.capture_game.optimal_paths import Snapshots
+
+    rng = np.random.default_rng(3)
+    x = np.linspace(-1, 1, 41)
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    ball = np.sqrt((X - 0.3) ** 2 + (Y + 0.2) ** 2 + Z ** 2) - 0.25
+    band = np.minimum(ball, 6 * (x[1] - x[0]))                  # clamped like the band
+    dense = ball + 1e-3 * rng.standard_normal(ball.shape)
+    nan = dense.copy()
+    nan[3, 4, 5] = np.nan
+    const = np.full(ball.shape, 0.7)
+    snaps = Snapshots(ball.shape)
+    for f in (band, dense, nan, const):
+        snaps.append(f)
+    for k, f in enumerate((band, dense, nan, const)):
+        np.testing.assert_array_equal(snaps[k], f.astype(np.float32))
+        np.testing.assert_array_equal(snaps[k - 4], f.astype(np.float32))   # negative index
+    assert snaps._boxes[0][1].nbytes < 0.5 * band.astype(np.float32).nbytes
+    assert len(snaps) == 4
