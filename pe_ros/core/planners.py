@@ -147,6 +147,14 @@ def planner_for(scenario: Scenario, *, mode: str | None = None,
     return MODES[mode](scenario, reachability=reachability, progress=progress)
 
 
+def plays_stochastic_game(scenario: Scenario, mode: str | None = None) -> bool:
+    """Whether ``mode`` (default the scenario's) plays Prop. 6.1's game in the scenario's
+    flow: a stochastic flow, mode ``reachability`` or ``team``, 2D."""
+    mode = mode or scenario.planner.mode
+    return bool(scenario.flow.is_stochastic and mode in ("reachability", "team")
+                and scenario.dimension == 2)
+
+
 def stochastic_note(scenario: Scenario, mode: str | None = None, *,
                     confidence: float | None = None) -> str | None:
     """How ``mode`` (default the scenario's) treats a stochastic flow (chapter 6), as one
@@ -158,7 +166,7 @@ def stochastic_note(scenario: Scenario, mode: str | None = None, *,
     if not flow.is_stochastic:
         return None
     mode = mode or scenario.planner.mode
-    if mode in ("reachability", "team") and scenario.dimension == 2:
+    if plays_stochastic_game(scenario, mode):
         c = reachability_settings(scenario).confidence if confidence is None else confidence
         return (f"stochastic flow: {mode} plays Prop. 6.1's game (augmented sets, "
                 f"confidence {c:g}) at every replan; commands follow the mean game")

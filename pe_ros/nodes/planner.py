@@ -26,7 +26,7 @@ from rclpy.qos import QoSProfile
 
 from .. import conversions as cv
 from ..core.capture_game.front_snapshots import front_snapshots
-from ..core.planners import planner_for, stochastic_note
+from ..core.planners import planner_for, plays_stochastic_game, stochastic_note
 from ..core.relay.capture_guarantee import check_scenario
 from ..core.relay.zermelo_voronoi import ZermeloVoronoiDiagram
 from ..core.sim.scenario import PURSUER, Scenario
@@ -107,8 +107,9 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.last_step, self.next_cells = -1, 0.0
         self.reach.report(settings)
         note = stochastic_note(scenario, mode, confidence=settings.confidence)
-        if note:
-            self.get_logger().info(note)
+        if note:     # a planner that ignores G warns: its user chose a noisy model
+            log = self.get_logger()
+            (log.info if plays_stochastic_game(scenario, mode) else log.warning)(note)
         for v in scenario.pursuers:
             if v.id not in self.cmd_pubs:
                 self.cmd_pubs[v.id] = self.create_publisher(
