@@ -50,10 +50,11 @@ class Snapshots(Sequence[NDArray[np.float32]]):
         v = np.asarray(values).astype(np.float32)
         top = v.max() if v.size else np.float32(0.0)
         below = np.nonzero(v < top)
+        box: tuple[slice, ...]
         if not np.isfinite(top):                # NaN or inf somewhere: keep it all
             box = tuple(slice(0, n) for n in v.shape)
         elif below[0].size == 0:
-            box: tuple[slice, ...] = tuple(slice(0, 0) for _ in v.shape)
+            box = tuple(slice(0, 0) for _ in v.shape)
         else:
             box = tuple(slice(int(ix.min()), int(ix.max()) + 1) for ix in below)
         self._boxes.append((box, np.ascontiguousarray(v[box]), top))
