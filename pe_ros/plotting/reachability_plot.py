@@ -4,14 +4,31 @@ from __future__ import annotations
 
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..core.capture_game.front_snapshots import front_snapshots
 from ..core.capture_game.problem import CaptureGameProblem, CaptureGameResult
 
 COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:brown")
 
+
+
+def zoom_to(ax: Any, points: list[NDArray[np.float64]], lower: Any, upper: Any,
+            fraction: float, margin: float) -> None:
+    """Equal-aspect 2D axes around ``points`` (a list of ``(n, 2)`` arrays): their box
+    widened by ``fraction`` of its largest side plus ``margin`` [m], within the domain
+    ``[lower, upper]``, with axis labels in metres."""
+    allp = np.vstack(points)
+    a, b = allp.min(0), allp.max(0)
+    pad = fraction * float(np.max(b - a)) + margin
+    ax.set_xlim(max(lower[0], a[0] - pad), min(upper[0], b[0] + pad))
+    ax.set_ylim(max(lower[1], a[1] - pad), min(upper[1], b[1] + pad))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
 
 def plot_capture_game(problem: CaptureGameProblem, result: CaptureGameResult,
                       path: Path | str, *, arrows: int = 20, snapshots: int = 5) -> Path:
@@ -73,14 +90,7 @@ def plot_capture_game(problem: CaptureGameProblem, result: CaptureGameResult,
     if snaps:
         pts += [segs.reshape(-1, 2) for segs in snaps[-1].fronts.values() if len(segs)]
     pts += [pth.positions for pth in result.paths.values()]
-    allp = np.vstack(pts)
-    a, b = allp.min(0), allp.max(0)
-    pad = 0.15 * float(np.max(b - a)) + 2 * float(grid.min_spacing)
-    ax.set_xlim(max(lo[0], a[0] - pad), min(hi[0], b[0] + pad))
-    ax.set_ylim(max(lo[1], a[1] - pad), min(hi[1], b[1] + pad))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    zoom_to(ax, pts, lo, hi, 0.15, 2 * float(grid.min_spacing))
     ax.set_title(textwrap.fill(result.message + " - fronts at " + ", ".join(
         f"{s.time:.2f}" for s in snaps) + " s; dotted black: usable set", 90), fontsize=8)
     out = Path(path)

@@ -11,6 +11,7 @@ import numpy as np
 from ..core.capture_game.problem import CaptureGameProblem
 from ..core.stochastic.moments import ellipse_points
 from ..core.stochastic.stochastic_game import StochasticGameResult
+from .reachability_plot import zoom_to
 
 COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:brown")
 
@@ -70,14 +71,7 @@ def plot_stochastic_game(problem: CaptureGameProblem, result: StochasticGameResu
         inside = grid.points[f <= 0.0]
         if len(inside):
             pts_all.append(inside)
-    allp = np.vstack(pts_all)
-    a, b = allp.min(0), allp.max(0)
-    pad = 0.1 * float(np.max(b - a)) + 2 * float(grid.min_spacing)
-    ax.set_xlim(max(lo[0], a[0] - pad), min(hi[0], b[0] + pad))
-    ax.set_ylim(max(lo[1], a[1] - pad), min(hi[1], b[1] + pad))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    zoom_to(ax, pts_all, lo, hi, 0.1, 2 * float(grid.min_spacing))
     title = result.message + " - grey: augmented sets (pursuers light, with the capture " \
         f"radius {problem.capture_radius:g} m; evader dark); lines: mean fronts; magenta: " \
         "95 % ellipses at X_f"

@@ -77,6 +77,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "text's; min_max: least overall capture time)")
 
 
+def report_warnings(caught: list[warnings.WarningMessage], out: dict[str, Any]) -> None:
+    """Print each distinct ``UserWarning`` in ``caught`` as one ``warning:`` line on stderr
+    (not Python's file:line form) and list them under ``out["warnings"]``."""
+    found = list(dict.fromkeys(str(w.message) for w in caught
+                               if issubclass(w.category, UserWarning)))
+    for text in found:
+        print(f"warning: {text}", file=sys.stderr)
+    if found:
+        out["warnings"] = found
+
+
 def settings_from_args(args: argparse.Namespace, shape: tuple[int, ...]) -> LevelSetSettings:
     """The ``--preset``'s settings on ``shape`` with ``--band`` and ``--threads`` applied
     (ValueError naming the option for a band below 5 cells or threads below 1)."""
@@ -221,12 +232,7 @@ def run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UserWarning)
         success, res, cl = _solve(problem, settings, args, out)
-    found = list(dict.fromkeys(str(w.message) for w in caught
-                               if issubclass(w.category, UserWarning)))
-    for text in found:              # one line each, not Python's file:line form
-        print(f"warning: {text}", file=sys.stderr)
-    if found:
-        out["warnings"] = found
+    report_warnings(caught, out)
     if args.plot is not None:
         if res is None:
             from ..plotting.reachability_plot import plot_closed_loop

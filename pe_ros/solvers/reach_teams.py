@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import warnings
 from typing import Any
 
@@ -127,7 +126,7 @@ def team_output(res: TeamGameResult, path_points: int) -> dict[str, Any]:
 
 def run_teams(sc: Any, args: argparse.Namespace) -> int:
     """Solve the team game of a 3D scenario and print it (see :func:`.reach.run`)."""
-    from .reach import _progress
+    from .reach import _progress, report_warnings
 
     problem, settings, notes = build_team_problem(sc, args)
     out: dict[str, Any] = {"scenario": sc.name, "mode": "teams", "preset": args.preset,
@@ -147,12 +146,7 @@ def run_teams(sc: Any, args: argparse.Namespace) -> int:
         finally:
             close()
     out.update(team_output(res, args.path_points))
-    found = list(dict.fromkeys(str(w.message) for w in caught
-                               if issubclass(w.category, UserWarning)))
-    for text in found:
-        print(f"warning: {text}", file=sys.stderr)
-    if found:
-        out["warnings"] = found
+    report_warnings(caught, out)
     if args.plot is not None:
         from ..plotting.team_game_plot import plot_team_game
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -40,7 +39,7 @@ from ..core.stochastic.stochastic_game import (
     solve_stochastic_game,
 )
 from ..scenario_file import ScenarioError, load
-from .reach import _progress, build_problem
+from .reach import _progress, build_problem, report_warnings
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -144,12 +143,7 @@ def run(args: argparse.Namespace) -> int:
                                         covariance_mode=args.covariance_mode, progress=cb)
         finally:
             close()
-    found = list(dict.fromkeys(str(w.message) for w in caught
-                               if issubclass(w.category, UserWarning)))
-    for text in found:
-        print(f"warning: {text}", file=sys.stderr)
-    if found:
-        out["warnings"] = found
+    report_warnings(caught, out)
     out.update(_result_dict(res))
     if ref is not None:
         T_ref = ref.capture_time(problem.t0 + problem.horizon, scan=100)
