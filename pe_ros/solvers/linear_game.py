@@ -36,6 +36,10 @@ def problem_of(scenario) -> tuple[LinearGameProblem, np.ndarray, np.ndarray]:  #
     ScenarioError if the flow is not 2D affine, a pursuer or evader is missing, or the speeds are
     invalid."""
     flow = scenario.flow
+    if getattr(flow, "is_stochastic", False):
+        raise ScenarioError(scenario.source, "flow.diffusion",
+                            "the linear-flow game (chapter 3) is deterministic; a stochastic "
+                            "flow's game is `pe-ros solve stochastic`")
     if not isinstance(flow, AffineFlow) or scenario.dimension != 2:
         raise ScenarioError(scenario.source, "flow.model",
                             "the linear-flow game needs a 2D affine flow")

@@ -77,6 +77,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "text's; min_max: least overall capture time)")
 
 
+def stochastic_note(sc: Any, what: str) -> str | None:
+    """For a scenario whose flow is stochastic (``flow.diffusion``): one stderr line saying
+    what the deterministic solver ``what`` did with it (returned for the JSON output)."""
+    if not getattr(sc.flow, "is_stochastic", False):
+        return None
+    note = f"flow.diffusion: {what}; Prop. 6.1's game is `pe-ros solve stochastic`"
+    print(f"note: {note}", file=sys.stderr)
+    return note
+
+
 def report_warnings(caught: list[warnings.WarningMessage], out: dict[str, Any]) -> None:
     """Print each distinct ``UserWarning`` in ``caught`` as one ``warning:`` line on stderr
     (not Python's file:line form) and list them under ``out["warnings"]``."""
@@ -221,6 +231,10 @@ def run(args: argparse.Namespace) -> int:
 
         return run_teams(sc, args)
     problem, settings, notes = build_problem(sc, args)
+    flow_note = stochastic_note(sc, "the capture game is played on the drift F (the mean "
+                                    "game of chapter 4)")
+    if flow_note:
+        notes["flow_note"] = flow_note
     out: dict[str, Any] = {"scenario": sc.name, "preset": args.preset,
                            "grid_shape": list(settings.grid_shape),
                            "capture_radius": problem.capture_radius,
