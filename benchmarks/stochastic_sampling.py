@@ -5,7 +5,10 @@ trajectories) for 10^5 trajectories from [12, 12] under u = 2[cos pi/4, sin pi/4
 the same run two references: the baseline, a plain Python loop over the steps of one
 trajectory (numpy scalars, the step of the sampler) scaled by 10^5, and the floor, the
 time to draw the 2 x 10^5 x steps standard normals alone (no method that draws them with
-numpy can be faster). Medians of ``--repeats`` runs, for each step ``--dt``.
+numpy can be faster). Medians of ``--repeats`` runs, for each step ``--dt``. Last column:
+the exact Gaussian transition of this affine flow (:func:`.sampling.affine_exact`) at the
+same step; its law at the step times is exact at any dt (Euler-Maruyama's is O(dt) off),
+so a coarse step costs path resolution only, not accuracy.
 
 Usage: ``python benchmarks/stochastic_sampling.py [--repeats 5] [--dt 0.01 0.02 0.05]``
 """
@@ -19,7 +22,7 @@ import numpy as np
 
 from pe_ros.core.flow.flow_models import AffineFlow
 from pe_ros.core.flow.stochastic_flow import ConstantDiffusion, StochasticFlow
-from pe_ros.core.stochastic.sampling import euler_maruyama, euler_maruyama_step
+from pe_ros.core.stochastic.sampling import affine_exact, euler_maruyama, euler_maruyama_step
 
 A = np.array([[0.2, 0.3], [-0.15, 0.1]])
 FLOW = StochasticFlow(AffineFlow.about(A, [15.0, 15.0]), ConstantDiffusion(0.25 * np.eye(2)))
@@ -62,7 +65,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{N} trajectories of flow (138) to t = {T} s, medians of {args.repeats}")
     print(f"{'dt [s]':>8} {'steps':>6} {'sampler [s]':>12} {'normals only [s]':>17} "
-          f"{'loop x N [s]':>13} {'speed-up':>9}")
+          f"{'loop x N [s]':>13} {'speed-up':>9} {'exact transition [s]':>21}")
     for dt in args.dt:
         steps = int(round(T / dt))
         sampler = median_time(
@@ -70,8 +73,11 @@ def main() -> None:
             args.repeats)
         floor = median_time(lambda steps=steps: draw_normals(steps), args.repeats)
         loop = median_time(lambda dt=dt: one_trajectory(dt, 0), args.repeats) * N
+        exact = median_time(
+            lambda dt=dt: affine_exact(FLOW, [12.0, 12.0], U, T, n_paths=N, dt=dt, seed=0),
+            args.repeats)
         print(f"{dt:8.3f} {steps:6d} {sampler:12.3f} {floor:17.3f} {loop:13.1f} "
-              f"{loop / sampler:8.0f}x")
+              f"{loop / sampler:8.0f}x {exact:21.3f}")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,9 @@ section 6.4's flow to t = 2 (numpy was fast enough: no compiled kernel).
 * :func:`euler_maruyama_step` - one step for given increments (the fleet simulator uses it
   with one noise stream per vehicle).
 * :func:`euler_maruyama` - N trajectories from t0 to t_final: :class:`SampleResult`.
+* :func:`affine_exact` - N trajectories of an affine drift with constant G and a constant
+  control by the exact Gaussian transition (no step error: any step size is exact at the
+  sample times), the fast sampler of section 6.4's flow (138).
 * :func:`clopper_pearson` - the exact binomial confidence interval of a share k / n.
 """
 
@@ -23,9 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
+from scipy import linalg, stats
 
 from ..flow.flow_field import FlowField
+from ..flow.flow_models import AffineFlow
 from ..flow.stochastic_flow import ConstantDiffusion, StochasticFlow
 
 #: trajectories integrated together (see :func:`euler_maruyama`); fixed, part of the seed's
@@ -127,6 +131,75 @@ def euler_maruyama(flow: StochasticFlow, x0: ArrayLike, control: SampleControl,
             rng.standard_normal(out=dw)
             dw *= sqrt_h
             xc = euler_maruyama_step(flow, xc, uc, t, h, dw)
+            if paths is not None and j < len(times) and k + 1 == marks[j - 1]:
+                paths[j, s0:s1] = xc
+                j += 1
+        x[s0:s1] = xc
+    return SampleResult(terminal=x, times=times, paths=paths, dt=h, steps=steps,
+                        seed=int(seed))
+
+
+def affine_exact(flow: StochasticFlow, x0: ArrayLike, control: ArrayLike, t_final: float,
+                 *, n_paths: int, dt: float, seed: int, t0: float = 0.0,
+                 stride: int = 0) -> SampleResult:
+    """``n_paths`` trajectories of dX = (A X + gamma + u) dt + B dw (an :class:`AffineFlow`
+    drift, a :class:`ConstantDiffusion` B, a constant control u) by its exact transition:
+
+        X_{k+1} = Phi X_k + Gamma (gamma + u) + L z_k,    z_k ~ N(0, I_d),
+
+    Phi = e^{A h}, Gamma = int_0^h e^{A s} ds (one block exponential), L L' = Sigma(h) of
+    eq. (132) (:func:`.moments.lyapunov_covariance`). The law of the samples at the step
+    times is exact for any ``dt`` (Euler-Maruyama's is O(dt) off), so coarse steps lose
+    nothing but path resolution. Same result type and arguments as :func:`euler_maruyama`;
+    ValueError for another flow or a non-constant control."""
+    from .moments import lyapunov_covariance
+
+    if not (isinstance(flow, StochasticFlow) and isinstance(flow.drift, AffineFlow)
+            and isinstance(flow.diffusion, ConstantDiffusion)):
+        raise ValueError("affine_exact: needs an affine drift with a constant diffusion")
+    d = flow.dimension
+    n = int(n_paths)
+    if n < 1:
+        raise ValueError(f"affine_exact: n_paths must be >= 1, got {n_paths!r}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"affine_exact: dt must be > 0, got {dt!r}")
+    span = float(t_final) - float(t0)
+    if not (np.isfinite(span) and span >= 0):
+        raise ValueError(f"affine_exact: need t_final >= t0, got {t0!r} .. {t_final!r}")
+    if callable(control):
+        raise ValueError("affine_exact: the control must be a constant vector (the "
+                         "transition is exact for a constant u; use euler_maruyama)")
+    u = np.asarray(control, dtype=float)
+    if u.shape != (d,) or not np.all(np.isfinite(u)):
+        raise ValueError(f"affine_exact: control must be ({d},) finite numbers, got "
+                         f"shape {u.shape}")
+    x = np.array(np.broadcast_to(np.asarray(x0, dtype=float), (n, d)))
+    if not np.all(np.isfinite(x)):
+        raise ValueError("affine_exact: x0 is not finite")
+    steps = int(np.ceil(span / dt - 1e-9)) if span > 0 else 0
+    h = span / steps if steps else 0.0
+    A = flow.drift.A
+    E = linalg.expm(np.block([[A, np.eye(d)], [np.zeros((d, d)), np.zeros((d, d))]]) * h)
+    phi_t, shift = E[:d, :d].T, E[:d, d:] @ (flow.drift.gamma + u)
+    B = flow.diffusion.B
+    S = lyapunov_covariance(A, B @ B.T, h)
+    w, V = np.linalg.eigh(S)                    # L = V sqrt(w): S may be singular (G = 0)
+    L_t = (V * np.sqrt(np.clip(w, 0.0, None))).T
+    rng = np.random.default_rng(seed)
+    keep = stride > 0
+    marks = [k for k in range(1, steps + 1) if k % stride == 0 or k == steps] if keep else []
+    times = t0 + h * np.array([0] + marks if keep else [steps], dtype=float)
+    paths = np.empty((len(marks) + 1, n, d)) if keep else None
+    for s0 in range(0, n, CHUNK):               # chunks as euler_maruyama: seed + N fix all
+        s1 = min(n, s0 + CHUNK)
+        xc = x[s0:s1]
+        z = np.empty((s1 - s0, d))
+        if paths is not None:
+            paths[0, s0:s1] = xc
+        j = 1
+        for k in range(steps):
+            rng.standard_normal(out=z)
+            xc = xc @ phi_t + shift + z @ L_t
             if paths is not None and j < len(times) and k + 1 == marks[j - 1]:
                 paths[j, s0:s1] = xc
                 j += 1

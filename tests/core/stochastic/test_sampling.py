@@ -189,3 +189,45 @@ def test_non_square_expression_diffusion_moves_along_its_one_column() -> None:
     np.testing.assert_allclose(X[:, 0] * 0.1 - X[:, 1] * 0.3, 0.0, atol=1e-12)
     s = X[:, 0] / 0.3                                   # the Wiener process at t
     assert abs(np.var(s) - t) < 4 * t * np.sqrt(2.0 / n)
+
+
+def test_exact_affine_transition_has_the_moments_of_eqs_130_132_at_any_step() -> None:
+    """``affine_exact`` at a coarse step (dt = 0.25, 8 steps to t = 2, seed 5, N = 2 10^4):
+    the sample mean and covariance within 4 SE of eqs. (130)-(132) integrated by the ODE
+    solver (propagate_moments, a different method than the transition's matrix
+    exponentials), 0.95 in the 99 % CP interval of the 95 %-ellipse share, and every path
+    point on the way too (t = 0.5). Euler-Maruyama at this step is off by many SE (checked:
+    the test would fail for it), so this catches a transition that is only first order (Phi
+    = I + A h), a missing Gamma (drift of the control and gamma), or L with S(h) replaced by
+    B B' h. Without noise the samples equal the mean to 1e-9."""
+    n, dt, t = 20_000, 0.25, 2.0
+    from pe_ros.core.stochastic.sampling import affine_exact
+
+    res = affine_exact(FLOW_138, X0, U_FIG39, t, n_paths=n, dt=dt, seed=5, stride=2)
+    assert res.steps == 8 and np.allclose(res.times, [0.0, 0.5, 1.0, 1.5, 2.0])
+    mom = propagate_moments(FLOW_138, X0, U_FIG39, res.times[1:])
+    alpha = chi2_radius(0.95, 2)
+    for j, (m, S) in enumerate(zip(mom.mean, mom.cov), start=1):
+        X = res.paths[j]
+        assert np.all(np.abs((X.mean(axis=0) - m) / np.sqrt(np.diag(S) / n)) < Z)
+        assert np.all(np.abs((np.cov(X.T) - S) / _cov_standard_errors(S, n)) < Z)
+    k = int(np.sum(mahalanobis_squared(mom.cov[-1], res.terminal - mom.mean[-1]) <= alpha))
+    lo, hi = clopper_pearson(k, n, 0.99)
+    assert lo <= 0.95 <= hi
+    np.testing.assert_array_equal(res.paths[-1], res.terminal)
+    em = euler_maruyama(FLOW_138, X0, U_FIG39, t, n_paths=n, dt=dt, seed=5)
+    se = np.sqrt(np.diag(mom.cov[-1]) / n)
+    assert np.max(np.abs((em.terminal.mean(axis=0) - mom.mean[-1]) / se)) > Z   # EM is off
+    quiet = StochasticFlow(FLOW_138.drift, ConstantDiffusion(np.zeros((2, 2))))
+    still = affine_exact(quiet, X0, U_FIG39, t, n_paths=3, dt=dt, seed=0)
+    np.testing.assert_allclose(still.terminal, np.broadcast_to(mom.mean[-1], (3, 2)),
+                               atol=1e-9)
+
+
+def test_exact_affine_transition_refuses_what_it_cannot_sample() -> None:
+    from pe_ros.core.stochastic.sampling import affine_exact
+
+    with pytest.raises(ValueError, match="affine drift"):
+        affine_exact(_vortex_flow(1.0), X0, U_FIG39, 1.0, n_paths=2, dt=0.1, seed=0)
+    with pytest.raises(ValueError, match="control"):
+        affine_exact(FLOW_138, X0, lambda t, x: x, 1.0, n_paths=2, dt=0.1, seed=0)  # type: ignore[arg-type]
