@@ -4,7 +4,10 @@ Entity layout (2D scenarios use the 2D archetypes, 3D ones the 3D archetypes):
 
 * ``/world/flow``                      flow arrows on the published grid
 * ``/world/pursuers``, ``/world/evaders``  vehicles, labelled by id
-* ``/world/trails``                    path so far of every vehicle (one strip each)
+* ``/world/trails``                    path of every vehicle: each row holds only the new
+                                       segment of each vehicle that moved since the last row
+                                       (the blueprint shows this entity's whole history up to
+                                       the time cursor), so the .rrd grows linearly with the run
 * ``/world/assignments``               active pursuer -> target lines
 * ``/world/captures``                  capture points
 * ``/events``                          text log of assignment changes, chapter 4 guard /
@@ -73,8 +76,13 @@ TEAM_COLORS = ((230, 50, 40), (220, 170, 0), (150, 60, 200), (0, 150, 150), (240
 def default_blueprint(dimension: int = 2) -> rrb.Blueprint:
     """The viewer layout of a run: the ``/world`` view (2D, or 3D for ``dimension`` 3) beside
     the ``/metrics`` time series and the ``/events`` log, time panel on ``sim_time``."""
-    world = rrb.Spatial2DView(origin="/world", name="World") if dimension == 2 else \
-        rrb.Spatial3DView(origin="/world", name="World")
+    # trails are logged as new segments only: the view shows their whole past
+    history = {"/world/trails": rrb.VisibleTimeRanges([rrb.VisibleTimeRange(
+        TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative())])}
+    world = rrb.Spatial2DView(origin="/world", name="World", overrides=history) \
+        if dimension == 2 else rrb.Spatial3DView(origin="/world", name="World",
+                                                 overrides=history)
     return rrb.Blueprint(
         rrb.Horizontal(
             world,
@@ -94,7 +102,10 @@ class RerunLogger:
 
     def __init__(self, rec: rr.RecordingStream, *, trail_every: int = 1) -> None:
         self.rec = rec
-        self.trails: dict[str, list[NDArray[np.float64]]] = defaultdict(list)
+        #: id -> the points of its trail not logged yet, after its last logged point (only
+        #: the new segment is logged, so this holds at most ``trail_every`` + 1 points)
+        self.pending: dict[str, list[NDArray[np.float64]]] = defaultdict(list)
+        self.trail_points: dict[str, int] = defaultdict(int)   # id -> points of its trail
         self.trail_every = max(1, trail_every)
         self.positions: dict[str, NDArray[np.float64]] = {}
         self.capture_points: list[tuple[float, ...]] = []
@@ -153,22 +164,28 @@ class RerunLogger:
                           if snap.ids[i] in self.standby else snap.ids[i] for i in idx]
                 self._points(path, snap.positions[idx], labels=labels,
                              colors=colors[idx], radii=radius)
-        grew = False
         for i, vid in enumerate(snap.ids):
             self.positions[vid] = snap.positions[i]
-            trail = self.trails[vid]
-            if not trail or np.any(trail[-1] != snap.positions[i]):
-                trail.append(snap.positions[i].copy())
-                grew = True
-        if grew and (snap.step % self.trail_every == 0 or snap.captured.any()):
-            self._log_trails(snap.ids, snap.roles,
-                             [np.array(self.trails[v]) for v in snap.ids])
+            pend = self.pending[vid]
+            if not pend or np.any(pend[-1] != snap.positions[i]):
+                pend.append(snap.positions[i].copy())
+                self.trail_points[vid] += 1
+        if snap.step % self.trail_every == 0 or snap.captured.any():
+            self._log_new_segments(snap.ids, snap.roles)
 
-    def _log_trails(self, ids, roles, strips) -> None:  # type: ignore[no-untyped-def]
-        colors = np.array([PURSUER_COLOR if r == PURSUER else EVADER_COLOR for r in roles],
-                          dtype=np.uint8)
-        self._strips("/world/trails", strips, colors=colors, labels=list(ids),
-                     radii=0.03 if self.dim == 2 else 0.3)
+    def _log_new_segments(self, ids, roles) -> None:  # type: ignore[no-untyped-def]
+        """Log each vehicle's trail since its last logged point (nothing for one that has not
+        moved), keeping that point as the start of its next segment."""
+        strips, colors = [], []
+        for vid, role in zip(ids, roles):
+            pend = self.pending[vid]
+            if len(pend) >= 2:
+                strips.append(np.array(pend))
+                colors.append(PURSUER_COLOR if role == PURSUER else EVADER_COLOR)
+                del pend[:-1]
+        if strips:
+            self._strips("/world/trails", strips, colors=np.array(colors, dtype=np.uint8),
+                         radii=0.03 if self.dim == 2 else 0.3)
 
     def log_fleet_history(self, times: NDArray[np.float64], ids: tuple[str, ...],
                           roles: tuple[str, ...], positions: NDArray[np.float64],
@@ -191,14 +208,16 @@ class RerunLogger:
             self.rec.send_columns(path, indexes=idx_t, columns=P2.columns(
                 positions=positions[:, idx].reshape(-1, d),
                 colors=cols.reshape(-1, 3)).partition([len(idx)] * n))
-        strips, lengths = [], []
-        for k in range(0, n, self.trail_every):
-            strips.extend(positions[: k + 1, v] for v in range(V))
-            lengths.append(V)
+        # each row: every vehicle's segment since the previous row (linear in n)
         rows = np.arange(0, n, self.trail_every)
+        strips, lengths = [], []
+        for j, k in enumerate(rows):
+            prev = rows[j - 1] if j else 0
+            strips.extend(positions[prev: k + 1, v] for v in range(V))
+            lengths.append(V)
         colors = np.array([PURSUER_COLOR if r == PURSUER else EVADER_COLOR for r in roles],
                           dtype=np.uint8)
-        self.rec.log("/world/trails", L2.from_fields(colors=colors, labels=list(ids),
+        self.rec.log("/world/trails", L2.from_fields(colors=colors,
                                                      radii=0.03 if d == 2 else 0.3),
                      static=True)
         self.rec.send_columns(
@@ -207,7 +226,8 @@ class RerunLogger:
             columns=L2.columns(strips=strips).partition(lengths))
         for v, vid in enumerate(ids):
             self.positions[vid] = positions[-1, v]
-            self.trails[vid] = list(positions[:, v])
+            self.pending[vid] = [positions[-1, v].copy()]
+            self.trail_points[vid] = n
 
     def log_flow(self, t: float, points: NDArray[np.float64], vectors: NDArray[np.float64],
                  *, scale: float = 1.0, max_arrows: int = 1500) -> None:

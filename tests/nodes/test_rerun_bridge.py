@@ -126,7 +126,7 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
         # the distance metric is drawn from the positions the bridge holds when an
         # assignment arrives: the state first (topics are taken in no fixed order; a run
         # that took all assignments before any state logged no distance)
-        ros.wait_for(lambda k=k: len(bridge.logger.trails.get("e1", ())) > k,
+        ros.wait_for(lambda k=k: bridge.logger.trail_points.get("e1", 0) > k,
                      what=f"state {k}")
         pubs["assign"].publish(cv.assignment_array_msg(decision, stamp, "relay"))
         for pid, u in decision.controls.items():
@@ -134,7 +134,7 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
         fleet.step()
     # an encounter is drawn at its evader's last position: only once the states are in
     # (the bridge takes its topics in no fixed order)
-    ros.wait_for(lambda: len(bridge.logger.trails["e1"]) >= n_steps, what="all states")
+    ros.wait_for(lambda: bridge.logger.trail_points["e1"] >= n_steps, what="all states")
     enc = EncounterArray(encounters=[Encounter(pursuer_id="p4", evader_id="e1", capture=True,
                                                capture_time=3.0, heading=0.0)])
     enc.header.stamp = cv.stamp_from_seconds(fleet.time)
