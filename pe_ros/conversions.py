@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -149,28 +150,61 @@ def snapshot_from_msg(msg: FleetState) -> FleetSnapshot:
     )
 
 
-def checked_snapshot(msg: FleetState, dimension: int) -> FleetSnapshot:
-    """:func:`snapshot_from_msg` for a node that computes with the state: ValueError naming the
-    first problem of a malformed one - a ``dimension`` other than the scenario's, an unknown
-    role, a repeated id, a non-finite position, a max speed that is not finite and >= 0, or such
-    a capture radius. Without it a NaN position fails deep inside the core (the relay planner's
-    "need ... a finite horizon"), and the exception stops the node."""
+class MalformedMessage(ValueError):
+    """A message a node refuses: ``cause`` is a short fixed name of the check that failed
+    (what a per-cause log limiter keys on), the text names the vehicle and value."""
+
+    def __init__(self, cause: str, text: str) -> None:
+        super().__init__(text)
+        self.cause = cause
+
+
+def _quoted(vid: str) -> str:
+    return repr(vid if len(vid) <= 40 else vid[:37] + "...")
+
+
+def checked_snapshot(msg: FleetState, dimension: int,
+                     roles: Mapping[str, str] | None = None) -> FleetSnapshot:
+    """:func:`snapshot_from_msg` for a node that computes with the state:
+    :class:`MalformedMessage` (a ValueError) naming the first problem of a malformed one - a
+    ``dimension`` other than the scenario's, an unknown role, a repeated id, a non-finite
+    position, a max speed that is not finite and >= 0, or such a capture radius; with
+    ``roles`` (the scenario's vehicle id -> role) also a fleet other than the scenario's:
+    another number of vehicles, an id not in it, or a vehicle with another role. Without it a
+    NaN position fails deep inside the core (the relay planner's "need ... a finite
+    horizon"), an id that is no ROS name stopped the flow server, and 2000 unknown ids were
+    planned for as pursuers and evaders. The whole state is refused, not its bad vehicles:
+    a state is one instant of one fleet, and the rest of a state that holds strangers cannot
+    be trusted to be that fleet either."""
+    def bad(cause: str, text: str) -> MalformedMessage:
+        return MalformedMessage(cause, text)
+
     if msg.dimension != dimension:
-        raise ValueError(f"dimension {msg.dimension}, the scenario's is {dimension}")
-    ids = [v.id for v in msg.vehicles]
-    for v in msg.vehicles:
+        raise bad("dimension", f"dimension {msg.dimension}, the scenario's is {dimension}")
+    vs = msg.vehicles
+    if roles is not None and len(vs) != len(roles):
+        raise bad("vehicle count", f"{len(vs)} vehicles, the scenario has {len(roles)}")
+    ids = [v.id for v in vs]
+    for v in vs:
         if v.role not in _ROLE_FROM_MSG:
-            raise ValueError(f"vehicle {v.id!r} has the unknown role {v.role}")
+            raise bad("role", f"vehicle {_quoted(v.id)} has the unknown role {v.role}")
+        if roles is not None and v.id not in roles:
+            raise bad("unknown id", f"vehicle {_quoted(v.id)} is not in the scenario")
+        if roles is not None and _ROLE_FROM_MSG[v.role] != roles[v.id]:
+            raise bad("role", f"vehicle {_quoted(v.id)} is a {_ROLE_FROM_MSG[v.role]}, "
+                              f"the scenario's is a {roles[v.id]}")
     if len(set(ids)) != len(ids):
-        raise ValueError(f"repeated vehicle id {next(i for i in ids if ids.count(i) > 1)!r}")
+        raise bad("repeated id", "repeated vehicle id "
+                  + _quoted(next(i for i in ids if ids.count(i) > 1)))
     if not (math.isfinite(msg.capture_radius) and msg.capture_radius >= 0):
-        raise ValueError(f"capture radius {msg.capture_radius}")
+        raise bad("capture radius", f"capture radius {msg.capture_radius}")
     snap = snapshot_from_msg(msg)
     for vid, x, speed in zip(snap.ids, snap.positions, snap.max_speeds):
         if not np.all(np.isfinite(x)):
-            raise ValueError(f"vehicle {vid!r} at the non-finite position {x.tolist()}")
+            raise bad("position", f"vehicle {_quoted(vid)} at the non-finite position "
+                                  f"{x.tolist()}")
         if not (math.isfinite(speed) and speed >= 0):
-            raise ValueError(f"vehicle {vid!r} has the max speed {speed}")
+            raise bad("max speed", f"vehicle {_quoted(vid)} has the max speed {speed}")
     return snap
 
 

@@ -121,6 +121,8 @@ def serve_reset(node: Node, load: Callable[[Scenario], str]) -> None:
     and stopped the node)."""
     from pe_ros_interfaces.srv import ResetScenario
 
+    rejected = Rejections(node)
+
     def on_reset(req, res):  # type: ignore[no-untyped-def]
         try:
             res.message = load(scenario_from_request(req, node.scenario))  # type: ignore
@@ -130,11 +132,54 @@ def serve_reset(node: Node, load: Callable[[Scenario], str]) -> None:
         except (OSError, UnicodeError) as exc:
             res.success = False
             res.message = f"{req.scenario or '<reset request>'}: cannot be read ({exc})"
+        except Exception as exc:  # noqa: BLE001 - any loader failure is a refusal, not a crash
+            # ZeroDivisionError, OverflowError, RecursionError of a hostile YAML escaped the
+            # service: the node stopped and the caller got no reply (issue 15)
+            res.success = False
+            res.message = (f"{req.scenario or '<reset request>'}: refused "
+                           f"({type(exc).__name__}: {short(str(exc), 300)})")
         if not res.success:
-            node.get_logger().error(f"reset rejected: {res.message}")
+            rejected("reset", f"reset rejected: {res.message}")
         return res
 
     node.create_service(ResetScenario, "~/reset", on_reset)
+
+
+def short(text: str, limit: int = 60) -> str:
+    """``text`` cut to ``limit`` characters (``...`` marks a cut): what a log line quotes of
+    an input, so that a 5000-character id does not become a 5000-character line."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+class Rejections:
+    """Log lines for rejected input, limited per cause: the first rejection of a cause is
+    logged at once, later ones of that cause at most once per ``period`` wall seconds, with
+    the number suppressed since. A 20 kHz flood of NaN commands wrote 1814 WARN lines in 2 s;
+    rclpy's ``throttle_duration_sec`` limits per call site, so a flood of one cause would
+    also hide the first line of another. ``cause`` must come from a fixed set chosen by the
+    node (never the input's own text); more than ``max_causes`` share one entry."""
+
+    def __init__(self, node: Node, *, period: float = 5.0, max_causes: int = 64) -> None:
+        import time
+
+        self._log, self._period, self._max = node.get_logger(), period, max_causes
+        self._clock = time.monotonic
+        self._last: dict[str, float] = {}
+        self._held: dict[str, int] = {}
+
+    def __call__(self, cause: str, text: str) -> bool:
+        """Report one rejected input of ``cause`` (``text``: the line); True if logged."""
+        if cause not in self._last and len(self._last) >= self._max:
+            cause = "<other>"
+        now = self._clock()
+        last = self._last.get(cause)
+        if last is not None and now - last < self._period:
+            self._held[cause] = self._held.get(cause, 0) + 1
+            return False
+        held = self._held.pop(cause, 0)
+        self._last[cause] = now
+        self._log.warning(text + (f" ({held} more of this kind not logged)" if held else ""))
+        return True
 
 
 class StopRequest:

@@ -43,6 +43,7 @@ class FleetSim(Node):
         # the recording, "interrupted" with 19 steps)
         self._step_lock = threading.RLock()
         self._stopped = False
+        self.rejected = common.Rejections(self)
         scenario = common.declare_scenario(self)
         p = parameters_of(self).declare
         self.rtf = p("real_time_factor", -1.0,
@@ -102,8 +103,8 @@ class FleetSim(Node):
         u = cv.xyz(msg.linear)
         try:
             applied = self.fleet.set_command(vid, u)
-        except ValueError as exc:
-            self.get_logger().warning(f"rejected command: {exc}")
+        except ValueError as exc:     # one line per vehicle, then throttled (a NaN flood)
+            self.rejected(f"cmd_vel of {vid}", f"rejected command: {exc}")
             return
         if np.linalg.norm(u[:self.scenario.dimension]) > np.linalg.norm(applied) + 1e-9:
             self.get_logger().debug(f"{vid}: command clamped to max speed")

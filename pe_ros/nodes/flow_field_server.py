@@ -23,6 +23,9 @@ from ..core.flow.flow_grid import grid_axes, sample_on_grid
 from ..core.sim.scenario import Scenario
 from . import common
 
+#: the most points one ``/pe/flow/query`` may ask for (10^6 points took 29 s of the server)
+MAX_QUERY_POINTS = 100_000
+
 
 class FlowFieldServer(Node):
     """Node ``flow_field_server``: the scenario's flow field.
@@ -37,6 +40,7 @@ class FlowFieldServer(Node):
         self.scenario = common.declare_scenario(self)
         self.grid_pub = self.create_publisher(FlowGrid, common.FLOW_GRID, common.LATCHED)
         self.vehicle_pubs: dict[str, object] = {}
+        self.rejected = common.Rejections(self)
         self.create_subscription(Clock, common.CLOCK, self._on_clock, common.SENSOR)
         self.create_subscription(FleetState, common.FLEET_STATE, self._on_fleet, common.RELIABLE)
         self.create_service(QueryFlow, common.FLOW_QUERY, self._on_query)
@@ -46,6 +50,7 @@ class FlowFieldServer(Node):
     def _load(self, scenario: Scenario) -> None:
         self.scenario = scenario
         self.flow: FlowField = scenario.flow
+        self.roles = {v.id: v.role for v in scenario.vehicles}
         for v in scenario.vehicles:     # created up front so recorders see them at once
             self._vehicle_pub(v.id)
         self.next_publish = 0.0
@@ -82,14 +87,20 @@ class FlowFieldServer(Node):
 
     def _on_fleet(self, msg: FleetState) -> None:
         try:
-            snap = cv.checked_snapshot(msg, self.scenario.dimension)
-        except ValueError as exc:         # an unknown role raised here and stopped the node
-            self.get_logger().error(f"rejected fleet state {msg.step}: {exc}",
-                                    throttle_duration_sec=5.0)
+            # an unknown role raised here and stopped the node; an id outside the scenario
+            # got a publisher of its own (``bad id!``: InvalidTopicNameException, the end)
+            snap = cv.checked_snapshot(msg, self.scenario.dimension, self.roles)
+        except cv.MalformedMessage as exc:
+            self.rejected(exc.cause, f"rejected fleet state {msg.step}: {exc}")
             return
         if not len(snap.ids):
             return
-        w = self.flow.velocity(snap.positions, snap.time)
+        try:
+            w = self.flow.velocity(snap.positions, snap.time)
+        except Exception as exc:  # noqa: BLE001 - a bad state must never stop the server
+            self.rejected("flow", f"no flow at fleet state {msg.step}: "
+                          f"{type(exc).__name__}: {common.short(str(exc), 300)}")
+            return
         for vid, wi in zip(snap.ids, w):
             self._vehicle_pub(vid).publish(cv.flow_twist_msg(msg.header, wi))  # type: ignore[attr-defined]
 
@@ -101,6 +112,12 @@ class FlowFieldServer(Node):
 
     def _on_query(self, req: QueryFlow.Request, res: QueryFlow.Response) -> QueryFlow.Response:
         d = self.flow.dimension
+        if len(req.points) > MAX_QUERY_POINTS:
+            res.status = QueryFlow.Response.STATUS_INVALID_INPUT
+            res.message = (f"{len(req.points)} points, at most {MAX_QUERY_POINTS} per query "
+                           "(split the query)")
+            self.rejected("query size", f"flow query rejected: {res.message}")
+            return res
         pts = cv.points_array(req.points, d)
         if not np.isfinite(req.time) or not np.all(np.isfinite(pts)):
             res.status = QueryFlow.Response.STATUS_INVALID_INPUT
@@ -127,7 +144,7 @@ class FlowFieldServer(Node):
                 res.status = QueryFlow.Response.STATUS_ERROR
                 res.message = f"{type(exc).__name__}: {exc}"
         if res.status != QueryFlow.Response.STATUS_OK:
-            self.get_logger().warning(f"flow query rejected: {res.message}")
+            self.rejected(f"query status {res.status}", f"flow query rejected: {res.message}")
         return res
 
     def _reset(self, scenario: Scenario) -> str:

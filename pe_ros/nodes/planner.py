@@ -68,6 +68,7 @@ class Planner(CaptureGameAction, EncounterService, Node):
             "fronts' start to capture) at which the plan carries every front and the usable "
             "set", check=at_least(1), live=True)
         self.next_assessment = self.next_cells = 0.0
+        self.rejected = common.Rejections(self)
         self.last_snapshot = None
         self.last_step = -1
         self.cmd_pubs: dict[str, object] = {}
@@ -103,6 +104,7 @@ class Planner(CaptureGameAction, EncounterService, Node):
         except ValueError as exc:
             raise ScenarioError(scenario.source, "planner.mode", str(exc)) from None
         self.scenario, self.flow, self.mode = scenario, scenario.flow, mode
+        self.roles = {v.id: v.role for v in scenario.vehicles}
         self.reach_settings, self.policy = settings, policy
         self.last_step, self.next_cells = -1, 0.0
         self.reach.report(settings)
@@ -143,15 +145,19 @@ class Planner(CaptureGameAction, EncounterService, Node):
         if msg.step == self.last_step and msg.step == 0:
             return
         try:
-            snap = cv.checked_snapshot(msg, self.scenario.dimension)
-        except ValueError as exc:
+            snap = cv.checked_snapshot(msg, self.scenario.dimension, self.roles)
+        except cv.MalformedMessage as exc:
             # refused before planning, and the node keeps running (an exception here would
             # stop it: a NaN position made the relay planner raise)
-            self.get_logger().error(f"rejected fleet state {msg.step}: {exc}",
-                                    throttle_duration_sec=5.0)
+            self.rejected(exc.cause, f"rejected fleet state {msg.step}: {exc}")
+            return
+        try:
+            decision = self.policy.plan(snap, self.flow)
+        except Exception as exc:  # noqa: BLE001 - a state the checks let through must not stop us
+            self.rejected("planning", f"fleet state {msg.step} not planned: "
+                          f"{type(exc).__name__}: {common.short(str(exc), 300)}")
             return
         self.last_step = msg.step
-        decision = self.policy.plan(snap, self.flow)
         log = self.get_logger()
         for note in decision.notes:
             log.warning(f"{self.mode}: {note}", throttle_duration_sec=10.0)

@@ -1,0 +1,215 @@
+"""Issue 15: one malformed message never kills a node. Each bad input is injected live (real
+DDS) and the node must still answer the next good message; rejections are logged once per
+cause, then throttled. The NaN position, wrong dimension and unknown role of a fleet state
+are in test_planner.py / test_flow_field_server.py; here are the other findings."""
+
+import math
+
+import pytest
+from geometry_msgs.msg import Point, Twist, TwistStamped
+from pe_ros_interfaces.msg import AssignmentArray, FleetState
+from pe_ros_interfaces.srv import QueryFlow, ResetScenario
+from rclpy.parameter import Parameter
+
+from pe_ros import scenario_file
+from pe_ros.conversions import fleet_state_msg, stamp_from_seconds, stamp_nanos
+from pe_ros.core.sim.fleet import Fleet
+from pe_ros.nodes import common
+from pe_ros.nodes.fleet_sim import FleetSim
+from pe_ros.nodes.flow_field_server import MAX_QUERY_POINTS, FlowFieldServer
+from pe_ros.nodes.planner import Planner
+
+pytestmark = pytest.mark.ros
+
+SCENARIO = """
+name: malformed
+domain: {lower: [-20, -20], upper: [20, 20]}
+flow: {model: uniform, velocity: [0.2, 0.1]}
+simulation: {dt: 0.05, t_max: 60.0, capture_radius: 0.2, real_time_factor: 0.0,
+             lockstep: true, lockstep_timeout: 30.0, command_timeout: 5.0}
+planner: {mode: relay}
+vehicles:
+  - {id: p1, role: pursuer, position: [0, 0], max_speed: 1.0}
+  - {id: p2, role: pursuer, position: [0, 5], max_speed: 1.0}
+  - {id: e1, role: evader, position: [6, 1], max_speed: 0.3, behaviour: stationary}
+"""
+
+
+@pytest.fixture
+def scenario_path(tmp_path):  # type: ignore[no-untyped-def]
+    path = tmp_path / "malformed.yaml"
+    path.write_text(SCENARIO)
+    return str(path)
+
+
+def _ghost_states(snap, t0: float) -> list[FleetState]:
+    """States that are not the scenario's fleet: an id that is no ROS name (``bad id!``:
+    the flow server's publisher for it raised InvalidTopicNameException), 2000 unknown ids
+    (they steered the planner and put ghost pairs into the summary), a known id with the
+    wrong role, and a state that lacks a vehicle."""
+    out = []
+    bad_name = fleet_state_msg(snap)
+    bad_name.vehicles[0].id = "bad id!"
+    out.append(bad_name)
+    ghosts = fleet_state_msg(snap)
+    template = ghosts.vehicles[0]
+    for k in range(2000):
+        v = type(template)(id=f"ghost{k}", role=template.role, position=template.position,
+                           max_speed=1.0)
+        ghosts.vehicles.append(v)
+    out.append(ghosts)
+    swapped = fleet_state_msg(snap)
+    swapped.vehicles[0].role = swapped.vehicles[2].role      # pursuer p1 claimed an evader
+    out.append(swapped)
+    short = fleet_state_msg(snap)
+    short.vehicles.pop()
+    out.append(short)
+    for k, msg in enumerate(out):
+        msg.header.stamp = stamp_from_seconds(t0 + k)
+    return out
+
+
+def test_planner_ignores_states_of_another_fleet(ros, scenario_path) -> None:
+    """Bug caught: a state with unknown ids, an invalid id, a wrong role or a missing vehicle
+    was planned (ghost pairs in /pe/assignments); each must get no answer, and the good state
+    sent after them on the same publisher (so handled after them) must be answered."""
+    planner = ros.add(Planner(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario_path)]))
+    snap = Fleet(scenario_file.load(scenario_path)).snapshot()
+    node = ros.node("ghost_feeder")
+    got: list[AssignmentArray] = []
+    node.create_subscription(AssignmentArray, common.ASSIGNMENTS, got.append, common.RELIABLE)
+    pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
+    ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE),
+                     *ros.endpoints(node, common.ASSIGNMENTS),
+                     *ros.endpoints(planner, common.ASSIGNMENTS))
+    for msg in _ghost_states(snap, 1.0):
+        pub.publish(msg)
+    good = fleet_state_msg(snap)
+    good.header.stamp = stamp_from_seconds(9.0)
+    pub.publish(good)
+    ros.wait_for(lambda: got, what="the answer to the good state")
+    assert [stamp_nanos(m.header.stamp) for m in got] == [stamp_nanos(good.header.stamp)]
+    assert {a.pursuer_id for a in got[0].assignments} == {"p1", "p2"}
+
+
+def test_flow_server_ignores_states_of_another_fleet(ros, scenario_path) -> None:
+    """Bug caught: ``bad id!`` stopped the flow server (its /<id>/flow publisher raised), and
+    every unknown id got a publisher of its own (2000 ids, 2000 publishers). The good state
+    after them must still get the flow at e1, and no publisher for a ghost may exist."""
+    server = ros.add(FlowFieldServer(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario_path)]))
+    snap = Fleet(scenario_file.load(scenario_path)).snapshot()
+    node = ros.node("ghost_feeder")
+    flows: list[TwistStamped] = []
+    node.create_subscription(TwistStamped, common.flow_topic("e1"), flows.append,
+                             common.SENSOR)
+    pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
+    ros.wait_matched(pub, *ros.endpoints(server, common.FLEET_STATE),
+                     *ros.endpoints(node, common.flow_topic("e1")),
+                     *ros.endpoints(server, common.flow_topic("e1")))
+    for msg in _ghost_states(snap, 1.0):
+        pub.publish(msg)
+    good = fleet_state_msg(snap)
+    good.header.stamp = stamp_from_seconds(9.0)
+    pub.publish(good)
+    ros.wait_for(lambda: flows, what="the flow at the good state")
+    assert [stamp_nanos(f.header.stamp) for f in flows] == [stamp_nanos(good.header.stamp)]
+    assert set(server.vehicle_pubs) == {"p1", "p2", "e1"}
+
+
+def test_oversized_flow_query_is_refused_and_the_next_is_answered(ros, scenario_path) -> None:
+    """Bug caught: a query of 10^6 points kept the server busy for 29 s. One point over the
+    cap is refused at once with a message naming the limit; a query at the cap and a small
+    one after it are answered."""
+    ros.add(FlowFieldServer(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario_path)]))
+    client = ros.node("query_client").create_client(QueryFlow, common.FLOW_QUERY)
+    big = QueryFlow.Request(time=0.0, points=[Point()] * (MAX_QUERY_POINTS + 1))
+    res = ros.call(client, big, timeout=30)
+    assert res.status == QueryFlow.Response.STATUS_INVALID_INPUT
+    assert f"{MAX_QUERY_POINTS}" in res.message and not res.velocities
+    small = QueryFlow.Request(time=0.0, points=[Point(x=1.0, y=2.0)])
+    res = ros.call(client, small)
+    assert res.status == QueryFlow.Response.STATUS_OK
+    assert [res.velocities[0].x, res.velocities[0].y] == pytest.approx([0.2, 0.1], abs=1e-12)
+
+
+@pytest.mark.parametrize("yaml_text", [
+    SCENARIO.replace("max_speed: 1.0}", "max_speed: " + "9" * 400 + "}", 1),
+    SCENARIO.replace("name: malformed", "name: malformed\ndescription: "
+                     + "[" * 5000 + "]" * 5000),
+    SCENARIO.replace("velocity: [0.2, 0.1]", "velocity: ['1/0', 0.1]"),
+], ids=["400_digit_int", "deep_nesting", "expression_1/0"])
+def test_fleet_sim_reset_with_a_hostile_scenario_replies_and_keeps_running(
+        ros, scenario_path, yaml_text) -> None:
+    """Bug caught: only ScenarioError was caught, so ZeroDivisionError / OverflowError /
+    RecursionError of the loader escaped ~/reset, the node stopped and the caller never got
+    a reply. Each must be answered success=false with a message, and a good reset after it
+    must be applied (its new vehicles appear at step 0). (``1/0`` in an expression is now
+    refused by the loader itself; the case stays so that the reply is checked for it too.)"""
+    ros.add(FleetSim(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario_path), Parameter("lockstep", value="false")]))
+    node = ros.node("reset_client")
+    states: list[FleetState] = []
+    node.create_subscription(FleetState, common.FLEET_STATE, states.append, common.RELIABLE)
+    reset = node.create_client(ResetScenario, "/fleet_sim/reset")
+    reply = ros.call(reset, ResetScenario.Request(scenario_yaml=yaml_text))
+    assert not reply.success and reply.message
+    other = SCENARIO.replace("id: p1", "id: q1")
+    assert ros.call(reset, ResetScenario.Request(scenario_yaml=other)).success
+    ros.wait_for(lambda: any(s.vehicles[0].id == "q1" for s in states), what="the new run")
+
+
+def test_a_flood_of_nan_commands_is_logged_once_per_cause(ros, scenario_path, capfd) -> None:
+    """Bug caught: every rejected command was logged (1814 WARN lines in 2 s at 20 kHz).
+    500 NaN commands to p1 then a good one, on one publisher (so handled in order): in
+    lockstep the good one completes the step's commands with p2's, and the state of step 1
+    is the event up to which the log is counted. At most a handful of lines may name the
+    rejection; the first must say why."""
+    ros.add(FleetSim(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario_path), Parameter("wait_for_subscribers", value=1)]))
+    node = ros.node("flood_client")
+    states: list[FleetState] = []
+    node.create_subscription(FleetState, common.FLEET_STATE, states.append, common.RELIABLE)
+    p1 = node.create_publisher(Twist, common.cmd_vel_topic("p1"), common.RELIABLE)
+    p2 = node.create_publisher(Twist, common.cmd_vel_topic("p2"), common.RELIABLE)
+    sim = ros.nodes[0]
+    ros.wait_matched(p1, p2, *ros.endpoints(sim, common.cmd_vel_topic("p1")),
+                     *ros.endpoints(sim, common.cmd_vel_topic("p2")))
+    ros.wait_for(lambda: states, what="state 0")
+    bad = Twist()
+    bad.linear.x = math.nan
+    for _ in range(500):
+        p1.publish(bad)
+    p1.publish(Twist())
+    p2.publish(Twist())
+    ros.wait_for(lambda: any(s.step >= 1 for s in states), what="step 1")
+    lines = [ln for ln in capfd.readouterr().err.splitlines() if "rejected command" in ln]
+    assert 1 <= len(lines) <= 3, lines
+    assert "not finite" in lines[0]
+
+
+def test_reset_replies_whatever_the_load_raises(ros, scenario_path) -> None:
+    """Bug caught: ``serve_reset`` caught only ScenarioError / OSError / UnicodeError, so any
+    other exception of a node's load stopped the node without a reply. This does not rely on
+    what the loader raises today (it is being hardened): the node's own load raises a
+    RuntimeError, the reply must say so, and the service must answer the next request."""
+    from rclpy.node import Node
+
+    calls: list[str] = []
+
+    def load(scenario):  # type: ignore[no-untyped-def]
+        calls.append(scenario.name)
+        if len(calls) == 1:
+            raise RuntimeError("the load broke")
+        return f"loaded {scenario.name}"
+
+    server = ros.add(Node("reset_server", context=ros.context))
+    server.scenario = scenario_file.load(scenario_path)
+    common.serve_reset(server, load)
+    reset = ros.node("reset_client").create_client(ResetScenario, "/reset_server/reset")
+    reply = ros.call(reset, ResetScenario.Request(scenario=scenario_path))
+    assert not reply.success and "RuntimeError: the load broke" in reply.message
+    reply = ros.call(reset, ResetScenario.Request(scenario=scenario_path))
+    assert reply.success and reply.message == "loaded malformed"
