@@ -166,7 +166,8 @@ def test_a_flood_of_nan_commands_is_logged_once_per_cause(ros, scenario_path, ca
     500 NaN commands to p1 then a good one, on one publisher (so handled in order): in
     lockstep the good one completes the step's commands with p2's, and the state of step 1
     is the event up to which the log is counted. At most a handful of lines may name the
-    rejection; the first must say why."""
+    rejection; the first must say why. A NaN to p2 (another cause) after the flood must still
+    get its line: rclpy's per-call-site throttle would have swallowed it."""
     ros.add(FleetSim(context=ros.context, parameter_overrides=[
         Parameter("scenario", value=scenario_path), Parameter("wait_for_subscribers", value=1)]))
     node = ros.node("flood_client")
@@ -183,11 +184,14 @@ def test_a_flood_of_nan_commands_is_logged_once_per_cause(ros, scenario_path, ca
     for _ in range(500):
         p1.publish(bad)
     p1.publish(Twist())
+    p2.publish(bad)          # another cause: logged at once although p1's are being held
     p2.publish(Twist())
     ros.wait_for(lambda: any(s.step >= 1 for s in states), what="step 1")
     lines = [ln for ln in capfd.readouterr().err.splitlines() if "rejected command" in ln]
-    assert 1 <= len(lines) <= 3, lines
-    assert "not finite" in lines[0]
+    p1_lines = [ln for ln in lines if "for p1" in ln]
+    assert 1 <= len(p1_lines) <= 3, lines
+    assert "is not finite" in p1_lines[0]
+    assert len([ln for ln in lines if "for p2" in ln]) == 1, lines
 
 
 def test_reset_replies_whatever_the_load_raises(ros, scenario_path) -> None:
