@@ -83,7 +83,13 @@ class FlowFieldServer(Node):
     def _on_clock(self, msg: Clock) -> None:
         t = cv.seconds_from_stamp(msg.clock)
         if not self._steady() and t >= self.next_publish - 1e-9:
-            self._publish_grid(t)
+            try:
+                self._publish_grid(t)
+            except Exception as exc:  # noqa: BLE001 - anyone may publish /clock
+                # a gridded record with time_outside: error raised past its last time and
+                # stopped the node; next_publish stays, so a later good time gets its grid
+                self.rejected("clock", f"no flow grid at /clock t = {t}: "
+                              f"{type(exc).__name__}: {common.short(str(exc), 300)}")
 
     def _on_fleet(self, msg: FleetState) -> None:
         try:

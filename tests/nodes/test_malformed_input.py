@@ -217,3 +217,35 @@ def test_reset_replies_whatever_the_load_raises(ros, scenario_path) -> None:
     assert not reply.success and "RuntimeError: the load broke" in reply.message
     reply = ros.call(reset, ResetScenario.Request(scenario=scenario_path))
     assert reply.success and reply.message == "loaded malformed"
+
+
+def test_flow_server_survives_a_clock_past_its_gridded_record(ros, tmp_path) -> None:
+    """Bug caught: with ``time_outside: error`` a /clock past the wind file's last time made
+    sampling the grid raise inside the /clock callback, and the server stopped. The clocks
+    beyond the record must be refused (no grid stamped there); a later clock inside it,
+    on the same publisher, must still get its grid."""
+    from pe_ros_interfaces.msg import FlowGrid
+    from rosgraph_msgs.msg import Clock
+
+    from pe_ros.resources import bundled_scenarios
+
+    wind = bundled_scenarios()["chapter5_wind"]
+    text = wind.read_text().replace("time_outside: periodic", "time_outside: error").replace(
+        "../flows/synthetic_wind.nc", str((wind.parent / "../flows/synthetic_wind.nc").resolve()))
+    path = tmp_path / "wind_error.yaml"
+    path.write_text(text.replace("shape: [17, 17, 17]", "shape: [5, 5, 5]"))
+    server = ros.add(FlowFieldServer(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=str(path))]))
+    node = ros.node("clock_feeder")
+    grids: list[FlowGrid] = []
+    node.create_subscription(FlowGrid, common.FLOW_GRID, grids.append, common.LATCHED)
+    clock = node.create_publisher(Clock, common.CLOCK, common.SENSOR)
+    ros.wait_matched(clock, *ros.endpoints(server, common.CLOCK))
+    ros.wait_for(lambda: grids, what="the grid at t = 0")
+    clock.publish(Clock(clock=stamp_from_seconds(1e6)))
+    clock.publish(Clock(clock=stamp_from_seconds(1e6 + 1)))
+    clock.publish(Clock(clock=stamp_from_seconds(2.0)))
+    ros.wait_for(lambda: any(stamp_nanos(g.header.stamp) == stamp_nanos(
+        stamp_from_seconds(2.0)) for g in grids), what="the grid at t = 2")
+    assert all(stamp_nanos(g.header.stamp) < stamp_nanos(stamp_from_seconds(10.0))
+               for g in grids)
