@@ -3,11 +3,25 @@
 Every problem is reported as ``ScenarioError`` naming the file and the dotted field path,
 e.g. ``scenario.yaml: vehicles[2].max_speed: must be a positive number``; the command line
 prints that single line and exits non-zero.
+
+Limits (issue 15: no file can crash, hang or exhaust the loader): the file is UTF-8 text of
+at most :data:`MAX_FILE_BYTES`; YAML aliases/anchors are refused and nesting is at most
+:data:`MAX_YAML_DEPTH` levels; every key at every level must be known (the error lists the
+valid ones); numbers are finite and at most :data:`MAX_ABS` in magnitude;
+``dt >= MIN_DT``, ``t_max / dt <= MAX_STEPS``; periods and timeouts ``>= MIN_PERIOD``;
+at most :data:`MAX_VEHICLES` vehicles with ids that are ROS names (:data:`ID_PATTERN`);
+``max_speed * dt`` and ``capture_radius`` below the domain's diagonal; a fixed evader
+velocity at most ``VELOCITY_SLACK`` above its ``max_speed``; expression flows are sampled
+on a grid of the domain and times in ``[0, t_max]`` and refused if not finite there (or
+faster than a stated ``speed_bound``); expression sizes are bounded in
+:mod:`pe_ros.core.flow.expression`. Arithmetic errors while building become the one-line
+error naming the field.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +30,7 @@ import yaml
 
 from .core.domain import Box, Domain
 from .core.flow.expression import ExpressionError
+from .core.flow.expression_flow import ExpressionFlow
 from .core.flow.flow_field import FlowField
 from .core.flow.flow_models import FLOW_MODELS, build_flow
 from .core.flow.gridded_flow import TIME_OUTSIDE, GriddedFlow, OutsideGridError
@@ -47,6 +62,39 @@ from .core.sim.scenario import (
 from .resources import bundled_scenarios
 from .wind_files import WindFileError, read_wind_file
 
+#: largest scenario file [bytes]
+MAX_FILE_BYTES = 4_000_000
+#: deepest YAML nesting (mappings and lists)
+MAX_YAML_DEPTH = 32
+#: largest magnitude of any number in a scenario
+MAX_ABS = 1e9
+#: smallest simulation step [s]
+MIN_DT = 1e-6
+#: most simulation steps, t_max / dt
+MAX_STEPS = 10**7
+#: smallest period or timeout (publish, replan, controller, lockstep, command) [s]
+MIN_PERIOD = 1e-3
+#: most vehicles
+MAX_VEHICLES = 10_000
+#: a vehicle id: a ROS name token (letters, digits, underscore; no leading digit; <= 64)
+ID_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+#: relative excess of a fixed evader velocity over its max_speed accepted (then clamped):
+#: demo.yaml's [-0.4, -0.5] is 0.6403 for max_speed 0.64
+VELOCITY_SLACK = 0.01
+#: a vehicle's keys
+VEHICLE_KEYS = ("id", "role", "position", "max_speed", "behaviour", "affected_by_flow")
+#: the keys of each behaviour type (besides ``type``)
+BEHAVIOUR_KEYS = {"fixed_velocity": ("velocity",), "constant_bearing": ("bearing", "direction"),
+                  "stationary": (), "external": ()}
+#: each analytic flow model's keys (besides ``model`` and ``diffusion``); channel and
+#: gridded check theirs where they are built
+FLOW_KEYS = {"uniform": ("velocity",), "uniform_time_varying": ("velocity", "speed_bound"),
+             "affine": ("A", "center", "gamma"), "rankine": ("w0", "singularities"),
+             "hurricane": ("A", "center", "height"), "expression": ("velocity", "speed_bound")}
+SINGULARITY_KEYS = ("center", "radius", "A")
+TOP_KEYS = ("name", "description", "dimension", "domain", "flow", "vehicles", "simulation",
+            "planner", "grid", "controller", "linear_game")
+
 
 class ScenarioError(ValueError):
     """A scenario that cannot be used: ``source`` (file), dotted ``field`` path and ``problem``,
@@ -69,38 +117,68 @@ class _Reader:
             raise self.fail(field, "must be a mapping")
         return data
 
+    def keys(self, data: dict, valid: Any, field: str, what: str = "") -> None:
+        """Unknown keys of ``data`` are an error listing the ``valid`` ones."""
+        unknown = sorted(map(str, set(data) - set(valid)))
+        if unknown:
+            where = f"{field}.{unknown[0]}" if field else unknown[0]
+            raise self.fail(where, f"unknown field{what} (valid: {', '.join(valid)})")
+
     def number(self, data: dict, key: str, field: str, *, default: Any = None,
                positive: bool = False, nonneg: bool = False) -> float:
         value = data.get(key, default)
         path = f"{field}.{key}" if field else key
         if value is None:
             raise self.fail(path, "is required")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value):
-            raise self.fail(path, f"must be a finite number, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(path, f"must be a finite number, got {_short(value)}")
+        value = self.bounded(value, path)
         if positive and value <= 0:
             raise self.fail(path, f"must be > 0, got {value}")
         if nonneg and value < 0:
             raise self.fail(path, f"must be >= 0, got {value}")
         return float(value)
 
+    def bounded(self, value: int | float, path: str) -> float:
+        """``value`` as a float, finite and at most :data:`MAX_ABS` in magnitude."""
+        try:
+            x = float(value)
+        except OverflowError:
+            x = math.inf
+        if not math.isfinite(x):
+            raise self.fail(path, f"must be a finite number, got {_short(value)}")
+        if abs(x) > MAX_ABS:
+            raise self.fail(path, f"must be at most {MAX_ABS:g} in magnitude, got {x:g}")
+        return x
+
     def vector(self, value: Any, field: str, dim: int | None = None) -> tuple[float, ...]:
         if not isinstance(value, (list, tuple)) or not value:
-            raise self.fail(field, f"must be a list of numbers, got {value!r}")
+            raise self.fail(field, f"must be a list of numbers, got {_short(value)}")
+        if dim is not None and len(value) != dim:
+            raise self.fail(field, f"must have {dim} entries, got {len(value)}")
         out = []
         for k, v in enumerate(value):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise self.fail(f"{field}[{k}]", f"must be a finite number, got {v!r}")
-            out.append(float(v))
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise self.fail(f"{field}[{k}]", f"must be a finite number, got {_short(v)}")
+            out.append(self.bounded(v, f"{field}[{k}]"))
         if dim is not None and len(out) != dim:
             raise self.fail(field, f"must have {dim} entries, got {len(out)}")
         return tuple(out)
+
+
+def _short(value: Any) -> str:
+    """``repr`` cut to 60 characters (a 400-digit number must not fill the error line)."""
+    text = repr(value) if not isinstance(value, int) or abs(value) < 10**40 \
+        else f"an integer of {len(str(abs(value)))} digits"
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def resolve(name_or_path: str) -> Path:
     """A bundled scenario name or a file path -> existing file."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") or p.exists():
+        if p.is_dir():
+            raise ScenarioError(str(p), "file", "is a directory, not a scenario file")
         if not p.is_file():
             raise ScenarioError(str(p), "file", "does not exist")
         return p
@@ -115,28 +193,39 @@ def load(name_or_path: str) -> Scenario:
     """Read and validate a scenario given by bundled name (``demo``) or YAML path. Raises
     :class:`ScenarioError`."""
     path = resolve(name_or_path)
-    return parse(path.read_text(), source=str(path))
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(str(path), "file", f"{size} bytes, more than {MAX_FILE_BYTES}")
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(str(path), "file", f"cannot read ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), "file", f"not UTF-8 text (byte 0x{raw[exc.start]:02x} "
+                            f"at offset {exc.start})") from None
+    return parse(text, source=str(path))
 
 
 def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     """Validate scenario YAML ``text`` into a :class:`Scenario`; ``source`` names it in errors.
     Raises :class:`ScenarioError` for invalid YAML, an unknown or missing field, or a bad value."""
     r = _Reader(source)
+    if len(text) > MAX_FILE_BYTES:
+        raise r.fail("file", f"{len(text)} characters, more than {MAX_FILE_BYTES}")
     try:
-        data = yaml.safe_load(text)
+        _check_yaml_events(r, text)
+        data = yaml.load(text, Loader=_LOADER)   # noqa: S506 - a safe loader (C or Python)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "yaml"
         raise r.fail(where, f"not valid YAML ({getattr(exc, 'problem', exc)})") from None
     data = r.mapping(data, "<top level>")
-    unknown = set(data) - {"name", "description", "dimension", "domain", "flow", "vehicles",
-                           "simulation", "planner", "grid", "controller",
-                           "linear_game"}
-    if unknown:
-        raise r.fail(sorted(unknown)[0], "unknown field")
+    r.keys(data, TOP_KEYS, "")
     dim = data.get("dimension", 2)
-    if dim not in (2, 3):
-        raise r.fail("dimension", f"must be 2 or 3, got {dim!r}")
+    if isinstance(dim, bool) or not isinstance(dim, int) or dim not in (2, 3):
+        raise r.fail("dimension", f"must be 2 or 3, got {_short(dim)}")
     dom = r.mapping(data.get("domain"), "domain")
     try:
         domain = Box(r.vector(dom.get("lower"), "domain.lower", dim),
@@ -146,9 +235,12 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
             raise
         raise r.fail("domain", str(exc).removeprefix("domain: ")) from None
 
+    box = domain
+    diagonal = float(np.linalg.norm(np.subtract(box.upper, box.lower)))
+    sim = _simulation(r, data.get("simulation", {}), diagonal)
     flow = _flow(r, data.get("flow"), dim, domain)
+    _check_flow_samples(r, flow, data.get("flow"), box, sim.t_max)
     domain = Domain.of(domain, flow.obstacles)
-    sim = _simulation(r, data.get("simulation", {}))
     drift = flow.drift if isinstance(flow, StochasticFlow) else flow
     if isinstance(drift, GriddedFlow):
         try:
@@ -165,11 +257,9 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     method = str(planner.get("method", "II"))
     if method not in PLANNER_METHODS:
         raise r.fail("planner.method", f"must be I or II, got {method!r}")
-    unknown = set(planner) - {"mode", "law", "method", "commands", "replan_period",
-                              "deviation_tolerance", "guards_join", "level_set_preset",
-                              "horizon"}
-    if unknown:
-        raise r.fail(f"planner.{sorted(unknown)[0]}", "unknown field")
+    r.keys(planner, ("mode", "law", "method", "commands", "replan_period",
+                     "deviation_tolerance", "guards_join", "level_set_preset", "horizon"),
+           "planner")
     dp = PlannerSettings()
     preset = planner.get("level_set_preset", dp.level_set_preset)
     if preset not in LEVEL_SET_PRESETS:
@@ -180,21 +270,20 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     if not isinstance(guards_join, bool):
         raise r.fail("planner.guards_join", "must be true or false")
     reach = dict(
-        replan_period=r.number(planner, "replan_period", "planner",
-                               default=dp.replan_period, positive=True),
+        replan_period=_period(r, planner, "replan_period", "planner", dp.replan_period),
         deviation_tolerance=r.number(planner, "deviation_tolerance", "planner",
                                      default=dp.deviation_tolerance, positive=True),
         horizon=r.number(planner, "horizon", "planner", default=dp.horizon, positive=True),
         guards_join=guards_join, level_set_preset=preset)
     grid = r.mapping(data.get("grid", {}), "grid")
+    r.keys(grid, ("shape", "publish_period"), "grid")
     shape = grid.get("shape", [21] * dim)
     if not (isinstance(shape, list) and len(shape) == dim
             and all(isinstance(s, int) and not isinstance(s, bool) and 2 <= s <= 512
                     for s in shape)):
-        raise r.fail("grid.shape", f"must be {dim} integers in [2, 512], got {shape!r}")
-    grid_settings = GridSettings(tuple(shape), r.number(grid, "publish_period", "grid",
-                                                        default=0.5, positive=True))
-    vehicles = _vehicles(r, data.get("vehicles"), dim, domain)
+        raise r.fail("grid.shape", f"must be {dim} integers in [2, 512], got {_short(shape)}")
+    grid_settings = GridSettings(tuple(shape), _period(r, grid, "publish_period", "grid", 0.5))
+    vehicles = _vehicles(r, data.get("vehicles"), dim, domain, diagonal / sim.dt)
     controller = _controller(r, data.get("controller", {}), vehicles)
     commands = planner.get("commands", True)
     if not isinstance(commands, bool):
@@ -204,14 +293,99 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise r.fail("name", "must be a non-empty string")
+    description = data.get("description", "")
+    if not isinstance(description, (str, int, float)):
+        raise r.fail("description", f"must be text, got {_short(description)}")
     return Scenario(
         name=name, dimension=dim, domain=domain, flow=flow, vehicles=vehicles,
         simulation=sim,
         planner=PlannerSettings(mode=mode, law=law, method=method, commands=commands, **reach),
         grid=grid_settings, controller=controller,
         linear_game=_linear_game(r, data.get("linear_game", {})),
-        description=str(data.get("description", "")), source=source,
+        description=str(description), source=source,
     )
+
+
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+#: most YAML nodes (10 000 vehicles of a dozen nodes each fit)
+MAX_YAML_NODES = 1_000_000
+
+
+def _check_yaml_events(r: _Reader, text: str) -> None:
+    """Refuse aliases (a billion-laughs bomb expands 9^9-fold in a few lines), nesting deeper
+    than :data:`MAX_YAML_DEPTH` (the composer recurses per level) and more than
+    :data:`MAX_YAML_NODES` nodes, from the event stream, before anything is built."""
+    depth = nodes = 0
+    for event in yaml.parse(text, Loader=_LOADER):
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+            line = event.start_mark.line + 1
+            raise r.fail(f"line {line}", "YAML anchors and aliases (&name, *name) are not "
+                         "allowed")
+        if isinstance(event, (yaml.ScalarEvent, yaml.CollectionStartEvent)):
+            nodes += 1
+            if nodes > MAX_YAML_NODES:
+                raise r.fail(f"line {event.start_mark.line + 1}",
+                             f"more than {MAX_YAML_NODES} YAML values")
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                raise r.fail(f"line {event.start_mark.line + 1}",
+                             f"nested deeper than {MAX_YAML_DEPTH} levels")
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+def _period(r: _Reader, data: dict, key: str, field: str, default: float) -> float:
+    value = r.number(data, key, field, default=default, positive=True)
+    if value < MIN_PERIOD:
+        raise r.fail(f"{field}.{key}", f"must be >= {MIN_PERIOD:g} s, got {value:g}")
+    return value
+
+
+def _check_numbers(r: _Reader, value: Any, path: str, text: bool = False) -> None:
+    """Every leaf of a nested flow parameter a number, finite and at most :data:`MAX_ABS`
+    (``text``: or an expression string; numpy would turn ``"1e308"`` into a number)."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_numbers(r, v, f"{path}.{k}", text)
+    elif isinstance(value, list):
+        for k, v in enumerate(value):
+            _check_numbers(r, v, f"{path}[{k}]", text)
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        r.bounded(value, path)
+    elif not (text and isinstance(value, str)):
+        raise r.fail(path, f"must be a number, got {_short(value)}")
+
+
+def _check_flow_samples(r: _Reader, flow: FlowField, data: Any, box: Box,
+                        t_max: float) -> None:
+    """An expression flow must be finite on an 11^d grid of the domain at 101 times in
+    [0, t_max] (``1/(t - 1)`` is refused, not turned into NaN at t = 1), and no faster there
+    than its stated ``speed_bound``. A sample grid, not a proof: a singularity between its
+    nodes is not seen."""
+    drift = flow.drift if isinstance(flow, StochasticFlow) else flow
+    if not isinstance(drift, ExpressionFlow):
+        return
+    dim = drift.dimension
+    axes = [np.linspace(lo, hi, 11) for lo, hi in zip(box.lower, box.upper)]
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+    fastest = 0.0
+    for t in np.linspace(0.0, t_max, 101):
+        try:
+            with np.errstate(all="ignore"):
+                w = np.asarray(drift.velocity(nodes, float(t)), dtype=float)
+        except (ArithmeticError, ValueError, MemoryError, RecursionError) as exc:
+            raise r.fail("flow.velocity", f"cannot be evaluated at t = {t:g} "
+                         f"({type(exc).__name__})") from None
+        bad = ~np.all(np.isfinite(w), axis=-1)
+        if bad.any():
+            raise r.fail("flow.velocity", f"is not finite at {nodes[bad][0].tolist()}, "
+                         f"t = {t:g} (sampled on an 11^{dim} grid of the domain, 101 times)")
+        fastest = max(fastest, float(np.max(np.linalg.norm(w, axis=-1))))
+    bound = data.get("speed_bound")
+    if bound is not None and fastest > float(bound) * (1 + 1e-9):
+        raise r.fail("flow.speed_bound", f"{bound:g} is below the flow's speed "
+                     f"{fastest:.6g} sampled in the domain")
 
 
 def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
@@ -224,6 +398,19 @@ def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
     if model not in FLOW_MODELS:
         raise r.fail("flow.model", f"unknown model {model!r} (known: {', '.join(FLOW_MODELS)})")
     params = {k: v for k, v in data.items() if k not in ("model", "diffusion")}
+    if model in FLOW_KEYS:
+        for k, v in params.items():
+            _check_numbers(r, v, f"flow.{k}", text=k == "velocity" and model in (
+                "expression", "uniform_time_varying"))
+    if model == "rankine":
+        sings = params.get("singularities")
+        if not isinstance(sings, list) or not sings:
+            raise r.fail("flow.singularities", "must be a non-empty list")
+        if len(sings) > 1000:
+            raise r.fail("flow.singularities", f"at most 1000, got {len(sings)}")
+        for k, sing in enumerate(sings):
+            r.keys(r.mapping(sing, f"flow.singularities[{k}]"), SINGULARITY_KEYS,
+                   f"flow.singularities[{k}]")
     if model == "gridded":
         file = params.get("file")
         if file is not None and not (isinstance(file, str) and file):
@@ -245,6 +432,11 @@ def _flow(r: _Reader, data: Any, dim: int, domain: Box) -> FlowField:
         raise r.fail("flow.file", str(exc)) from None
     except (ValueError, TypeError) as exc:
         raise r.fail("flow", str(exc)) from None
+    except (ArithmeticError, RecursionError, MemoryError) as exc:
+        where = "flow.velocity" if model in ("expression", "uniform_time_varying") else "flow"
+        raise r.fail(where, f"cannot be evaluated ({type(exc).__name__}: {exc})") from None
+    if model in FLOW_KEYS:      # after building: a missing key is named first
+        r.keys(params, FLOW_KEYS[model], "flow", f" for model {model}")
     if flow.dimension != dim:
         raise r.fail("flow", f"is {flow.dimension}D but dimension is {dim}")
     if isinstance(flow, GriddedFlow):
@@ -340,27 +532,33 @@ def _wind_path(r: _Reader, file: str) -> str:
     return str(Path(r.source).parent / Path(file).expanduser())
 
 
-def _simulation(r: _Reader, data: Any) -> SimulationSettings:
+def _simulation(r: _Reader, data: Any, diagonal: float) -> SimulationSettings:
     data = r.mapping(data, "simulation")
-    unknown = set(data) - set(SimulationSettings.__dataclass_fields__)
-    if unknown:
-        raise r.fail(f"simulation.{sorted(unknown)[0]}", "unknown field")
+    r.keys(data, tuple(SimulationSettings.__dataclass_fields__), "simulation")
     d = SimulationSettings()
     lockstep = data.get("lockstep", d.lockstep)
     if not isinstance(lockstep, bool):
         raise r.fail("simulation.lockstep", "must be true or false")
+    dt = r.number(data, "dt", "simulation", default=d.dt, positive=True)
+    if dt < MIN_DT:
+        raise r.fail("simulation.dt", f"must be >= {MIN_DT:g} s, got {dt:g}")
+    t_max = r.number(data, "t_max", "simulation", default=d.t_max, positive=True)
+    if t_max / dt > MAX_STEPS:
+        raise r.fail("simulation.t_max", f"t_max / dt = {t_max / dt:.3g} steps, more than "
+                     f"{MAX_STEPS:.0e}")
+    radius = r.number(data, "capture_radius", "simulation", default=d.capture_radius,
+                      positive=True)
+    if radius >= diagonal:
+        raise r.fail("simulation.capture_radius", f"{radius:g} is not smaller than the "
+                     f"domain's diagonal {diagonal:g}")
     return SimulationSettings(
-        dt=r.number(data, "dt", "simulation", default=d.dt, positive=True),
-        t_max=r.number(data, "t_max", "simulation", default=d.t_max, positive=True),
-        capture_radius=r.number(data, "capture_radius", "simulation",
-                                default=d.capture_radius, positive=True),
+        dt=dt, t_max=t_max, capture_radius=radius,
         real_time_factor=r.number(data, "real_time_factor", "simulation",
                                   default=d.real_time_factor, nonneg=True),
         lockstep=lockstep,
-        lockstep_timeout=r.number(data, "lockstep_timeout", "simulation",
-                                  default=d.lockstep_timeout, positive=True),
-        command_timeout=r.number(data, "command_timeout", "simulation",
-                                 default=d.command_timeout, positive=True),
+        lockstep_timeout=_period(r, data, "lockstep_timeout", "simulation",
+                                 d.lockstep_timeout),
+        command_timeout=_period(r, data, "command_timeout", "simulation", d.command_timeout),
         seed=_seed(r, data.get("seed", d.seed)),
     )
 
@@ -373,9 +571,7 @@ def _seed(r: _Reader, value: Any) -> int:
 
 def _linear_game(r: _Reader, data: Any) -> LinearGameSettings:
     data = r.mapping(data, "linear_game")
-    unknown = set(data) - {"half_width", "resolution", "horizon"}
-    if unknown:
-        raise r.fail(f"linear_game.{sorted(unknown)[0]}", "unknown field")
+    r.keys(data, ("half_width", "resolution", "horizon"), "linear_game")
     d = LinearGameSettings()
     res = data.get("resolution", d.resolution)
     if isinstance(res, bool) or not isinstance(res, int) or not 11 <= res <= 1001:
@@ -393,10 +589,8 @@ CONTROLLERS = ("none", *CONTROLLER_TYPES)
 
 def _controller(r: _Reader, data: Any, vehicles: tuple[VehicleSpec, ...]) -> ControllerSettings:
     data = r.mapping(data, "controller")
-    unknown = set(data) - {"type", "horizon", "period", "n_steps", "iterations", "gamma",
-                           "optimal_evaders"}
-    if unknown:
-        raise r.fail(f"controller.{sorted(unknown)[0]}", "unknown field")
+    r.keys(data, ("type", "horizon", "period", "n_steps", "iterations", "gamma",
+                  "optimal_evaders"), "controller")
     kind = data.get("type", "none")
     if kind not in CONTROLLERS:
         raise r.fail("controller.type", f"unknown controller {kind!r} "
@@ -405,8 +599,9 @@ def _controller(r: _Reader, data: Any, vehicles: tuple[VehicleSpec, ...]) -> Con
     ints = {}
     for key in ("n_steps", "iterations"):
         v = data.get(key, getattr(d, key))
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise r.fail(f"controller.{key}", f"must be a positive integer, got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 10**6:
+            raise r.fail(f"controller.{key}", f"must be an integer in [1, 10^6], got "
+                         f"{_short(v)}")
         ints[key] = v
     evaders = data.get("optimal_evaders", [])
     known = {v.id for v in vehicles if v.role == EVADER}
@@ -420,23 +615,29 @@ def _controller(r: _Reader, data: Any, vehicles: tuple[VehicleSpec, ...]) -> Con
     return ControllerSettings(
         kind=kind,
         horizon=r.number(data, "horizon", "controller", default=d.horizon, positive=True),
-        period=r.number(data, "period", "controller", default=d.period, positive=True),
+        period=_period(r, data, "period", "controller", d.period),
         gamma=r.number(data, "gamma", "controller", default=d.gamma, positive=True),
         optimal_evaders=tuple(evaders), **ints,
     )
 
 
-def _vehicles(r: _Reader, data: Any, dim: int, domain: Box) -> tuple[VehicleSpec, ...]:
+def _vehicles(r: _Reader, data: Any, dim: int, domain: Box,
+              speed_limit: float) -> tuple[VehicleSpec, ...]:
+    """``speed_limit``: the domain's diagonal / dt (no vehicle crosses it in one step)."""
     if not isinstance(data, list) or not data:
         raise r.fail("vehicles", "must be a non-empty list")
+    if len(data) > MAX_VEHICLES:
+        raise r.fail("vehicles", f"{len(data)} vehicles, more than {MAX_VEHICLES}")
     out: list[VehicleSpec] = []
     seen: set[str] = set()
     for k, item in enumerate(data):
         f = f"vehicles[{k}]"
         item = r.mapping(item, f)
+        r.keys(item, VEHICLE_KEYS, f)
         vid = item.get("id")
-        if not isinstance(vid, str) or not vid.isidentifier():
-            raise r.fail(f"{f}.id", f"must be an identifier-like string, got {vid!r}")
+        if not isinstance(vid, str) or not ID_PATTERN.fullmatch(vid):
+            raise r.fail(f"{f}.id", "must be a ROS name: letters, digits and _, not starting "
+                         f"with a digit, at most 64 characters, got {_short(vid)}")
         if vid in seen:
             raise r.fail(f"{f}.id", f"duplicate id {vid!r}")
         seen.add(vid)
@@ -447,8 +648,14 @@ def _vehicles(r: _Reader, data: Any, dim: int, domain: Box) -> tuple[VehicleSpec
         if not bool(domain.contains(pos)):
             raise r.fail(f"{f}.position", f"{list(pos)} is outside the domain")
         speed = r.number(item, "max_speed", f, positive=True)
+        if speed > speed_limit:
+            raise r.fail(f"{f}.max_speed", f"{speed:g} crosses the whole domain in one step "
+                         f"(at most diagonal / dt = {speed_limit:g})")
         beh = _behaviour(r, item.get("behaviour", {"type": "external"}), f"{f}.behaviour", dim,
                          role)
+        if beh.velocity is not None and math.hypot(*beh.velocity) > speed * (1 + VELOCITY_SLACK):
+            raise r.fail(f"{f}.behaviour.velocity", f"speed {math.hypot(*beh.velocity):g} is "
+                         f"above max_speed {speed:g}")
         in_flow = item.get("affected_by_flow", True)
         if not isinstance(in_flow, bool):
             raise r.fail(f"{f}.affected_by_flow", "must be true or false")
@@ -465,6 +672,8 @@ def _behaviour(r: _Reader, data: Any, f: str, dim: int, role: str) -> Behaviour:
         data = {"type": data}
     data = r.mapping(data, f)
     kind = data.get("type", "external")
+    if kind in BEHAVIOUR_KEYS:
+        r.keys(data, ("type", *BEHAVIOUR_KEYS[kind]), f, f" for behaviour {kind}")
     if kind not in BEHAVIOURS:
         raise r.fail(f"{f}.type", f"unknown behaviour {kind!r} (known: {', '.join(BEHAVIOURS)})")
     if role == PURSUER and kind != "external":

@@ -4,7 +4,11 @@ User text from scenario files is parsed with :mod:`ast` and checked against a wh
 numbers, the variables given by the caller (``t``, and ``x``, ``y``, ``z`` where allowed),
 ``+ - * / ** %``, unary signs and a fixed set of numpy functions. Nothing else (attributes,
 subscripts, comprehensions, lambdas, names not listed) is accepted, and ``eval``/``exec``
-are never called. The checked tree is turned once into a tree of closures over the
+are never called. Sizes are bounded so that no text can hang or crash the parser: at most
+:data:`MAX_LENGTH` characters, a syntax tree at most :data:`MAX_DEPTH` deep, integer literals
+up to :data:`MAX_INTEGER` in magnitude, finite float literals, ``**`` only with a constant
+exponent of magnitude <= :data:`MAX_EXPONENT`, and no division or ``%`` by a literal zero.
+The checked tree is turned once into a tree of closures over the
 whitelisted operations, several times faster than walking the syntax tree per call (the
 relay planner evaluates flows at single points thousands of times per step).
 """
@@ -35,6 +39,15 @@ _BINARY: dict[type[ast.operator], Callable[[Any, Any], Any]] = {
 _UNARY: dict[type[ast.unaryop], Callable[[Any], Any]] = {
     ast.UAdd: operator.pos, ast.USub: operator.neg}
 
+#: longest accepted text [characters]
+MAX_LENGTH = 10_000
+#: deepest accepted syntax tree (a sum of n terms is n deep)
+MAX_DEPTH = 100
+#: largest integer literal
+MAX_INTEGER = 10**15
+#: largest magnitude of a (constant) exponent of ``**``
+MAX_EXPONENT = 10.0
+
 #: a compiled expression: ``f(env)`` with ``env`` mapping variable names to values
 Compiled = Callable[[Mapping[str, Any]], Any]
 
@@ -55,12 +68,22 @@ class Expression:
             text = repr(float(text))
         if not isinstance(text, str) or not text.strip():
             raise ExpressionError("expected a non-empty expression string")
+        if len(text) > MAX_LENGTH:
+            raise ExpressionError(f"{text[:40]!r}...: {len(text)} characters, more than "
+                                  f"{MAX_LENGTH}")
         self.text = text
         self.variables = tuple(variables)
         try:
             tree = ast.parse(text.strip(), mode="eval")
         except SyntaxError as exc:
             raise ExpressionError(f"cannot parse {text!r}: {exc.msg}") from None
+        except (RecursionError, MemoryError, ValueError) as exc:
+            raise ExpressionError(f"cannot parse {text[:40]!r}: {type(exc).__name__}") \
+                from None
+        depth = _depth(tree.body)
+        if depth > MAX_DEPTH:
+            raise ExpressionError(f"{text[:40]!r}: nested more than {MAX_DEPTH} deep "
+                                  "(a sum of n terms is n deep)")
         self._check(tree.body)
         self.compiled: Compiled = _compile(tree.body)
         self.functions = frozenset(
@@ -75,6 +98,10 @@ class Expression:
         if isinstance(node, ast.Constant):
             if not isinstance(node.value, (int, float)) or isinstance(node.value, bool):
                 raise ExpressionError(f"{self.text!r}: only numeric constants are allowed")
+            if isinstance(node.value, int) and abs(node.value) > MAX_INTEGER:
+                raise ExpressionError(f"{self.text!r}: integer literal larger than 10^15")
+            if isinstance(node.value, float) and not math.isfinite(node.value):
+                raise ExpressionError(f"{self.text!r}: float literal is not finite")
         elif isinstance(node, ast.Name):
             if node.id not in self.variables and node.id not in _CONSTANTS:
                 allowed = ", ".join(self.variables + tuple(_CONSTANTS))
@@ -83,6 +110,13 @@ class Expression:
         elif isinstance(node, ast.BinOp):
             if type(node.op) not in _BINARY:
                 raise ExpressionError(f"{self.text!r}: operator not allowed")
+            if isinstance(node.op, ast.Pow):
+                exponent = _constant(node.right)
+                if exponent is None or abs(exponent) > MAX_EXPONENT:
+                    raise ExpressionError(f"{self.text!r}: ** needs a constant exponent of "
+                                          f"magnitude <= {MAX_EXPONENT:g}")
+            if isinstance(node.op, (ast.Div, ast.Mod)) and _constant(node.right) == 0:
+                raise ExpressionError(f"{self.text!r}: division by zero")
             self._check(node.left)
             self._check(node.right)
         elif isinstance(node, ast.UnaryOp):
@@ -110,6 +144,35 @@ class Expression:
 
     def __repr__(self) -> str:
         return f"Expression({self.text!r})"
+
+
+def _depth(root: ast.AST) -> int:
+    """Depth of the syntax tree under ``root``, without recursion (a deep tree must not
+    raise RecursionError here)."""
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        if d > MAX_DEPTH:
+            break
+        stack.extend((child, d + 1) for child in ast.iter_child_nodes(node)
+                     if not isinstance(child, (ast.operator, ast.unaryop, ast.expr_context)))
+    return deepest
+
+
+def _constant(node: ast.AST) -> float | None:
+    """The value of a numeric literal, optionally signed (``2``, ``-0.5``), else None."""
+    sign = 1.0
+    while isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.UAdd, ast.USub)):
+        sign = -sign if isinstance(node.op, ast.USub) else sign
+        node = node.operand
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
+            and not isinstance(node.value, bool):
+        try:
+            return sign * float(node.value)
+        except OverflowError:
+            return math.inf
+    return None
 
 
 def _compile(node: ast.AST) -> Compiled:
