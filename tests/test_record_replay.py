@@ -17,7 +17,7 @@ from pe_ros.bags.bag_reader import BagReader
 from pe_ros.nodes import common
 from pe_ros.nodes.planner import Planner
 from pe_ros.nodes.replayer import Replayer
-from pe_ros.viz.rrd_reader import read_rrd
+from pe_ros.viz.rrd_reader import read_column, read_rrd
 
 pytestmark = pytest.mark.ros
 
@@ -274,8 +274,11 @@ def test_bad_bags_give_clear_errors(recorded: Path, tmp_path: Path) -> None:
     with BagReader(recorded / "bag") as reader:
         expected = sum(1 for _, _, t, _ in reader.raw(["/pe/fleet/state"])
                        if t <= keep.message_end_time)
+    # issue 15: the cut bag converts up to its last complete chunk (it was refused)
     out = replay(str(truncated), "--to-rrd", str(tmp_path / "t.rrd"))
-    assert out.returncode == 2 and "recover" in out.stderr and "Traceback" not in out.stderr
+    assert out.returncode == 0 and "truncated" in out.stdout and "Traceback" not in out.stderr
+    times = read_column(tmp_path / "t.rrd", "/world/pursuers", "sim_time")
+    assert len([t for t in times if t is not None]) == expected
     fixed = subprocess.run([sys.executable, "-m", "pe_ros.cli", "bag", "recover", str(truncated)],
                            capture_output=True, text=True, timeout=60)
     assert fixed.returncode == 0 and "truncated" in fixed.stdout

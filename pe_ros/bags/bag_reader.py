@@ -3,7 +3,9 @@
 The MCAP file is read with the ``mcap`` library through its summary (index), which is much
 faster than parsing ``metadata.yaml``; QoS offers (YAML in each channel's metadata) are
 parsed only when asked for. ``metadata.yaml`` must exist all the same: a bag without it was
-not closed, and :mod:`pe_ros.bags.recover` repairs it.
+not closed, and :mod:`pe_ros.bags.recover` repairs it. An ``.mcap`` without a readable summary
+(cut: a full disk, a copy interrupted) is read front to back with the ``mcap`` stream reader up
+to its last complete record (``truncated`` is then True).
 
 Message definitions: every bag embeds the definition of each type it holds. Where that
 differs from this build's (a bag recorded by an older pe_ros, say), messages are decoded
@@ -22,6 +24,9 @@ from pathlib import Path
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema, Statistics
+from mcap.stream_reader import StreamReader
+from mcap.summary import Summary
 from rosbags.interfaces import Qos
 from rosbags.rosbag2.metadata import parse_qos
 
@@ -47,33 +52,79 @@ class TopicInfo:
         return tuple(parse_qos(self.qos_text)) if self.qos_text else ()
 
 
+_READ_ERRORS = (McapError, EOFError, ValueError, OSError, struct.error)
+
+
+def _cause(exc: BaseException) -> str:
+    """An exception as text that names its cause even when its message is empty."""
+    return f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+
+
 class BagReader:
-    """Context manager over a bag folder (metadata.yaml + one .mcap file)."""
+    """Context manager over a bag folder (metadata.yaml + one .mcap file); ``truncated``: the
+    .mcap had no readable summary and is read up to its last complete record."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         if not self.path.exists():
             raise BagError(f"{self.path}: no such bag")
-        if not (self.path / "metadata.yaml").exists():
+        if not self.path.is_dir():
+            raise BagError(f"{self.path}: not a bag folder (give the folder that holds "
+                           f"metadata.yaml and the .mcap file)")
+        files = sorted(self.path.glob("*.mcap"))
+        has_metadata = (self.path / "metadata.yaml").exists()
+        if not files and not has_metadata:
+            what = "is empty" if not any(self.path.iterdir()) else \
+                "has no metadata.yaml and no .mcap file"
+            raise BagError(f"{self.path}: not a bag (the folder {what})")
+        if not files:
+            raise BagError(f"{self.path}: no .mcap file (only MCAP bags are supported)")
+        if not has_metadata:
             raise BagError(f"{self.path}: metadata.yaml is missing - the recorder was killed "
                            f"before closing the bag; recover it with "
                            f"'pe-ros bag recover {self.path}'")
-        files = sorted(self.path.glob("*.mcap"))
-        if not files:
-            raise BagError(f"{self.path}: no .mcap file (only MCAP bags are supported)")
+        self.mcap_path = files[0]
         self._file = files[0].open("rb")
+        self.truncated = False
         try:
             self._reader = make_reader(self._file)
             summary = self._reader.get_summary()
-        except (McapError, EOFError, ValueError, OSError) as exc:
-            self._file.close()
-            raise BagError(f"{self.path}: cannot read {files[0].name} ({exc}); if the "
-                           f"recorder was killed, try 'pe-ros bag recover'") from None
+            reason = "it has no summary"
+        except _READ_ERRORS as exc:
+            summary, reason = None, f"its summary is unreadable ({_cause(exc)})"
         if summary is None:
-            self._file.close()
-            raise BagError(f"{self.path}: {files[0].name} has no summary (not closed); "
-                           f"try 'pe-ros bag recover {self.path}'")
+            summary = self._scan_records(reason)
+            self.truncated = True
         self._summary = summary
+
+    def _scan_records(self, reason: str) -> Summary:
+        """Schemas, channels, message counts and times of a summary-less .mcap, from one pass
+        of the stream reader up to its last complete record."""
+        summary = Summary()
+        counts: dict[int, int] = {}
+        start, end = None, 0
+        self._file.seek(0)
+        try:
+            for record in StreamReader(self._file).records:
+                if isinstance(record, Schema):
+                    summary.schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    summary.channels[record.id] = record
+                elif isinstance(record, Message):
+                    counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
+                    start = record.log_time if start is None else min(start, record.log_time)
+                    end = max(end, record.log_time)
+        except _READ_ERRORS as exc:
+            if not summary.channels:
+                self._file.close()
+                raise BagError(f"{self.path}: cannot read {self.mcap_path.name}: {reason}, and "
+                               f"no channel precedes the cut ({_cause(exc)})") from None
+        summary.statistics = Statistics(
+            attachment_count=0, channel_count=len(summary.channels),
+            channel_message_counts=counts, chunk_count=0, message_count=sum(counts.values()),
+            message_end_time=end, message_start_time=start or 0, metadata_count=0,
+            schema_count=len(summary.schemas))
+        return summary
 
     def __enter__(self) -> BagReader:
         return self
@@ -159,6 +210,9 @@ class BagReader:
             ) -> Iterator[tuple[str, str, int, bytes]]:
         """(topic, msgtype, log time [ns], CDR bytes) in log-time order."""
         names = self.select(topics)
+        if self.truncated:
+            yield from self._stream_messages(set(names), start_nanos or 0)
+            return
         try:
             if all(c.compression in ("", "zstd") for c in self._summary.chunk_indexes):
                 yield from self._scan_chunks(set(names), start_nanos or 0)
@@ -166,9 +220,30 @@ class BagReader:
             for schema, channel, message in self._reader.iter_messages(
                     topics=names, start_time=start_nanos, log_time_order=True):
                 yield channel.topic, schema.name, int(message.log_time), message.data
-        except (McapError, EOFError, ValueError, OSError, struct.error) as exc:
+        except _READ_ERRORS as exc:
             raise BagError(f"{self.path}: bag is truncated or corrupt after the last "
-                           f"readable message ({exc})") from None
+                           f"readable message ({_cause(exc)})") from None
+
+    def _stream_messages(self, names: set[str], start: int
+                         ) -> Iterator[tuple[str, str, int, bytes]]:
+        """A truncated .mcap's messages up to its last complete record, in log-time order
+        (held in memory to sort them: only for this fault)."""
+        summary = self._summary
+        wanted = {cid: (ch.topic, summary.schemas[ch.schema_id].name)
+                  for cid, ch in summary.channels.items() if ch.topic in names}
+        found = []
+        self._file.seek(0)
+        try:
+            for record in StreamReader(self._file).records:
+                if isinstance(record, Message) and record.channel_id in wanted \
+                        and record.log_time >= start:
+                    found.append((record.log_time, record.channel_id, record.data))
+        except _READ_ERRORS:
+            pass                            # the cut: keep every message before it
+        found.sort(key=lambda m: m[0])
+        for log_time, cid, payload in found:
+            topic, msgtype = wanted[cid]
+            yield topic, msgtype, log_time, payload
 
     def _scan_chunks(self, names: set[str], start: int) -> Iterator[tuple[str, str, int, bytes]]:
         """Fast path: walk each chunk's records with struct and keep only the wanted

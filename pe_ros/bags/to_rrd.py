@@ -28,12 +28,14 @@ from .bag_reader import BagReader
 @dataclass(frozen=True)
 class Conversion:
     """Result of :func:`bag_to_rrd`: the .rrd written, messages converted, simulated seconds
-    covered and wall seconds taken."""
+    covered and wall seconds taken; ``truncated``: the bag's .mcap was cut and was converted up
+    to its last complete record."""
 
     output: Path
     messages: int
     sim_duration: float        # simulated seconds covered by the fleet states
     wall_time: float           # seconds the conversion took (reading included)
+    truncated: bool = False
 
 
 def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
@@ -51,6 +53,7 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
     snaps, assignments = [], []
     count = 0
     with BagReader(bag) as reader:
+        truncated = reader.truncated
         info = reader.topics()
         topics = [t for t in TOPICS if t in info]
         total = sum(info[t].count for t in topics)
@@ -87,7 +90,7 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
     sim = snaps[-1].time - snaps[0].time if snaps else 0.0
     if progress is not None:
         progress(count, count)
-    return Conversion(out, count, sim, time.perf_counter() - start)
+    return Conversion(out, count, sim, time.perf_counter() - start, truncated)
 
 
 def _positions_at(logger: RerunLogger, snaps: list, t: float) -> None:  # type: ignore[type-arg]

@@ -4,6 +4,7 @@ bag back, or convert it to ``.rrd``) and ``bag info`` / ``bag recover``."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -113,7 +114,9 @@ def _to_rrd(args: argparse.Namespace) -> int:
     bar.close()
     speed = conv.sim_duration / conv.wall_time if conv.wall_time > 0 else float("inf")
     print(f"wrote {conv.output}: {conv.messages} messages, {conv.sim_duration:.2f} sim s "
-          f"in {conv.wall_time:.2f} s ({speed:.0f}x real time)")
+          f"in {conv.wall_time:.2f} s ({speed:.0f}x real time)"
+          + (" - the bag is truncated: converted up to its last complete record"
+             if conv.truncated else ""))
     return 0
 
 
@@ -133,10 +136,28 @@ def bag(args: argparse.Namespace) -> int:
 
     with BagReader(args.bag) as reader:
         dur = seconds_from_nanos(reader.end_nanos - reader.start_nanos)
-        print(f"{args.bag}: {dur:.2f} s")
+        lines = [f"{args.bag}: {dur:.2f} s"]
         for t, i in sorted(reader.topics().items()):
             latched = any(q.durability.name == "TRANSIENT_LOCAL" for q in i.qos)
-            print(f"  {t:32s} {i.msgtype:40s} {i.count:7d}"
-                  + ("  latched" if latched else "") + ("" if i.decodable else "  (unknown)")
-                  + ("" if i.same_definition else "  (older definition: not replayable)"))
+            lines.append(f"  {t:32s} {i.msgtype:40s} {i.count:7d}"
+                         + ("  latched" if latched else "")
+                         + ("" if i.decodable else "  (unknown)")
+                         + ("" if i.same_definition else "  (older definition: not replayable)"))
+        if reader.truncated:
+            print(f"note: {reader.mcap_path.name} is truncated (no summary): counted up to its "
+                  f"last complete record; 'pe-ros bag recover {args.bag}' writes a closed copy",
+                  file=sys.stderr)
+    return _print_lines(lines)
+
+
+def _print_lines(lines: list[str]) -> int:
+    """Print ``lines`` to stdout; a reader that stops early (``| head``) ends it quietly, exit
+    0 (no BrokenPipeError traceback, none at interpreter exit either)."""
+    try:
+        for line in lines:
+            print(line)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())     # the exit-time flush must not fail again
     return 0
