@@ -1,0 +1,111 @@
+"""Soak of the Rerun bridge's logging path: .rrd size and process memory over a long run.
+
+Feeds ``--pursuers`` + ``--evaders`` vehicles (default 100 + 20, every one moving on its own
+circle, a new position each step) as FleetState messages through :class:`MessageSink` and
+:class:`RerunLogger` into an .rrd, as ``rerun_bridge`` does (without DDS), for ``--steps``
+steps (default 1800 at dt = 0.1 s, 3 simulated minutes). Prints, every ``--every`` steps,
+the simulated and wall time, the .rrd size (after a flush) and the resident memory (VmRSS).
+Baseline in the same run: the same feed for ``--baseline-steps`` and twice that through a
+logger that re-logs every trail in full at each step (what the bridge did before issue 15),
+and the new logger over the same two lengths; growth ratios 2N / N (linear ~2, quadratic ~4).
+
+Usage: ``python benchmarks/bench_rerun_soak.py [--steps 1800] [--every 300]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from pe_ros import conversions as cv
+from pe_ros.core.sim.fleet import FleetSnapshot
+from pe_ros.core.sim.scenario import EVADER, PURSUER
+from pe_ros.topics import FLEET_STATE
+from pe_ros.viz.message_sink import MessageSink
+from pe_ros.viz.rerun_logger import PURSUER_COLOR, RerunLogger, default_blueprint
+
+DT = 0.1
+
+
+class WholeTrailsLogger(RerunLogger):
+    """Baseline: the logger before issue 15, every trail re-logged in full at each step."""
+
+    def __init__(self, rec: rr.RecordingStream) -> None:
+        super().__init__(rec)
+        self.whole: dict[str, list] = defaultdict(list)  # type: ignore[type-arg]
+
+    def _log_new_segments(self, ids, roles) -> None:  # type: ignore[no-untyped-def]
+        for vid in ids:
+            self.whole[vid].append(self.positions[vid].copy())
+        self._strips("/world/trails", [np.array(self.whole[v]) for v in ids],
+                     colors=[PURSUER_COLOR], labels=list(ids), radii=0.03)
+
+
+
+def snapshot(k: int, n_p: int, n_e: int) -> FleetSnapshot:
+    n = n_p + n_e
+    phase = np.arange(n) * 0.3 + 0.05 * k
+    radius = 5.0 + np.arange(n) * 0.5
+    pos = np.column_stack([np.cos(phase) * radius, np.sin(phase) * radius])
+    ids = tuple(f"p{i}" for i in range(n_p)) + tuple(f"e{i}" for i in range(n_e))
+    roles = (PURSUER,) * n_p + (EVADER,) * n_e
+    z = np.zeros((n, 2))
+    return FleetSnapshot(k * DT, k, ids, roles, pos, z, z, np.ones(n), np.zeros(n, bool), 0.1)
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def run(path: Path, steps: int, n_p: int, n_e: int, *, baseline: bool = False,
+        every: int = 0) -> int:
+    rec = rr.RecordingStream("pe_ros_soak", recording_id=path.stem)
+    rec.save(str(path), default_blueprint=default_blueprint())
+    logger = WholeTrailsLogger(rec) if baseline else RerunLogger(rec)
+    sink = MessageSink(logger)
+    start = time.perf_counter()
+    for k in range(steps):
+        sink.handle(FLEET_STATE, cv.fleet_state_msg(snapshot(k, n_p, n_e)))
+        if every and (k + 1) % every == 0:
+            rec.flush()
+            print(f"  step {k + 1:5d}  sim {(k + 1) * DT / 60:5.2f} min  "
+                  f"wall {time.perf_counter() - start:6.1f} s  "
+                  f".rrd {path.stat().st_size / 1e6:8.2f} MB  RSS {rss_mb():7.1f} MB",
+                  flush=True)
+    rec.flush()
+    rec.disconnect()
+    return path.stat().st_size
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pursuers", type=int, default=100)
+    ap.add_argument("--evaders", type=int, default=20)
+    ap.add_argument("--steps", type=int, default=1800)
+    ap.add_argument("--every", type=int, default=300)
+    ap.add_argument("--baseline-steps", type=int, default=150)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        print(f"soak: {args.pursuers} pursuers, {args.evaders} evaders, {args.steps} steps "
+              f"(dt {DT} s); RSS at start {rss_mb():.1f} MB")
+        run(d / "soak.rrd", args.steps, args.pursuers, args.evaders, every=args.every)
+        n = args.baseline_steps
+        for name, base in (("new (segments)", False), ("baseline (whole trails)", True)):
+            a = run(d / f"a{base}.rrd", n, args.pursuers, args.evaders, baseline=base)
+            b = run(d / f"b{base}.rrd", 2 * n, args.pursuers, args.evaders, baseline=base)
+            print(f"{name:24s}: {n} steps {a / 1e6:7.2f} MB, {2 * n} steps {b / 1e6:7.2f} MB,"
+                  f" ratio {b / a:.2f}")
+
+
+if __name__ == "__main__":
+    main()
