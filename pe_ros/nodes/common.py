@@ -159,11 +159,13 @@ class Rejections:
     also hide the first line of another. ``cause`` must come from a fixed set chosen by the
     node (never the input's own text); more than ``max_causes`` share one entry."""
 
-    def __init__(self, node: Node, *, period: float = 5.0, max_causes: int = 64) -> None:
+    def __init__(self, node: Node, *, period: float = 5.0, max_causes: int = 64,
+                 level: str = "warning", clock: Callable[[], float] | None = None) -> None:
         import time
 
         self._log, self._period, self._max = node.get_logger(), period, max_causes
-        self._clock = time.monotonic
+        self._write = getattr(self._log, level)
+        self._clock = clock or time.monotonic
         self._last: dict[str, float] = {}
         self._held: dict[str, int] = {}
 
@@ -178,7 +180,7 @@ class Rejections:
             return False
         held = self._held.pop(cause, 0)
         self._last[cause] = now
-        self._log.warning(text + (f" ({held} more of this kind not logged)" if held else ""))
+        self._write(text + (f" ({held} more of this kind not logged)" if held else ""))
         return True
 
 
@@ -284,8 +286,20 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
             # reentrant group (the planner's action server) can run beside them
             executor = MultiThreadedExecutor(num_threads=2)
             executor.add_node(node)
+            failed = Rejections(node, level="error")
             while not stop and rclpy.ok() and not getattr(node, "finished", False):
-                executor.spin_once(timeout_sec=0.1)
+                try:
+                    executor.spin_once(timeout_sec=0.1)
+                except (ExternalShutdownException, ShutdownException):
+                    raise
+                except Exception as exc:  # noqa: BLE001 - the last line of defence
+                    # a callback's exception ended the process and, under `pe-ros launch`,
+                    # the run (issue 15); the callbacks check their input, this catches
+                    # what a check missed, with its traceback once per kind
+                    import traceback
+
+                    failed(f"callback {type(exc).__name__}", "a callback failed, the node "
+                           f"keeps running:\n{traceback.format_exc()}")
             on_stop = getattr(node, "on_stop", None)
             if stop and on_stop is not None:
                 on_stop()                 # its last messages, flushed below like the rest

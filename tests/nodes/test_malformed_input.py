@@ -249,3 +249,57 @@ def test_flow_server_survives_a_clock_past_its_gridded_record(ros, tmp_path) -> 
         stamp_from_seconds(2.0)) for g in grids), what="the grid at t = 2")
     assert all(stamp_nanos(g.header.stamp) < stamp_nanos(stamp_from_seconds(10.0))
                for g in grids)
+
+
+_FRAGILE = """
+import sys
+from rclpy.node import Node
+from std_msgs.msg import String
+from pe_ros.nodes import common
+
+class Fragile(Node):
+    def __init__(self):
+        super().__init__("fragile")
+        self.pub = self.create_publisher(String, "/fragile/out", 10)
+        self.create_subscription(String, "/fragile/in", self.on_msg, 10)
+
+    def on_msg(self, msg):
+        if msg.data == "bad":
+            raise RuntimeError("boom")
+        self.pub.publish(String(data="ok " + msg.data))
+
+sys.exit(common.run_node(Fragile, []))
+"""
+
+
+@pytest.mark.slow      # ~7 s: a fresh interpreter importing the nodes' modules, under load
+def test_run_node_survives_a_callback_that_raises(ros, tmp_path) -> None:
+    """Bug caught: any exception a check missed ended the node's process (and under
+    ``pe-ros launch`` the run). A node run by ``common.run_node`` in its own process whose
+    callback raises on "bad" must answer the "good" sent after it, and log the traceback."""
+    import subprocess
+    import sys
+    import time
+
+    from std_msgs.msg import String
+
+    proc = subprocess.Popen([sys.executable, "-c", _FRAGILE], stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        node = ros.node("fragile_client")
+        got: list[str] = []
+        node.create_subscription(String, "/fragile/out", lambda m: got.append(m.data), 10)
+        pub = node.create_publisher(String, "/fragile/in", 10)
+        end = time.monotonic() + 30
+        while "ok hello" not in got:        # the link, proven both ways
+            assert time.monotonic() < end and proc.poll() is None, "no answer to hello"
+            pub.publish(String(data="hello"))     # again until the subprocess has matched
+            time.sleep(0.2)
+        pub.publish(String(data="bad"))
+        pub.publish(String(data="good"))
+        ros.wait_for(lambda: "ok good" in got or proc.poll() is not None, what="ok good")
+        assert proc.poll() is None and "ok good" in got
+    finally:
+        proc.kill()          # the traceback is already written; SIGTERM costs a 2 s flush
+        _, err = proc.communicate(timeout=20)
+    assert "a callback failed, the node keeps running" in err and "RuntimeError: boom" in err
