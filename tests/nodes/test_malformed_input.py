@@ -303,3 +303,21 @@ def test_run_node_survives_a_callback_that_raises(ros, tmp_path) -> None:
         proc.kill()          # the traceback is already written; SIGTERM costs a 2 s flush
         _, err = proc.communicate(timeout=20)
     assert "a callback failed, the node keeps running" in err and "RuntimeError: boom" in err
+
+
+def test_rejections_limit_per_cause_and_count_what_they_held(ros, capfd) -> None:
+    """Bug caught by the rules themselves: a limiter that kept one timer for all causes
+    would hide b's first line behind a's flood; one that never reported the held lines
+    would hide the size of a flood; one keyed on free text would grow with the input.
+    The clock is a list the test advances (no waiting)."""
+    now = [0.0]
+    log = common.Rejections(ros.node("limited"), period=5.0, max_causes=2,
+                            clock=lambda: now[0])
+    assert [log("a", f"a{k}") for k in range(4)] == [True, False, False, False]
+    assert log("b", "b0")                   # another cause: at once
+    now[0] = 5.0
+    assert log("a", "a4") and not log("a", "a5")
+    assert log("c", "c0") and not log("d", "d0")     # over max_causes: one shared entry
+    lines = [ln for ln in capfd.readouterr().err.splitlines() if "[limited]" in ln]
+    assert [ln.split("]: ", 1)[1] for ln in lines] == [
+        "a0", "b0", "a4 (3 more of this kind not logged)", "c0"]
