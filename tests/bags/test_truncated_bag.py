@@ -119,3 +119,25 @@ def test_bag_info_into_a_closed_pipe_ends_quietly(bag) -> None:
     proc.stderr.close()
     assert proc.wait(timeout=60) == 0, err
     assert "Traceback" not in err and "BrokenPipe" not in err, err
+
+
+@pytest.mark.ros
+def test_a_cut_bag_replays_live_up_to_its_last_complete_chunk(ros, bag, tmp_path) -> None:
+    """Catches the replayer refusing a cut bag (``cannot read ... ()``) or stopping early: a
+    subscriber gets exactly the fleet states of the whole chunks before the cut, in order."""
+    from pe_ros_interfaces.msg import FleetState
+    from rclpy.parameter import Parameter
+
+    from pe_ros.nodes import common
+    from pe_ros.nodes.replayer import Replayer
+
+    want = _cut_in_half(bag, tmp_path / "cut")
+    node = ros.node("cut_bag_watcher")
+    got: list[FleetState] = []
+    node.create_subscription(FleetState, FLEET_STATE, got.append, common.RELIABLE)
+    replayer = ros.add(Replayer(context=ros.context, parameter_overrides=[
+        Parameter("bag", value=str(tmp_path / "cut")), Parameter("rate", value=5.0)]))
+    ros.wait_for(lambda: replayer.finished and len(got) >= want, timeout=60,
+                 what=f"replay of the cut bag ({want} fleet states)")
+    assert replayer.published == want
+    assert [m.step for m in got] == list(range(want))
