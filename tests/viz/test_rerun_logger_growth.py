@@ -69,3 +69,32 @@ def test_the_logged_segments_join_into_each_whole_trail(tmp_path) -> None:
     for i in range(V):
         want = np.array([_snapshot(k).positions[i] for k in range(last + 1)])
         np.testing.assert_allclose(joined[i], want, rtol=1e-6)
+
+
+def test_the_blueprint_shows_the_whole_past_of_the_trails(tmp_path) -> None:
+    """Catches trails drawn as their latest segment only: each row of /world/trails holds just
+    the new segments, so the 2D and 3D layouts must give that entity a visible time range from
+    the start of sim_time to the cursor (and no other entity one)."""
+    from rerun.chunk import RrdReader
+
+    from pe_ros.viz.rerun_logger import default_blueprint
+
+    path = tmp_path / "bp.rrd"
+    rec = rr.RecordingStream("pe_ros_test", recording_id="bp")
+    rec.save(str(path), default_blueprint=default_blueprint(2))
+    rec.send_blueprint(default_blueprint(3))
+    rec.flush()
+    rec.disconnect()
+    reader = RrdReader(str(path))
+    found = []
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store):
+            batch = chunk.to_record_batch()
+            if "VisibleTimeRanges:ranges" in batch.schema.names:
+                found.append((chunk.entity_path,
+                              batch.column("VisibleTimeRanges:ranges").to_pylist()))
+    assert len(found) == 2                              # one per layout (2D, 3D)
+    for entity, ranges in found:
+        assert entity.split("/overrides", 1)[1].startswith("/world/trails/"), entity
+        # start: the Infinite union arm (read back as None); end: cursor-relative 0
+        assert ranges == [[{"timeline": "sim_time", "range": {"start": None, "end": 0}}]]
