@@ -9,12 +9,20 @@ Baseline in the same run: the same feed for ``--baseline-steps`` and twice that 
 logger that re-logs every trail in full at each step (what the bridge did before issue 15),
 and the new logger over the same two lengths; growth ratios 2N / N (linear ~2, quadratic ~4).
 
-Usage: ``python benchmarks/bench_rerun_soak.py [--steps 1800] [--every 300]``
+``--live HZ``: instead, start the real ``rerun_bridge`` node as a process (its own DDS
+domain, localhost) and publish the fleet states to it at HZ; prints the bridge process's
+VmRSS and its .rrd size every ``--every`` states, and the states the .rrd holds at the end.
+
+Usage: ``python benchmarks/bench_rerun_soak.py [--steps 1800] [--every 300] [--live 30]``
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import signal
+import subprocess
+import sys
 import tempfile
 import time
 from collections import defaultdict
@@ -59,8 +67,8 @@ def snapshot(k: int, n_p: int, n_e: int) -> FleetSnapshot:
     return FleetSnapshot(k * DT, k, ids, roles, pos, z, z, np.ones(n), np.zeros(n, bool), 0.1)
 
 
-def rss_mb() -> float:
-    for line in Path("/proc/self/status").read_text().splitlines():
+def rss_mb(pid: int | str = "self") -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024
     return float("nan")
@@ -86,6 +94,47 @@ def run(path: Path, steps: int, n_p: int, n_e: int, *, baseline: bool = False,
     return path.stat().st_size
 
 
+def live(d: Path, args: argparse.Namespace) -> None:
+    """The real bridge process fed over DDS at ``args.live`` Hz."""
+    import rclpy
+    from pe_ros_interfaces.msg import FleetState
+
+    from pe_ros.nodes import common
+    from pe_ros.viz.rrd_reader import read_column
+
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
+    os.environ.update(env)
+    rrd = d / "live.rrd"
+    bridge = subprocess.Popen([sys.executable, "-m", "pe_ros.nodes.rerun_bridge", "--ros-args",
+                               "-p", f"rrd_path:={rrd}", "-p", "flow_wait:=0.0"], env=env)
+    rclpy.init()
+    node = rclpy.create_node("soak_feeder")
+    pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
+    while pub.get_subscription_count() == 0:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    print(f"live bridge pid {bridge.pid}, RSS {rss_mb(bridge.pid):.1f} MB at start; "
+          f"{args.steps} states at {args.live:g} Hz")
+    start = time.perf_counter()
+    for k in range(args.steps):
+        pub.publish(cv.fleet_state_msg(snapshot(k, args.pursuers, args.evaders)))
+        rclpy.spin_once(node, timeout_sec=0.0)
+        time.sleep(max(0.0, start + (k + 1) / args.live - time.perf_counter()))
+        if (k + 1) % args.every == 0:
+            size = rrd.stat().st_size if rrd.exists() else 0
+            print(f"  state {k + 1:5d}  wall {time.perf_counter() - start:6.1f} s  "
+                  f".rrd {size / 1e6:8.2f} MB  bridge RSS {rss_mb(bridge.pid):7.1f} MB",
+                  flush=True)
+    time.sleep(2.0)
+    bridge.send_signal(signal.SIGINT)
+    bridge.wait(timeout=60)
+    node.destroy_node()
+    rclpy.shutdown()
+    times = [t for t in read_column(rrd, "/world/pursuers", "sim_time") if t is not None]
+    print(f"closed: .rrd {rrd.stat().st_size / 1e6:.2f} MB holding {len(times)} of "
+          f"{args.steps} states")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pursuers", type=int, default=100)
@@ -93,9 +142,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=1800)
     ap.add_argument("--every", type=int, default=300)
     ap.add_argument("--baseline-steps", type=int, default=150)
+    ap.add_argument("--live", type=float, default=0.0, help="feed the real bridge at this Hz")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
+        if args.live > 0:
+            live(d, args)
+            return
         print(f"soak: {args.pursuers} pursuers, {args.evaders} evaders, {args.steps} steps "
               f"(dt {DT} s); RSS at start {rss_mb():.1f} MB")
         run(d / "soak.rrd", args.steps, args.pursuers, args.evaders, every=args.every)
