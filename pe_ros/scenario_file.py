@@ -307,8 +307,9 @@ def parse(text: str, *, source: str = "<scenario>") -> Scenario:
 
 
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-#: most YAML nodes (10 000 vehicles of a dozen nodes each fit)
-MAX_YAML_NODES = 1_000_000
+#: most YAML values (10 000 vehicles of ~15 values each fit; PyYAML builds ~30 000 values
+#: a second, so this also bounds the time of the load)
+MAX_YAML_NODES = 300_000
 
 
 def _check_yaml_events(r: _Reader, text: str) -> None:

@@ -23,6 +23,9 @@ from pathlib import Path
 
 import pytest
 
+#: one helper process (~4 s of imports) runs the 40 cases and the base solve: ~9 s in all
+pytestmark = pytest.mark.slow
+
 BASE = {
     "name": "corpus",
     "dimension": 2,
@@ -105,7 +108,9 @@ CASES: list[tuple[str, object, str]] = [
     ("dt_1e-9", _raw(("simulation", "dt"), "1.0e-9"), "simulation.dt"),
     ("t_max_1e12", _with(("simulation", "t_max"), 1e12), "simulation.t_max"),
     ("vehicles_1e5", _many_vehicles(100_000), "file"),
-    ("vehicles_10001", _many_vehicles(10_000), "vehicles"),
+    # the count is checked before any vehicle: 10 001 empty ones are enough (and cheap)
+    ("vehicles_10001", _with(("vehicles",), [{}] * 10_001), "vehicles"),
+    ("yaml_values_3e5", _with(("description",), [0] * 300_001), "line"),
     ("alias_bomb_description", _raw(("description",), _bomb()), "line"),
     ("alias_bomb_dimension", _raw(("dimension",), _bomb()), "line"),
     ("alias_bomb_vehicle_id", _raw(("vehicles", 0, "id"), _bomb()), "line"),
@@ -135,6 +140,13 @@ CASES: list[tuple[str, object, str]] = [
     ("t_max_1e308", _raw(("simulation", "t_max"), "1.0e+308"), "simulation.t_max"),
     ("t_max_steps", _with(("simulation", "t_max"), 1e6), "simulation.t_max"),
     ("expr_huge_integer", _expr("1" * 20 + "*x"), "flow.velocity"),
+    ("singularity_extra_key", _flow({"model": "rankine", "singularities": [
+        {"center": [5.0, 5.0], "radius": 1.0, "A": [[0.0, 1.0], [-1.0, 0.0]], "strength": 2}]}),
+     "flow.singularities[0].strength"),
+    ("grid_extra_key", _with(("grid",), {"shape": [21, 21], "period": 1.0}), "grid.period"),
+    ("behaviour_extra_key", _with(("vehicles", 1, "behaviour", "bearing"), 0.5),
+     "vehicles[1].behaviour.bearing"),
+    ("expr_nested_calls", _expr("sin(" * 150 + "x" + ")" * 150), "flow.velocity"),
     ("speed_bound_exceeded", _flow({"model": "uniform_time_varying",
                                     "velocity": ["2*cos(t)", "0"], "speed_bound": 0.5}),
      "flow.speed_bound"),
@@ -198,7 +210,8 @@ def _write(tmp: Path, name: str, content: object) -> Path:
 def run_corpus(tmp: Path, timeout: float = 20.0) -> dict[str, tuple[object, str, float]]:
     """Run every case of :data:`CASES` (forked children of one helper); case -> (exit code or
     ``"timeout"``, stderr, seconds)."""
-    cases = [(name, str(_write(tmp, name, content)), timeout) for name, content, _ in CASES]
+    cases = [(name, str(_write(tmp, name, content)), timeout)
+             for name, content, _ in [*CASES, ("valid_base", _yaml(BASE), "")]]
     proc = subprocess.run([sys.executable, "-c", _HARNESS], input=json.dumps(cases),
                           capture_output=True, text=True, timeout=timeout * len(cases) + 60)
     assert proc.returncode == 0, proc.stderr
@@ -234,6 +247,14 @@ def test_bad_scenario_one_line_exit_2(corpus: tuple[Path, dict], name: str, fiel
     assert classify(code, stderr, path, field) == "clear", (code, stderr[-2000:])
 
 
+def test_valid_base_scenario_is_solved(corpus: tuple[Path, dict]) -> None:
+    """The positive control: the scenario every case is cut from loads and solves (exit 0 or
+    1, nothing on stderr). Catches a loader that refuses everything, which would pass every
+    case above."""
+    code, stderr, _ = corpus[1]["valid_base"]
+    assert code in (0, 1) and not stderr.strip(), (code, stderr[-2000:])
+
+
 def test_real_process_matches_harness(tmp_path: Path) -> None:
     """The fork harness must see what ``python -m pe_ros.cli`` shows a user (catches a harness
     that hides a traceback the interpreter would print, e.g. from the module's import)."""
@@ -257,3 +278,4 @@ if __name__ == "__main__":      # print the counts: python tests/test_scenario_c
             last = err.strip().splitlines()[-1] if err.strip() else ""
             print(f"{kinds[name]:10s} {secs:6.2f}s {name:28s} {last[:150]}")
         print(dict(collections.Counter(kinds.values())))
+        print("valid_base:", res["valid_base"][0], res["valid_base"][1][-300:])
