@@ -88,7 +88,8 @@ def _no_grid_float_dimension() -> str:
     return _with(("dimension",), 2.0)
 
 
-#: (case id, file text (str) or bytes, or "DIR"; the field the error line must name)
+#: (case id, file text (str) or bytes, or "DIR"; the start of the field the error line must
+#: name, right after the file: "flow.w0" matches "flow.w0[0]", "vehicles:" only "vehicles")
 CASES: list[tuple[str, object, str]] = [
     ("dt_1e308", _raw(("simulation", "dt"), "1.0e+308"), "simulation.dt"),
     ("max_speed_400_digits", _raw(("vehicles", 0, "max_speed"), "9" * 400),
@@ -109,7 +110,7 @@ CASES: list[tuple[str, object, str]] = [
     ("t_max_1e12", _with(("simulation", "t_max"), 1e12), "simulation.t_max"),
     ("vehicles_1e5", _many_vehicles(100_000), "file"),
     # the count is checked before any vehicle: 10 001 empty ones are enough (and cheap)
-    ("vehicles_10001", _with(("vehicles",), [{}] * 10_001), "vehicles"),
+    ("vehicles_10001", _with(("vehicles",), [{}] * 10_001), "vehicles:"),
     ("yaml_values_3e5", _with(("description",), [0] * 300_001), "line"),
     ("alias_bomb_description", _raw(("description",), _bomb()), "line"),
     ("alias_bomb_dimension", _raw(("dimension",), _bomb()), "line"),
@@ -227,8 +228,7 @@ def classify(code: object, stderr: str, path: str, field: str) -> str:
     if code != 2:
         return "accepted"
     lines = stderr.strip().splitlines()
-    ok = (len(lines) == 1 and lines[0].startswith(f"error: {path}")
-          and field in lines[0])
+    ok = len(lines) == 1 and lines[0].startswith(f"error: {path}: {field}")
     return "clear" if ok else "unclear"
 
 
