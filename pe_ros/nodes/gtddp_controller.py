@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Path
 from pe_ros_interfaces.msg import AssignmentArray, FleetState
@@ -58,6 +57,8 @@ class GtddpController(Node):
         if self.steering is None:
             raise ValueError(f"scenario {sc.name} has no controller (controller.type: none)")
         self.assignment_wait = 0.5
+        self.roles = {v.id: v.role for v in sc.vehicles}
+        self.rejected = common.Rejections(self)
         self.steering.warm_up(sc.flow)    # compile before the fleet starts waiting for us
         self.cmd_pubs = {vid: self.create_publisher(Twist, common.cmd_vel_topic(vid),
                                                     common.RELIABLE)
@@ -100,12 +101,21 @@ class GtddpController(Node):
     # -- control -----------------------------------------------------------------------
     def _act(self, msg: FleetState, assignments: AssignmentArray | None) -> None:
         self.pending = None
-        snap = cv.snapshot_from_msg(msg)
-        if not (np.all(np.isfinite(snap.positions)) and math.isfinite(snap.time)):
-            self.get_logger().error(f"rejected fleet state {msg.step}: non-finite data")
+        try:        # the planner's checks: the scenario's fleet, finite, known roles
+            snap = cv.checked_snapshot(msg, self.scenario.dimension, self.roles)
+            if not math.isfinite(snap.time):
+                raise cv.MalformedMessage("time", "non-finite time")
+        except cv.MalformedMessage as exc:
+            self.rejected(exc.cause, f"rejected fleet state {msg.step}: {exc}")
             return
-        upstream = cv.decision_from_msg(assignments) if assignments is not None else None
-        decision = self.steering.plan(snap, self.scenario.flow, upstream=upstream)
+        try:
+            upstream = (cv.decision_from_msg(assignments) if assignments is not None
+                        else None)
+            decision = self.steering.plan(snap, self.scenario.flow, upstream=upstream)
+        except Exception as exc:  # noqa: BLE001 - a state the checks let through must not stop us
+            self.rejected("control", f"fleet state {msg.step} not controlled: "
+                          f"{type(exc).__name__}: {common.short(str(exc), 300)}")
+            return
         if decision.error:
             self.get_logger().error(decision.error)
         for note in decision.notes:

@@ -2,6 +2,7 @@
 controller's for the same inputs, every pursuer and optimal evader gets a cmd_vel, and a NaN
 state gets no answer."""
 
+import copy
 import math
 
 import numpy as np
@@ -52,7 +53,8 @@ def test_commands_paths_and_nan_state(ros) -> None:
     the warm start between states, or publishes a path that is not the plan (times,
     positions, headings); a controller that returns its line-of-sight start (the flow bends
     the saddle by 0.41 rad); and an answer to a NaN state (counted up to the next good
-    answer, which must be exactly one message per vehicle)."""
+    answer, which must be exactly one message per vehicle) or to a state holding a vehicle
+    that is not the scenario's (the controller read fleet states unchecked)."""
     ctrl = ros.add(GtddpController(context=ros.context, parameter_overrides=[
         Parameter("scenario", value="gtddp_pursuit")]))
     sc = scenario_file.load("gtddp_pursuit")
@@ -137,6 +139,12 @@ def test_commands_paths_and_nan_state(ros) -> None:
     bad.vehicles[0].position.x = math.nan
     before_bad = counts()             # counted before the NaN state is sent
     send(bad)                         # rejected: the next good state must get the only answer
+    ghost = cv.fleet_state_msg(snap)  # a stranger in the fleet (it used to be controlled)
+    ghost.header.stamp = cv.stamp_from_seconds(0.025)
+    extra = copy.deepcopy(ghost.vehicles[0])
+    extra.id = "ghost"
+    ghost.vehicles.append(extra)
+    send(ghost)
     for vid in commanded:
         fleet.set_command(vid, [cmds[vid][-1].linear.x, cmds[vid][-1].linear.y])
     fleet.step()
