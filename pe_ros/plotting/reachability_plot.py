@@ -16,6 +16,15 @@ COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:b
 
 
 
+
+def flow_arrows(ax: Any, flow: Any, lower: Any, upper: Any, t: float, arrows: int,
+                alpha: float) -> None:
+    """The flow at time ``t`` [s] as an ``arrows x arrows`` quiver over ``[lower, upper]``."""
+    q = np.stack(np.meshgrid(*[np.linspace(lower[i], upper[i], arrows) for i in range(2)],
+                             indexing="ij"), -1)
+    w = flow.velocity(q, t)
+    ax.quiver(q[..., 0], q[..., 1], w[..., 0], w[..., 1], color="0.3", alpha=alpha)
+
 def zoom_to(ax: Any, points: list[NDArray[np.float64]], lower: Any, upper: Any,
             fraction: float, margin: float) -> None:
     """Equal-aspect 2D axes around ``points`` (a list of ``(n, 2)`` arrays): their box
@@ -46,10 +55,7 @@ def plot_capture_game(problem: CaptureGameProblem, result: CaptureGameResult,
     X, Y = grid.points[..., 0], grid.points[..., 1]
     fig, ax = plt.subplots(figsize=(7, 7))
     lo, hi = np.array(grid.lower), np.array(grid.upper)
-    q = np.stack(np.meshgrid(*[np.linspace(lo[i], hi[i], arrows) for i in range(2)],
-                             indexing="ij"), -1)
-    w = problem.flow.velocity(q, result.t_end)
-    ax.quiver(q[..., 0], q[..., 1], w[..., 0], w[..., 1], color="0.3", alpha=0.5)
+    flow_arrows(ax, problem.flow, lo, hi, result.t_end, arrows, alpha=0.5)
     pids = [p.id for p in problem.pursuers]
     f = result.fields
     if pids and all(k in f for k in pids):

@@ -11,7 +11,7 @@ import numpy as np
 from ..core.capture_game.problem import CaptureGameProblem
 from ..core.stochastic.moments import ellipse_points
 from ..core.stochastic.stochastic_game import StochasticGameResult
-from .reachability_plot import zoom_to
+from .reachability_plot import flow_arrows, zoom_to
 
 COLORS = ("tab:green", "tab:red", "tab:cyan", "tab:orange", "tab:purple", "tab:brown")
 
@@ -33,10 +33,7 @@ def plot_stochastic_game(problem: CaptureGameProblem, result: StochasticGameResu
     X, Y = grid.points[..., 0], grid.points[..., 1]
     fig, ax = plt.subplots(figsize=(7, 7))
     lo, hi = np.array(grid.lower), np.array(grid.upper)
-    q = np.stack(np.meshgrid(*[np.linspace(lo[i], hi[i], arrows) for i in range(2)],
-                             indexing="ij"), -1)
-    w = problem.flow.velocity(q, result.t_end)
-    ax.quiver(q[..., 0], q[..., 1], w[..., 0], w[..., 1], color="0.3", alpha=0.4)
+    flow_arrows(ax, problem.flow, lo, hi, result.t_end, arrows, alpha=0.4)
     ev = problem.evader.id
     aug, mean = result.augmented_fields, result.mean_fields
     for p in problem.pursuers:

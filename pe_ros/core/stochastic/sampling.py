@@ -75,6 +75,56 @@ class SampleResult:
     seed: int
 
 
+def _start(name: str, d: int, x0: ArrayLike, n_paths: int, dt: float, t0: float,
+           t_final: float) -> tuple[NDArray[np.float64], int, float]:
+    """Validated ``(x (N, d), steps, h)`` of a sampler run (ValueError naming ``name``)."""
+    n = int(n_paths)
+    if n < 1:
+        raise ValueError(f"{name}: n_paths must be >= 1, got {n_paths!r}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"{name}: dt must be > 0, got {dt!r}")
+    span = float(t_final) - float(t0)
+    if not (np.isfinite(span) and span >= 0):
+        raise ValueError(f"{name}: need t_final >= t0, got {t0!r} .. {t_final!r}")
+    x = np.array(np.broadcast_to(np.asarray(x0, dtype=float), (n, d)))
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name}: x0 is not finite")
+    steps = int(np.ceil(span / dt - 1e-9)) if span > 0 else 0
+    return x, steps, (span / steps if steps else 0.0)
+
+
+def _run(x: NDArray[np.float64], steps: int, h: float, t0: float, stride: int, seed: int,
+         width: int, step: Callable[..., NDArray[np.float64]]) -> SampleResult:
+    """Advance ``x`` in place by ``step(xc, t, z, s0, s1)`` (``z`` standard normals ``(rows,
+    width)``, drawn before each step) and keep the paths every ``stride`` steps.
+
+    Trajectories run in chunks of CHUNK (all steps of one chunk, then the next): the arrays
+    stay in cache, ~1.3x faster than one (N, d) array at N = 10^5. CHUNK is fixed, so the
+    seed and N fix every sample."""
+    n, d = x.shape
+    rng = np.random.default_rng(seed)
+    keep = stride > 0
+    marks = [k for k in range(1, steps + 1) if k % stride == 0 or k == steps] if keep else []
+    times = t0 + h * np.array([0] + marks if keep else [steps], dtype=float)
+    paths = np.empty((len(marks) + 1, n, d)) if keep else None
+    for s0 in range(0, n, CHUNK):
+        s1 = min(n, s0 + CHUNK)
+        xc = x[s0:s1]
+        z = np.empty((s1 - s0, width))
+        if paths is not None:
+            paths[0, s0:s1] = xc
+        j = 1
+        for k in range(steps):
+            rng.standard_normal(out=z)
+            xc = step(xc, t0 + k * h, z, s0, s1)
+            if paths is not None and j < len(times) and k + 1 == marks[j - 1]:
+                paths[j, s0:s1] = xc
+                j += 1
+        x[s0:s1] = xc
+    return SampleResult(terminal=x, times=times, paths=paths, dt=h, steps=steps,
+                        seed=int(seed))
+
+
 def euler_maruyama(flow: StochasticFlow, x0: ArrayLike, control: SampleControl,
                    t_final: float, *, n_paths: int, dt: float, seed: int,
                    t0: float = 0.0, stride: int = 0) -> SampleResult:
@@ -88,19 +138,8 @@ def euler_maruyama(flow: StochasticFlow, x0: ArrayLike, control: SampleControl,
     if not isinstance(flow, StochasticFlow):
         raise ValueError("euler_maruyama: the flow must be a StochasticFlow (drift + G)")
     d, m = flow.dimension, flow.noise_dimension
-    n = int(n_paths)
-    if n < 1:
-        raise ValueError(f"euler_maruyama: n_paths must be >= 1, got {n_paths!r}")
-    if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"euler_maruyama: dt must be > 0, got {dt!r}")
-    span = float(t_final) - float(t0)
-    if not (np.isfinite(span) and span >= 0):
-        raise ValueError(f"euler_maruyama: need t_final >= t0, got {t0!r} .. {t_final!r}")
-    x = np.array(np.broadcast_to(np.asarray(x0, dtype=float), (n, d)))
-    if not np.all(np.isfinite(x)):
-        raise ValueError("euler_maruyama: x0 is not finite")
-    steps = int(np.ceil(span / dt - 1e-9)) if span > 0 else 0
-    h = span / steps if steps else 0.0
+    x, steps, h = _start("euler_maruyama", d, x0, n_paths, dt, t0, t_final)
+    n = x.shape[0]
     sqrt_h = np.sqrt(h)
     u_full: NDArray[np.float64] | None = None
     if not callable(control):
@@ -110,33 +149,13 @@ def euler_maruyama(flow: StochasticFlow, x0: ArrayLike, control: SampleControl,
                              f"numbers, got shape {u_const.shape}")
         u_full = np.broadcast_to(u_const, (n, d))
 
-    rng = np.random.default_rng(seed)
-    keep = stride > 0
-    marks = [k for k in range(1, steps + 1) if k % stride == 0 or k == steps] if keep else []
-    times = t0 + h * np.array([0] + marks if keep else [steps], dtype=float)
-    paths = np.empty((len(marks) + 1, n, d)) if keep else None
-    # Trajectories run in chunks of CHUNK (all steps of one chunk, then the next): the
-    # arrays stay in cache, ~1.3x faster than one (N, d) array at N = 10^5. CHUNK is fixed,
-    # so the seed and N fix every sample.
-    for s0 in range(0, n, CHUNK):
-        s1 = min(n, s0 + CHUNK)
-        xc = x[s0:s1]
-        dw = np.empty((s1 - s0, m))
-        if paths is not None:
-            paths[0, s0:s1] = xc
-        j = 1
-        for k in range(steps):
-            t = t0 + k * h
-            uc = u_full[s0:s1] if u_full is not None else control(t, xc)  # type: ignore[operator]
-            rng.standard_normal(out=dw)
-            dw *= sqrt_h
-            xc = euler_maruyama_step(flow, xc, uc, t, h, dw)
-            if paths is not None and j < len(times) and k + 1 == marks[j - 1]:
-                paths[j, s0:s1] = xc
-                j += 1
-        x[s0:s1] = xc
-    return SampleResult(terminal=x, times=times, paths=paths, dt=h, steps=steps,
-                        seed=int(seed))
+    def step(xc: NDArray[np.float64], t: float, z: NDArray[np.float64], s0: int,
+             s1: int) -> NDArray[np.float64]:
+        uc = u_full[s0:s1] if u_full is not None else control(t, xc)  # type: ignore[operator]
+        z *= sqrt_h
+        return euler_maruyama_step(flow, xc, uc, t, h, z)
+
+    return _run(x, steps, h, t0, stride, seed, m, step)
 
 
 def affine_exact(flow: StochasticFlow, x0: ArrayLike, control: ArrayLike, t_final: float,
@@ -158,14 +177,7 @@ def affine_exact(flow: StochasticFlow, x0: ArrayLike, control: ArrayLike, t_fina
             and isinstance(flow.diffusion, ConstantDiffusion)):
         raise ValueError("affine_exact: needs an affine drift with a constant diffusion")
     d = flow.dimension
-    n = int(n_paths)
-    if n < 1:
-        raise ValueError(f"affine_exact: n_paths must be >= 1, got {n_paths!r}")
-    if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"affine_exact: dt must be > 0, got {dt!r}")
-    span = float(t_final) - float(t0)
-    if not (np.isfinite(span) and span >= 0):
-        raise ValueError(f"affine_exact: need t_final >= t0, got {t0!r} .. {t_final!r}")
+    x, steps, h = _start("affine_exact", d, x0, n_paths, dt, t0, t_final)
     if callable(control):
         raise ValueError("affine_exact: the control must be a constant vector (the "
                          "transition is exact for a constant u; use euler_maruyama)")
@@ -173,11 +185,6 @@ def affine_exact(flow: StochasticFlow, x0: ArrayLike, control: ArrayLike, t_fina
     if u.shape != (d,) or not np.all(np.isfinite(u)):
         raise ValueError(f"affine_exact: control must be ({d},) finite numbers, got "
                          f"shape {u.shape}")
-    x = np.array(np.broadcast_to(np.asarray(x0, dtype=float), (n, d)))
-    if not np.all(np.isfinite(x)):
-        raise ValueError("affine_exact: x0 is not finite")
-    steps = int(np.ceil(span / dt - 1e-9)) if span > 0 else 0
-    h = span / steps if steps else 0.0
     A = flow.drift.A
     E = linalg.expm(np.block([[A, np.eye(d)], [np.zeros((d, d)), np.zeros((d, d))]]) * h)
     phi_t, shift = E[:d, :d].T, E[:d, d:] @ (flow.drift.gamma + u)
@@ -185,27 +192,8 @@ def affine_exact(flow: StochasticFlow, x0: ArrayLike, control: ArrayLike, t_fina
     S = lyapunov_covariance(A, B @ B.T, h)
     w, V = np.linalg.eigh(S)                    # L = V sqrt(w): S may be singular (G = 0)
     L_t = (V * np.sqrt(np.clip(w, 0.0, None))).T
-    rng = np.random.default_rng(seed)
-    keep = stride > 0
-    marks = [k for k in range(1, steps + 1) if k % stride == 0 or k == steps] if keep else []
-    times = t0 + h * np.array([0] + marks if keep else [steps], dtype=float)
-    paths = np.empty((len(marks) + 1, n, d)) if keep else None
-    for s0 in range(0, n, CHUNK):               # chunks as euler_maruyama: seed + N fix all
-        s1 = min(n, s0 + CHUNK)
-        xc = x[s0:s1]
-        z = np.empty((s1 - s0, d))
-        if paths is not None:
-            paths[0, s0:s1] = xc
-        j = 1
-        for k in range(steps):
-            rng.standard_normal(out=z)
-            xc = xc @ phi_t + shift + z @ L_t
-            if paths is not None and j < len(times) and k + 1 == marks[j - 1]:
-                paths[j, s0:s1] = xc
-                j += 1
-        x[s0:s1] = xc
-    return SampleResult(terminal=x, times=times, paths=paths, dt=h, steps=steps,
-                        seed=int(seed))
+    return _run(x, steps, h, t0, stride, seed, d,
+                lambda xc, t, z, s0, s1: xc @ phi_t + shift + z @ L_t)
 
 
 def clopper_pearson(k: int, n: int, level: float) -> tuple[float, float]:
