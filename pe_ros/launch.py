@@ -20,7 +20,7 @@ from typing import Any
 
 from .core.sim.scenario import Scenario
 from .nodes.registry import DRAINING_NODES, LAUNCH_ORDER, module_of, node_class, ros_arguments
-from .scenario_file import load, resolve
+from .scenario_file import ScenarioError, load, resolve
 
 
 @dataclass(frozen=True)
@@ -109,6 +109,18 @@ def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
     return params
 
 
+def refuse_diffusion(scenario: Scenario, opts: LaunchOptions) -> None:
+    """Before any node starts: :class:`ScenarioError` on ``flow.diffusion`` if the planner's
+    mode (``opts.extra["planner"]["mode"]`` or the scenario's) cannot use the scenario's
+    stochastic flow (:func:`~pe_ros.core.stochastic.stochastic_planner.diffusion_refusal`)."""
+    from .core.stochastic.stochastic_planner import diffusion_refusal
+
+    mode = str(opts.extra.get("planner", {}).get("mode") or "") or None
+    refusal = diffusion_refusal(scenario, mode)
+    if refusal:
+        raise ScenarioError(scenario.source, "flow.diffusion", refusal)
+
+
 def launch(scenario_name: str, opts: LaunchOptions) -> LaunchResult:
     """Run ``scenario_name`` (bundled name or YAML path) with every node of :func:`launched_nodes`
     until the run ends, a node exits, ``opts.wall_timeout`` passes or Ctrl-C / SIGTERM comes; then
@@ -116,6 +128,7 @@ def launch(scenario_name: str, opts: LaunchOptions) -> LaunchResult:
     bad scenario."""
     scenario_file = resolve(scenario_name).resolve()
     scenario = load(str(scenario_file))
+    refuse_diffusion(scenario, opts)
     opts.output_dir.mkdir(parents=True, exist_ok=True)
     params = node_parameters(scenario_file, scenario, opts)
     nodes = launched_nodes(scenario, opts)

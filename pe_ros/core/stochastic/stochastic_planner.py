@@ -29,10 +29,32 @@ from ..capture_game.problem import CaptureGameProblem, CaptureGameResult
 from ..level_set.contour import zero_contour
 from ..level_set.grid import Grid
 from ..level_set.settings import LevelSetSettings
+from ..sim.scenario import Scenario
 from .augmented_sets import CovarianceModel, augmented_level, front_segments
 from .stochastic_game import StochasticGameResult, covariance_models, solve_stochastic_game
 
 _NO_SEGMENTS = np.zeros((0, 2, 2))
+
+
+def diffusion_refusal(scenario: Scenario, mode: str | None = None) -> str | None:
+    """Why planner ``mode`` (default the scenario's ``planner.mode``) cannot take the
+    scenario's stochastic flow, as the problem of the field ``flow.diffusion``; ``None`` where
+    it can: a deterministic flow, or ``reachability`` / ``team`` in 2D (Prop. 6.1's game at
+    every replan). Every other mode (``relay``, ``zvd``, and the reachability modes in 3D,
+    where the augmented sets are not built) would plan on the drift F alone and ignore G: the
+    issue asks for a refusal, not a plan on the mean."""
+    from ..planners import plays_stochastic_game
+
+    if not scenario.flow.is_stochastic:
+        return None
+    mode = mode or scenario.planner.mode
+    if plays_stochastic_game(scenario, mode):
+        return None
+    where = (f"planner mode {mode!r} in 3D" if mode in ("reachability", "team")
+             else f"planner mode {mode!r}")
+    return (f"{where} cannot use a stochastic flow (it would plan on the drift F and ignore "
+            "G); use planner mode reachability or team in 2D (Prop. 6.1), or remove the "
+            "diffusion")
 
 
 @dataclass(frozen=True)
