@@ -196,3 +196,65 @@ def test_live_run_plays_prop_6_1_from_the_observed_states(tmp_path: Path) -> Non
     for e in ("/world/augmented/p1", "/world/augmented/e1", "/world/ellipses/p1",
               "/world/ellipses/e1", "/world/fronts/p1"):
         assert STRIPS in contents.archetypes.get(e, ()), e
+
+
+def _relay_copy(tmp_path: Path, mode: str = "relay") -> Path:
+    text = scenario_file.resolve(NAME).read_text()
+    old = "planner: {mode: reachability, replan_period: 0.25}"
+    assert old in text
+    f = tmp_path / f"ch6_{mode}.yaml"
+    f.write_text(text.replace(old, f"planner: {{mode: {mode}}}"))
+    return f
+
+
+@pytest.mark.parametrize("mode", ["relay", "zvd"])
+def test_launch_refuses_a_mode_that_cannot_use_the_diffusion(tmp_path: Path, capsys,  # type: ignore[no-untyped-def]
+                                                             mode: str) -> None:
+    """`pe-ros launch` of the stochastic scenario with planner mode relay / zvd: one line
+    naming flow.diffusion and the mode, exit 2, and nothing started (not even the output
+    folder). Catches the old behaviour (a warning at the planner's start, then a whole run
+    planned on the drift F) and a refusal that comes from a node after the others started."""
+    f = _relay_copy(tmp_path, mode)
+    out = tmp_path / "run"
+    assert main(["launch", str(f), "--output", str(out), "--quiet", "--no-rerun"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {f}: flow.diffusion: "), err
+    assert f"mode {mode!r}" in err[0]
+    assert not out.exists()
+
+
+def test_launch_refusal_sees_the_mode_override(tmp_path: Path) -> None:
+    """The planner's ``mode`` parameter (``LaunchOptions.extra``) overrides the scenario's
+    reachability: the start-up check must judge the mode the planner will run, and pass
+    the scenario's own mode (a check on the file's mode only, or one refusing every
+    stochastic flow, fails one of the two)."""
+    from pe_ros.core.stochastic.stochastic_planner import diffusion_refusal
+    from pe_ros.launch import LaunchOptions, launch, refuse_diffusion
+
+    sc = scenario_file.load(NAME)
+    with pytest.raises(scenario_file.ScenarioError) as exc:
+        launch(NAME, LaunchOptions(tmp_path / "run", extra={"planner": {"mode": "zvd"}}))
+    assert exc.value.field == "flow.diffusion" and "'zvd'" in exc.value.problem
+    assert not (tmp_path / "run").exists()
+    refuse_diffusion(sc, LaunchOptions(tmp_path / "run"))      # reachability in 2D: allowed
+    assert diffusion_refusal(sc) is None and diffusion_refusal(sc, "team") is None
+    assert diffusion_refusal(scenario_file.load("chapter2_one_target"), "relay") is None
+
+
+@pytest.mark.ros
+def test_planner_node_refuses_a_mode_that_cannot_use_the_diffusion(ros) -> None:  # type: ignore[no-untyped-def]
+    """The planner node's start-up validation (``ros2 run pe_ros planner`` outside the
+    launcher): the stochastic scenario with ``-p mode:=relay`` is refused with the field
+    flow.diffusion (run_node prints it as one line, exit 2), where it used to log a warning
+    and plan on the drift F; the scenario's own mode starts."""
+    from rclpy.parameter import Parameter
+
+    from pe_ros.nodes.planner import Planner
+
+    with pytest.raises(scenario_file.ScenarioError) as exc:
+        Planner(context=ros.context, parameter_overrides=[
+            Parameter("scenario", value=NAME), Parameter("mode", value="relay")])
+    assert exc.value.field == "flow.diffusion" and "'relay'" in exc.value.problem
+    node = ros.add(Planner(context=ros.context,
+                           parameter_overrides=[Parameter("scenario", value=NAME)]))
+    assert node.mode == "reachability"

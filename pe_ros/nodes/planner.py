@@ -26,10 +26,11 @@ from rclpy.qos import QoSProfile
 
 from .. import conversions as cv
 from ..core.capture_game.front_snapshots import front_snapshots
-from ..core.planners import planner_for, plays_stochastic_game, stochastic_note
+from ..core.planners import planner_for, stochastic_note
 from ..core.relay.capture_guarantee import check_scenario
 from ..core.relay.zermelo_voronoi import ZermeloVoronoiDiagram
 from ..core.sim.scenario import PURSUER, Scenario
+from ..core.stochastic.stochastic_planner import diffusion_refusal
 from ..scenario_file import ScenarioError
 from ..viz.front_meshes import front_meshes
 from . import common
@@ -95,6 +96,9 @@ class Planner(CaptureGameAction, EncounterService, Node):
     def _load(self, scenario: Scenario) -> None:
         """Take ``scenario``; raises ScenarioError with nothing changed if it cannot be."""
         mode = self.mode_override or scenario.planner.mode
+        refusal = diffusion_refusal(scenario, mode)
+        if refusal:     # issue 14: refused, not planned on the mean
+            raise ScenarioError(scenario.source, "flow.diffusion", refusal)
         try:
             settings = self.reach.settings_for(scenario)
         except ValueError as exc:
@@ -109,9 +113,8 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.last_step, self.next_cells = -1, 0.0
         self.reach.report(settings)
         note = stochastic_note(scenario, mode, confidence=settings.confidence)
-        if note:     # a planner that ignores G warns: its user chose a noisy model
-            log = self.get_logger()
-            (log.info if plays_stochastic_game(scenario, mode) else log.warning)(note)
+        if note:     # only a mode that plays Prop. 6.1's game gets here with a noisy flow
+            self.get_logger().info(note)
         for v in scenario.pursuers:
             if v.id not in self.cmd_pubs:
                 self.cmd_pubs[v.id] = self.create_publisher(

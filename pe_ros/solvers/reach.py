@@ -77,14 +77,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "text's; min_max: least overall capture time)")
 
 
-def stochastic_note(sc: Any, what: str) -> str | None:
-    """For a scenario whose flow is stochastic (``flow.diffusion``): one stderr line saying
-    what the deterministic solver ``what`` did with it (returned for the JSON output)."""
-    if not getattr(sc.flow, "is_stochastic", False):
-        return None
-    note = f"flow.diffusion: {what}; Prop. 6.1's game is `pe-ros solve stochastic`"
-    print(f"note: {note}", file=sys.stderr)
-    return note
+def refuse_diffusion(sc: Any, solver: str, what: str) -> None:
+    """Raise :class:`ScenarioError` on the field ``flow.diffusion`` if the scenario's flow is
+    stochastic: ``pe-ros solve <solver>`` is deterministic (``what`` it would do with the
+    flow) and cannot use the diffusion G; Prop. 6.1's game is ``pe-ros solve stochastic``.
+    Called before anything is solved."""
+    if getattr(sc.flow, "is_stochastic", False):
+        raise ScenarioError(sc.source, "flow.diffusion",
+                            f"`pe-ros solve {solver}` cannot use a stochastic flow ({what}); "
+                            "Prop. 6.1's game is `pe-ros solve stochastic`")
 
 
 def report_warnings(caught: list[warnings.WarningMessage], out: dict[str, Any]) -> None:
@@ -226,15 +227,12 @@ def run(args: argparse.Namespace) -> int:
     """Solve the game in open loop (closed loop with ``--evader-bearing``); print the result (JSON
     with ``--json``) and warnings, plot with ``--plot``; returns 0 on capture, else 1."""
     sc = load(args.scenario)
+    refuse_diffusion(sc, "reach", "chapter 4's game would be played on the drift F alone")
     if sc.dimension == 3:             # chapter 5: every evader, teams (reach_teams.py)
         from .reach_teams import run_teams
 
         return run_teams(sc, args)
     problem, settings, notes = build_problem(sc, args)
-    flow_note = stochastic_note(sc, "the capture game is played on the drift F (the mean "
-                                    "game of chapter 4)")
-    if flow_note:
-        notes["flow_note"] = flow_note
     out: dict[str, Any] = {"scenario": sc.name, "preset": args.preset,
                            "grid_shape": list(settings.grid_shape),
                            "capture_radius": problem.capture_radius,

@@ -7,7 +7,7 @@ import json
 
 from ..core.sim.closed_loop import simulate
 from ..scenario_file import load
-from .reach import stochastic_note
+from .reach import refuse_diffusion
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -22,8 +22,7 @@ def run(args: argparse.Namespace) -> int:
     """Simulate the scenario's closed loop; print captures and assignment changes (JSON with
     ``--json``), plot with ``--plot``; returns 0 if every evader was captured, else 1."""
     sc = load(args.scenario)
-    flow_note = stochastic_note(sc, "the relay planner plans on the drift F; the vehicles "
-                                    f"move in the stochastic flow (seed {sc.simulation.seed})")
+    refuse_diffusion(sc, "relay", "chapter 2's relay pursuit would plan on the drift F alone")
     res = simulate(sc)
     out = {
         "scenario": sc.name, "status": res.status, "message": res.message,
@@ -34,8 +33,6 @@ def run(args: argparse.Namespace) -> int:
                                for t, tgt, p in res.assignment_changes],
         "steps": res.steps, "dt": sc.simulation.dt, "wall_time_s": res.wall_time,
     }
-    if flow_note:
-        out["flow_note"] = flow_note
     if args.alone:
         alone = {}
         for tgt in sorted({tgt for _, tgt, _ in res.assignment_changes}):

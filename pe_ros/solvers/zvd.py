@@ -17,6 +17,7 @@ from dataclasses import replace
 from ..core.relay.method_comparison import compare_methods
 from ..core.relay.multi_target_assignment import run_sequential_pursuit
 from ..scenario_file import load
+from .reach import refuse_diffusion
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -41,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
     switches (JSON with ``--json``), plot phases with ``--plot DIR``; returns 0 if every target was
     captured, else 1."""
     sc = load(args.scenario)
+    refuse_diffusion(sc, "zvd", "chapter 2's Zermelo-Voronoi pursuit would plan on the drift F "
+                            "alone")
     flow = sc.flow
     method = args.method or sc.planner.method
     law = args.law or sc.planner.law
