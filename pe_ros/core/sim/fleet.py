@@ -76,10 +76,25 @@ class FleetSnapshot:
             capture_radius=self.capture_radius)
 
 
+#: largest component whose square (times 3) cannot overflow: below it |u| is computed as is
+_SQUARE_SAFE = 1e150
+
+
 def clamp_speed(u: NDArray[np.float64], max_speed: float) -> NDArray[np.float64]:
-    """Scale u down to |u| <= max_speed."""
-    s = float(np.linalg.norm(u))
-    return u if s <= max_speed else u * (max_speed / s)
+    """Scale u (finite, shape (d,)) down to |u| <= max_speed, keeping its direction.
+
+    A huge finite command ([1e308, 1e308]) overflowed |u| to inf, with a RuntimeWarning, and
+    came out as u * (max_speed / inf) = 0: the vehicle stopped instead of going at max speed
+    in that direction. Such a u is divided by its largest component before the norm; any
+    other u takes the plain norm, so ordinary commands are clamped bit for bit as before.
+    """
+    peak = float(np.max(np.abs(u))) if u.size else 0.0
+    if peak < _SQUARE_SAFE:
+        s = float(np.linalg.norm(u))
+        return u if s <= max_speed else u * (max_speed / s)
+    unit = u / peak                       # |unit| in [1, sqrt(d)]: no overflow
+    n = float(np.linalg.norm(unit))
+    return u if n <= max_speed / peak else unit * (max_speed / n)
 
 
 class Fleet:
