@@ -56,8 +56,8 @@ class LaunchOptions:
 @dataclass(frozen=True)
 class LaunchResult:
     """How a launch ended: ``returncode`` 0 when the run finished and its summary was written, else
-    1; ``summary_path`` and ``rrd_path`` (None when not written); ``message``: one line for the
-    user."""
+    1 (also for a run that ended ``stalled``: a commander went silent); ``summary_path`` and
+    ``rrd_path`` (None when not written); ``message``: one line for the user."""
 
     returncode: int
     summary_path: Path | None
@@ -290,6 +290,10 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
 def _result(scenario: Scenario, opts: LaunchOptions, monitor, reason: str) -> LaunchResult:  # type: ignore[no-untyped-def]
     rrd = opts.output_dir / f"{scenario.name}.rrd"
     summary = monitor.summary_path
+    if reason == "finished" and (monitor.status or "").startswith("stalled"):
+        # the run ended because a commander went silent (fleet_sim's stall_timeout)
+        reason = f"run {monitor.status}; summary: {summary}"
+        return LaunchResult(1, summary, rrd if opts.rerun and rrd.exists() else None, reason)
     ok = reason == "finished" and summary is not None
     msg = (f"run finished; summary: {summary}" if ok else f"run stopped: {reason}")
     return LaunchResult(0 if ok else 1, summary, rrd if opts.rerun and rrd.exists() else None,

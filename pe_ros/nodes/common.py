@@ -118,12 +118,27 @@ def serve_reset(node: Node, load: Callable[[Scenario], str]) -> None:
     """``~/reset`` (ResetScenario): ``load(scenario)`` applies it and returns the reply;
     a bad scenario is refused with its one-line error and the node keeps its old one. A file
     that cannot be read as text is refused too (its UnicodeDecodeError escaped the service
-    and stopped the node)."""
+    and stopped the node).
+
+    Off unless the node's parameter ``allow_reset`` (read at start only, so that a
+    ``ros2 param set`` from the domain cannot turn it on) is true: anyone on the ROS domain
+    can call a service, and a reset from a stranger replaced the run's scenario (issue 15).
+    A refused request gets success=false and a message saying how to enable it."""
     from pe_ros_interfaces.srv import ResetScenario
 
     rejected = Rejections(node)
+    allowed = bool(parameters_of(node).declare(
+        "allow_reset", False, "serve ~/reset (load another scenario and restart); off: "
+        "any process on the ROS domain could replace the run's scenario"))
+    disabled = (f"~/reset is disabled on {node.get_fully_qualified_name()}: start the node "
+                "with the parameter allow_reset:=true (--ros-args -p allow_reset:=true) to "
+                "enable it")
 
     def on_reset(req, res):  # type: ignore[no-untyped-def]
+        if not allowed:
+            res.success, res.message = False, disabled
+            rejected("reset disabled", f"reset refused: {disabled}")
+            return res
         try:
             res.message = load(scenario_from_request(req, node.scenario))  # type: ignore
             res.success = True

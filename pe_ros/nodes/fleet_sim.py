@@ -5,6 +5,11 @@ Steps :class:`pe_ros.core.sim.fleet.Fleet`, publishes ``/clock``, the fleet stat
 velocity relative to the flow) for pursuers and ``external`` evaders. When to step (start-up,
 ``real_time_factor``, ``lockstep``: a live run that follows the offline closed loop step for
 step) is decided by :class:`pe_ros.core.sim.pacing.Pacer`.
+
+Commands are taken only from the node the run assigned to each vehicle (the planner, the
+GT-DDP controller; ``pursuer_commanders`` / ``evader_commanders`` name others), and a run
+whose commanders fall silent for ``stall_timeout`` wall seconds ends ``stalled``
+(:mod:`.command_guard`). ``~/reset`` is refused unless ``allow_reset`` is true.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from .. import conversions as cv
@@ -24,7 +30,8 @@ from ..core.sim.fleet import Fleet
 from ..core.sim.pacing import FINISH, RESEND, START, STEP, Pacer, PacingSettings
 from ..core.sim.scenario import Scenario
 from . import common
-from .parameters import parameters_of
+from .command_guard import CommandGuard, StallWatch, assigned_commanders, stall_reason
+from .parameters import at_least, parameters_of
 
 
 class FleetSim(Node):
@@ -32,8 +39,9 @@ class FleetSim(Node):
 
     Publishes ``/clock``, ``/pe/fleet/state`` (FleetState), ``/<id>/odom``, ``/pe/captures`` and
     ``/pe/run/status`` (latched); subscribes to ``/<id>/cmd_vel`` (Twist, relative to the flow
-    [m/s]) of pursuers and ``external`` evaders; serves ``~/reset``. Step 0 waits for the listeners
-    named in ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
+    [m/s]) of pursuers and ``external`` evaders, from their assigned commanders only; serves
+    ``~/reset`` (with ``allow_reset``). Step 0 waits for the listeners named in
+    ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
     """
 
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
@@ -63,6 +71,17 @@ class FleetSim(Node):
         self.start_delay = p("start_delay", 0.5,
                              "wall seconds between 'everyone is there' and step 0")
         self.frame_id = p("frame_id", "world", "frame of the published positions")
+        self.commander_overrides = tuple(
+            tuple(common.node_names(p(name, Parameter.Type.STRING_ARRAY, text)))
+            for name, text in (
+                ("pursuer_commanders", "nodes (name or namespace/name, '*' = anyone) whose "
+                 "cmd_vel commands every pursuer; empty = the scenario's (planner and/or "
+                 "gtddp_controller)"),
+                ("evader_commanders", "nodes whose cmd_vel commands every external evader; "
+                 "empty = gtddp_controller for controller.optimal_evaders, nobody else")))
+        self.stall_timeout = p(
+            "stall_timeout", 120.0, "wall seconds a commanded vehicle may leave the published "
+            "states unanswered before the run ends 'stalled'; 0 = never", check=at_least(0.0))
         self.clock_pub = self.create_publisher(Clock, common.CLOCK, common.SENSOR)
         self.state_pub = self.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
         self.capture_pub = self.create_publisher(CaptureEvent, common.CAPTURES,
@@ -78,6 +97,9 @@ class FleetSim(Node):
         fleet = Fleet(scenario)           # first: a scenario it refuses changes nothing
         self.scenario, self.fleet = scenario, fleet
         sim = scenario.simulation
+        pursuers, evaders = self.commander_overrides
+        commanders = assigned_commanders(scenario, pursuers=pursuers, evaders=evaders)
+        self.guard = CommandGuard(self, commanders)
         for sub in self.cmd_subs:
             self.destroy_subscription(sub)  # type: ignore[arg-type]
         self.cmd_subs = []
@@ -88,10 +110,18 @@ class FleetSim(Node):
             if ext:
                 self.cmd_subs.append(self.create_subscription(
                     Twist, common.cmd_vel_topic(vid),
-                    lambda msg, vid=vid: self._on_cmd(vid, msg), common.RELIABLE))
+                    lambda msg, info, vid=vid: self._on_cmd(vid, msg, info), common.RELIABLE))
+        # a vehicle nobody may command moves with u = 0 (as offline): lockstep does not wait
+        commanded = [v for v, names in commanders.items() if names]
+        for vid in sorted(set(commanders) - set(commanded)):
+            self.get_logger().warning(
+                f"{vid} is external but no node is assigned to command it: it moves with "
+                "u = 0 (set evader_commanders to the node that steers it)")
         pacing = PacingSettings.of(sim, real_time_factor=self.rtf,
                                    lockstep=self.lockstep_override, start_delay=self.start_delay)
-        self.pacer = Pacer(pacing, [v for v, e in zip(self.fleet.ids, self.fleet.external) if e])
+        self.pacer = Pacer(pacing, commanded)
+        self.stall = StallWatch(self.stall_timeout, commanded)
+        self.ended = False
         self.get_logger().info(
             f"scenario '{scenario.name}': {len(scenario.pursuers)} pursuers, "
             f"{len(scenario.evaders)} evaders, dt={sim.dt}, rtf={pacing.real_time_factor}, "
@@ -99,7 +129,12 @@ class FleetSim(Node):
             + (f", stochastic flow: Euler-Maruyama, seed {sim.seed}"
                if self.fleet.stochastic else ""))
 
-    def _on_cmd(self, vid: str, msg: Twist) -> None:
+    def _on_cmd(self, vid: str, msg: Twist, info) -> None:  # type: ignore[no-untyped-def]
+        topic = common.cmd_vel_topic(vid)
+        refused = self.guard.check(vid, topic, info)
+        if refused is not None:     # another node's command: ignored, reported per cause
+            self.rejected("cmd_vel not from the assigned commander", refused)
+            return
         u = cv.xyz(msg.linear)
         try:
             applied = self.fleet.set_command(vid, u)
@@ -108,15 +143,20 @@ class FleetSim(Node):
             return
         if np.linalg.norm(u[:self.scenario.dimension]) > np.linalg.norm(applied) + 1e-9:
             self.get_logger().debug(f"{vid}: command clamped to max speed")
+        self.stall.command(vid)
         if self.pacer.command(vid):
             self._tick()
 
     def _tick(self) -> None:
         with self._step_lock:
-            if not self._stopped:       # a tick already handed to a thread when the signal came
+            if not self._stopped and not self.ended:   # a tick handed over before the signal
                 self._tick_locked()
 
     def _tick_locked(self) -> None:
+        silent = self.stall.silent(time.monotonic()) if self.pacer.started else ()
+        if silent and not self.fleet.done:
+            self._end(stall_reason(silent, self.guard, self.stall_timeout))
+            return
         tick = self.pacer.tick(time.monotonic(), ready=self._everyone_there,
                                done=self.fleet.done, first_step=self.fleet.step_index == 0)
         if tick.action == START:
@@ -130,20 +170,30 @@ class FleetSim(Node):
                                           f"no command from {list(tick.missing)}")
             self._publish(self.fleet.step())
         elif tick.action == FINISH:
-            reason = "all_captured" if self.fleet.evaders_left == 0 else "time_limit"
-            self._publish_status(True, reason)
-            self.get_logger().info(f"run finished at t={self.fleet.time:.3f} s: {reason}")
+            self._end("all_captured" if self.fleet.evaders_left == 0 else "time_limit")
+
+    def _end(self, reason: str) -> None:
+        """The terminal status ``reason``; nothing is stepped after it (until a reset)."""
+        self.ended = True
+        self._publish_status(True, reason)
+        log = self.get_logger()
+        (log.error if reason.startswith("stalled") else log.info)(
+            f"run finished at t={self.fleet.time:.3f} s: {reason}")
+        if self.guard.ignored:
+            log.warning(self.guard.report())
 
     def _everyone_there(self) -> bool:
-        """Subscribers (so many, and the named nodes) and, in lockstep, a publisher on every
-        commanded cmd_vel topic."""
+        """Subscribers (so many, and the named nodes) and, in lockstep, a publisher of an
+        assigned commander on every commanded cmd_vel topic (a stranger's does not count)."""
         return all(there() for there in self.listeners_there) and (
             not self.pacer.settings.lockstep or all(
-                self.count_publishers(common.cmd_vel_topic(v)) > 0 for v in self.pacer.commanded))
+                self.guard.present(v, common.cmd_vel_topic(v)) for v in self.pacer.commanded))
 
     def _publish(self, captures) -> None:  # type: ignore[no-untyped-def]
         snap = self.fleet.snapshot()
-        self.pacer.published(time.monotonic())
+        now = time.monotonic()
+        self.pacer.published(now)
+        self.stall.published(now)
         self.clock_pub.publish(cv.clock_msg(cv.stamp_from_seconds(snap.time)))
         for c in captures:
             self.capture_pub.publish(cv.capture_msg(c, self.frame_id))
@@ -165,8 +215,10 @@ class FleetSim(Node):
         listener or a monitor knows the run ended and how many states it had."""
         with self._step_lock:
             self._stopped = True
-            if self.pacer.started and not self.pacer.finished:
+            if self.pacer.started and not self.pacer.finished and not self.ended:
                 self._publish_status(True, "interrupted")
+                if self.guard.ignored:
+                    self.get_logger().warning(self.guard.report())
 
     def _reset(self, scenario: Scenario) -> str:
         self._publish_status(True, "reset")

@@ -3,6 +3,10 @@
 Listens to the run status, captures, assignments and fleet state; records every capture
 (sim time, pursuer, evader, position) and every change of a target's active pursuer, and
 on ``finished`` writes the summary into ``output_dir`` and (``exit_on_finish``) stops.
+
+The summary's ``status`` is the run status's reason up to a ``:``: ``all_captured``,
+``time_limit``, ``interrupted`` or ``stalled``; what follows the ``:`` (for ``stalled``: who
+was silent, e.g. ``no command for 120 s from planner (p1, p2)``) goes into ``status_detail``.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ class RunMonitor(Node):
         self.pending: RunStatus | None = None
         self.summary_path: Path | None = None
         self.written = False
+        self.status: str | None = None    # the summary's status once written
         self._reset_record()
         self.create_subscription(RunStatus, common.RUN_STATUS, self._on_status, common.LATCHED)
         self.create_subscription(CaptureEvent, common.CAPTURES, self._on_capture,
@@ -85,9 +90,11 @@ class RunMonitor(Node):
         if msg is None:
             return
         captures = sorted(self.captures.values(), key=lambda c: (c["time"], c["evader"]))
+        status, _, detail = msg.reason.partition(":")
         summary = {
             "scenario": self.scenario_name,
-            "status": msg.reason,
+            "status": status.strip(),
+            **({"status_detail": detail.strip()} if detail.strip() else {}),
             "end_time": cv.seconds_from_stamp(msg.header.stamp),
             "steps": int(msg.steps),
             "evaders_left": int(msg.evaders_left),
@@ -103,6 +110,7 @@ class RunMonitor(Node):
         self.get_logger().info(f"run {msg.reason}; summary written to {self.summary_path}")
         self.pending = None
         self.written = True
+        self.status = msg.reason
         if self.exit_on_finish:
             self.finished = True
 

@@ -30,11 +30,14 @@ vehicles:
 
 
 def _start(ros, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """fleet_sim on SCENARIO at twice real time."""
+    """fleet_sim on SCENARIO at twice real time, commanded by the test's ``fleet_client``
+    node, with ``~/reset`` enabled."""
     path = tmp_path / "fleet.yaml"
     path.write_text(SCENARIO)
     ros.add(FleetSim(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value=str(path)), Parameter("real_time_factor", value=2.0)]))
+        Parameter("scenario", value=str(path)), Parameter("real_time_factor", value=2.0),
+        Parameter("pursuer_commanders", value=["fleet_client"]),
+        Parameter("allow_reset", value=True)]))
 
 
 def test_commands_rejection_and_capture(ros, tmp_path) -> None:

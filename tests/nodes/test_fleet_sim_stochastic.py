@@ -43,7 +43,7 @@ def test_same_seed_same_states_other_seed_other_states(ros, tmp_path) -> None:
     path = tmp_path / "noisy.yaml"
     path.write_text(_yaml(0, "p1", "e1"))
     ros.add(FleetSim(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value=str(path))]))
+        Parameter("scenario", value=str(path)), Parameter("allow_reset", value=True)]))
     node = ros.node("noise_client")
     runs: dict[str, dict[int, np.ndarray]] = {"p1": {}, "q1": {}, "r1": {}}
 

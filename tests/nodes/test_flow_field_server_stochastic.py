@@ -18,8 +18,9 @@ A138 = np.array([[0.2, 0.3], [-0.15, 0.1]])
 
 
 def _start(ros, scenario: str) -> FlowFieldServer:  # type: ignore[no-untyped-def]
-    return ros.add(FlowFieldServer(context=ros.context,
-                                   parameter_overrides=[Parameter("scenario", value=scenario)]))
+    """The server on ``scenario``, with ``~/reset`` enabled (the test loads another)."""
+    return ros.add(FlowFieldServer(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario), Parameter("allow_reset", value=True)]))
 
 
 def test_grid_and_query_serve_the_mean_field_and_g(ros, tmp_path) -> None:

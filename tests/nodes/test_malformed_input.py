@@ -149,7 +149,8 @@ def test_fleet_sim_reset_with_a_hostile_scenario_replies_and_keeps_running(
     must be applied (its new vehicles appear at step 0). (``1/0`` in an expression is now
     refused by the loader itself; the case stays so that the reply is checked for it too.)"""
     ros.add(FleetSim(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value=scenario_path), Parameter("lockstep", value="false")]))
+        Parameter("scenario", value=scenario_path), Parameter("lockstep", value="false"),
+        Parameter("allow_reset", value=True)]))
     node = ros.node("reset_client")
     states: list[FleetState] = []
     node.create_subscription(FleetState, common.FLEET_STATE, states.append, common.RELIABLE)
@@ -169,7 +170,8 @@ def test_a_flood_of_nan_commands_is_logged_once_per_cause(ros, scenario_path, ca
     rejection; the first must say why. A NaN to p2 (another cause) after the flood must still
     get its line: rclpy's per-call-site throttle would have swallowed it."""
     ros.add(FleetSim(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value=scenario_path), Parameter("wait_for_subscribers", value=1)]))
+        Parameter("scenario", value=scenario_path), Parameter("wait_for_subscribers", value=1),
+        Parameter("pursuer_commanders", value=["flood_client"])]))
     node = ros.node("flood_client")
     states: list[FleetState] = []
     node.create_subscription(FleetState, common.FLEET_STATE, states.append, common.RELIABLE)
@@ -209,7 +211,8 @@ def test_reset_replies_whatever_the_load_raises(ros, scenario_path) -> None:
             raise RuntimeError("the load broke")
         return f"loaded {scenario.name}"
 
-    server = ros.add(Node("reset_server", context=ros.context))
+    server = ros.add(Node("reset_server", context=ros.context, parameter_overrides=[
+        Parameter("allow_reset", value=True)]))
     server.scenario = scenario_file.load(scenario_path)
     common.serve_reset(server, load)
     reset = ros.node("reset_client").create_client(ResetScenario, "/reset_server/reset")

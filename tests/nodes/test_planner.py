@@ -261,7 +261,7 @@ def test_reset_with_a_bad_scenario_keeps_the_old_one(ros, tmp_path) -> None:
     from pe_ros_interfaces.srv import ResetScenario
 
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value="chapter2_one_target")]))
+        Parameter("scenario", value="chapter2_one_target"), Parameter("allow_reset", value=True)]))
     sc = scenario_file.load("chapter2_one_target")
     snap = Fleet(sc).snapshot()
     node, pub, got = _planner_link(ros, planner, "reset_client")

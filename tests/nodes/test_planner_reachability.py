@@ -93,7 +93,8 @@ def test_parameters_follow_the_scenario_unless_overridden_and_can_be_set(ros) ->
     from rcl_interfaces.srv import GetParameters, SetParameters
 
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value=SCENARIO), Parameter("horizon", value=4.0)]))
+        Parameter("scenario", value=SCENARIO), Parameter("horizon", value=4.0),
+        Parameter("allow_reset", value=True)]))
     node = ros.node("param_client")
     names = ["replan_period", "horizon", "guards_join", "level_set_preset"]
 
