@@ -16,7 +16,8 @@ from . import common
 
 
 class EncounterService:
-    """Mixin for the planner node: needs ``self.last_snapshot`` and ``self.flow``."""
+    """Mixin for the planner node: needs ``self.last_snapshot``, ``self.flow`` and
+    ``self.rejected`` (a :class:`~pe_ros.nodes.common.Rejections`)."""
 
     def start_encounter_service(self) -> None:
         self.encounter_pub = self.create_publisher(  # type: ignore[attr-defined]
@@ -36,16 +37,24 @@ class EncounterService:
 
     def _on_assess(self, req: AssessEncounter.Request,
                    res: AssessEncounter.Response) -> AssessEncounter.Response:
+        # every refusal is logged through the node's Rejections, once per cause and then
+        # throttled: a flood of bad requests wrote one WARN line each
+        cause = None
         if self.last_snapshot is None:
-            return cv.assess_response(res, error="no fleet state received yet")
-        try:
-            a = assess_pair(self.last_snapshot, self.flow, req.pursuer_id, req.evader_id)
-        except KeyError as exc:
-            cv.assess_response(res, error=f"unknown vehicle {exc}")
-        except ValueError as exc:
-            cv.assess_response(res, error=str(exc))
+            cause = "assess_encounter: no state"
+            cv.assess_response(res, error="no fleet state received yet")
         else:
-            cv.assess_response(res, a)
-        if not res.success:
-            self.get_logger().warning(f"assess_encounter rejected: {res.message}")
+            try:
+                a = assess_pair(self.last_snapshot, self.flow, req.pursuer_id, req.evader_id)
+            except KeyError as exc:
+                cause = "assess_encounter: unknown vehicle"
+                cv.assess_response(res, error=f"unknown vehicle {exc}")
+            except ValueError as exc:
+                cause = "assess_encounter: invalid pair"
+                cv.assess_response(res, error=str(exc))
+            else:
+                cv.assess_response(res, a)
+        if cause is not None:
+            self.rejected(cause,  # type: ignore[attr-defined]
+                          f"assess_encounter rejected: {common.short(res.message, 300)}")
         return res

@@ -324,3 +324,63 @@ def test_rejections_limit_per_cause_and_count_what_they_held(ros, capfd) -> None
     lines = [ln for ln in capfd.readouterr().err.splitlines() if "[limited]" in ln]
     assert [ln.split("]: ", 1)[1] for ln in lines] == [
         "a0", "b0", "a4 (3 more of this kind not logged)", "c0"]
+
+
+def _in_bursts(ros, send, n: int, size: int = 10) -> list:  # type: ignore[no-untyped-def,type-arg]
+    """``n`` calls of ``send()`` (each returns a future), ``size`` at a time, each burst
+    waited for: a service's request queue keeps the last 10 (QoS depth), so a larger burst
+    loses requests in DDS before any node sees them."""
+    done: list = []  # type: ignore[type-arg]
+    for _ in range(n // size):
+        burst = [send() for _ in range(size)]
+        ros.wait_for(lambda b=burst: all(f.done() for f in b), what="a burst of replies")
+        done += burst
+    return done
+
+
+def test_floods_of_bad_planner_requests_are_logged_once_per_cause(ros, scenario_path,
+                                                                   capfd) -> None:
+    """Bug caught: ``~/assess_encounter`` and ``~/solve_capture_game`` logged every refusal
+    (a 20 kHz flood of bad requests: one WARN line each). 500 assessments before any fleet
+    state and 50 goals for an unknown evader, every one answered with its error, must give at
+    most a handful of lines per cause; the first of a cause says why, and an assessment of an
+    unknown pair after the flood (another cause) still gets its line at once."""
+    from pe_ros_interfaces.action import SolveCaptureGame
+    from pe_ros_interfaces.srv import AssessEncounter
+    from rclpy.action import ActionClient
+
+    planner = ros.add(Planner(context=ros.context, parameter_overrides=[
+        Parameter("scenario", value=scenario_path)]))
+    node = ros.node("flood_client")
+    assess = node.create_client(AssessEncounter, "/planner/assess_encounter")
+    ros.wait_for(assess.service_is_ready, what="assess_encounter")
+    req = AssessEncounter.Request(pursuer_id="p1", evader_id="e1")
+    replies = _in_bursts(ros, lambda: assess.call_async(req), 500)
+    assert all(not f.result().success and "no fleet state" in f.result().message
+               for f in replies)
+
+    snap = Fleet(scenario_file.load(scenario_path)).snapshot()
+    pub = node.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
+    ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE))
+    pub.publish(fleet_state_msg(snap))
+    ros.wait_for(lambda: planner.last_snapshot is not None, what="a planned state")
+    solve = ActionClient(node, SolveCaptureGame, "/planner/solve_capture_game")
+    assert solve.wait_for_server(timeout_sec=10)
+    goal = SolveCaptureGame.Goal(evader_id="nobody")
+    goals = _in_bursts(ros, lambda: solve.send_goal_async(goal), 50)
+    results = []
+    for g in goals:
+        results.append(g.result().get_result_async())
+        if len(results) % 10 == 0:
+            ros.wait_for(lambda r=results[-10:]: all(f.done() for f in r), what="results")
+    assert all(not r.result().result.success and "nobody" in r.result().result.message
+               for r in results)
+    reply = ros.call(assess, AssessEncounter.Request(pursuer_id="p1", evader_id="ghost"))
+    assert not reply.success and "ghost" in reply.message
+    lines = capfd.readouterr().err.splitlines()
+    no_state = [ln for ln in lines if "assess_encounter rejected: no fleet state" in ln]
+    goal_lines = [ln for ln in lines if "solve_capture_game rejected" in ln]
+    unknown = [ln for ln in lines if "assess_encounter rejected: unknown vehicle" in ln]
+    assert 1 <= len(no_state) <= 3, no_state
+    assert 1 <= len(goal_lines) <= 3 and "nobody" in goal_lines[0], goal_lines
+    assert len(unknown) == 1 and "ghost" in unknown[0], unknown
