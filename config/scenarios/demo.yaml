@@ -33,7 +33,10 @@ vehicles:
   - id: e1
     role: evader
     position: [5.0, 5.0]
-    max_speed: 0.64
+    # the dissertation's u_T = [-0.4, -0.5] (section 2.7) has speed sqrt(0.41) = 0.64031; a
+    # max_speed of 0.64 clamped it (through the loader's 1 % slack): 0.6404 lets it move as
+    # printed, and q_bar = 0.6404 < u_bar - w_bar = 0.7 still guarantees capture (eq. 18)
+    max_speed: 0.6404
     affected_by_flow: false
     behaviour: {type: fixed_velocity, velocity: [-0.4, -0.5]}
   - id: e2
