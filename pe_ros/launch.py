@@ -181,14 +181,20 @@ def _monitor_and_wait(scenario: Scenario, opts: LaunchOptions, executor, monitor
 
 def _make_monitor(scenario: Scenario, opts: LaunchOptions):  # type: ignore[no-untyped-def]
     import rclpy.logging
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     from rclpy.parameter import Parameter
 
+    from .nodes.common import ros_start_error
     from .nodes.run_monitor import RunMonitor
 
-    node = RunMonitor(parameter_overrides=[
-        Parameter("output_dir", value=str(opts.output_dir)),
-        Parameter("scenario", value=scenario.name),
-    ])
+    try:
+        node = RunMonitor(parameter_overrides=[
+            Parameter("output_dir", value=str(opts.output_dir)),
+            Parameter("scenario", value=scenario.name),
+        ])
+    except _rclpy.RCLError as exc:   # SROS2 without security libraries: one line, exit 2
+        rclpy.try_shutdown()
+        raise ros_start_error(exc) from None
     level = getattr(rclpy.logging.LoggingSeverity, opts.log_level.upper(),
                     rclpy.logging.LoggingSeverity.WARN)
     node.get_logger().set_level(level)

@@ -279,21 +279,59 @@ def flush_publishers(node: Node, budget: float = 2.0) -> bool:
     return ok
 
 
+class RosStartError(ValueError):
+    """ROS could not start here (rcl or DDS refused): one line for the user, no traceback.
+    A ValueError, so that ``pe-ros`` and :func:`run_node` print it as bad input (exit 2)."""
+
+
+def ros_start_error(exc: Exception) -> RosStartError:
+    """The one-line :class:`RosStartError` for rcl's ``exc``. The common case is SROS2: with
+    ``ROS_SECURITY_ENABLE=true`` the pip wheels' Fast DDS, built without its security
+    libraries, refuses every node, and a missing keystore or enclave is refused at init (both
+    ended in an RCLError traceback; docs/threat_model.md)."""
+    text = str(exc).strip()
+    first = text.splitlines()[0] if text else type(exc).__name__
+    if "security libraries" in text:
+        return RosStartError(
+            "ROS security is enabled (ROS_SECURITY_ENABLE=true) but this Fast DDS has no "
+            "security libraries (the pip wheels cannot run SROS2; see docs/threat_model.md): "
+            "unset ROS_SECURITY_ENABLE or run on a ROS 2 distribution")
+    if "SECURITY ERROR" in text:
+        where = first.split(", at ")[0]
+        return RosStartError(f"ROS security (ROS_SECURITY_*): {short(where, 300)}")
+    return RosStartError(f"cannot start ROS: {short(first, 300)}")
+
+
 def init_ros(args: list[str] | None) -> None:
-    """``rclpy.init`` without rclpy's signal handlers (use :func:`stop_on_signals`)."""
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    """``rclpy.init`` without rclpy's signal handlers (use :func:`stop_on_signals`); raises
+    :class:`RosStartError` if rcl refuses (e.g. a missing SROS2 keystore)."""
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as exc:
+        raise ros_start_error(exc) from None
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Uniform main(): init, spin until Ctrl-C/SIGTERM or the node asks to stop, clean up.
     On a signal the node's ``on_stop()`` (if any) runs first, then ``drain_on_stop`` nodes
     drain; what every node published is flushed to its subscribers before it closes."""
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
     with stop_on_signals() as stop:
-        init_ros(args if args is not None else sys.argv)
+        try:
+            init_ros(args if args is not None else sys.argv)
+        except RosStartError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         node = executor = None
         try:
             try:
-                node = factory()
+                try:
+                    node = factory()
+                except _rclpy.RCLError as exc:     # e.g. SROS2 without security libraries
+                    raise ros_start_error(exc) from None
             except (ScenarioError, BagError, ValueError) as exc:
                 print(f"error: {exc}", file=sys.stderr)
                 return 2
