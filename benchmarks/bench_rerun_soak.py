@@ -4,14 +4,17 @@ Feeds ``--pursuers`` + ``--evaders`` vehicles (default 100 + 20, every one movin
 circle, a new position each step) as FleetState messages through :class:`MessageSink` and
 :class:`RerunLogger` into an .rrd, as ``rerun_bridge`` does (without DDS), for ``--steps``
 steps (default 1800 at dt = 0.1 s, 3 simulated minutes). Prints, every ``--every`` steps,
-the simulated and wall time, the .rrd size (after a flush) and the resident memory (VmRSS).
+the simulated and wall time, the .rrd size (after a flush) and the resident memory (VmRSS),
+and at the end both per minute: the slopes of a least-squares line through the reports after
+the first (warm-up), per simulated minute and per wall minute.
 Baseline in the same run: the same feed for ``--baseline-steps`` and twice that through a
 logger that re-logs every trail in full at each step (what the bridge did before issue 15),
 and the new logger over the same two lengths; growth ratios 2N / N (linear ~2, quadratic ~4).
 
 ``--live HZ``: instead, start the real ``rerun_bridge`` node as a process (its own DDS
 domain, localhost) and publish the fleet states to it at HZ; prints the bridge process's
-VmRSS and its .rrd size every ``--every`` states, and the states the .rrd holds at the end.
+VmRSS and its .rrd size every ``--every`` states, the same per-minute slopes, and the states
+the .rrd holds at the end.
 
 Usage: ``python benchmarks/bench_rerun_soak.py [--steps 1800] [--every 300] [--live 30]``
 """
@@ -74,6 +77,21 @@ def rss_mb(pid: int | str = "self") -> float:
     return float("nan")
 
 
+def per_minute(samples: list[tuple[float, float, float, float]], what: str) -> None:
+    """Print the growth of the .rrd and of the RSS per simulated and per wall minute:
+    ``samples`` are (sim s, wall s, .rrd MB, RSS MB) at each report; the first is left out
+    (warm-up: the viewer blueprint, the first chunks, the allocator's first arenas)."""
+    if len(samples) < 3:
+        print(f"{what}: too few reports for a per-minute slope (use a smaller --every)")
+        return
+    a = np.array(samples[1:])
+    for col, name in ((2, ".rrd"), (3, "RSS")):
+        sim = np.polyfit(a[:, 0] / 60.0, a[:, col], 1)[0]
+        wall = np.polyfit(a[:, 1] / 60.0, a[:, col], 1)[0]
+        print(f"{what}: {name} grows {sim:7.2f} MB per simulated minute, "
+              f"{wall:7.2f} MB per wall minute")
+
+
 def run(path: Path, steps: int, n_p: int, n_e: int, *, baseline: bool = False,
         every: int = 0) -> int:
     rec = rr.RecordingStream("pe_ros_soak", recording_id=path.stem)
@@ -81,16 +99,19 @@ def run(path: Path, steps: int, n_p: int, n_e: int, *, baseline: bool = False,
     logger = WholeTrailsLogger(rec) if baseline else RerunLogger(rec)
     sink = MessageSink(logger)
     start = time.perf_counter()
+    samples = []
     for k in range(steps):
         sink.handle(FLEET_STATE, cv.fleet_state_msg(snapshot(k, n_p, n_e)))
         if every and (k + 1) % every == 0:
             rec.flush()
-            print(f"  step {k + 1:5d}  sim {(k + 1) * DT / 60:5.2f} min  "
-                  f"wall {time.perf_counter() - start:6.1f} s  "
-                  f".rrd {path.stat().st_size / 1e6:8.2f} MB  RSS {rss_mb():7.1f} MB",
-                  flush=True)
+            wall, size, rss = time.perf_counter() - start, path.stat().st_size / 1e6, rss_mb()
+            samples.append(((k + 1) * DT, wall, size, rss))
+            print(f"  step {k + 1:5d}  sim {(k + 1) * DT / 60:5.2f} min  wall {wall:6.1f} s  "
+                  f".rrd {size:8.2f} MB  RSS {rss:7.1f} MB", flush=True)
     rec.flush()
     rec.disconnect()
+    if every:
+        per_minute(samples, "logger")
     return path.stat().st_size
 
 
@@ -116,15 +137,18 @@ def live(d: Path, args: argparse.Namespace) -> None:
     print(f"live bridge pid {bridge.pid}, RSS {rss_mb(bridge.pid):.1f} MB at start; "
           f"{args.steps} states at {args.live:g} Hz")
     start = time.perf_counter()
+    samples = []
     for k in range(args.steps):
         pub.publish(cv.fleet_state_msg(snapshot(k, args.pursuers, args.evaders)))
         rclpy.spin_once(node, timeout_sec=0.0)
         time.sleep(max(0.0, start + (k + 1) / args.live - time.perf_counter()))
         if (k + 1) % args.every == 0:
-            size = rrd.stat().st_size if rrd.exists() else 0
-            print(f"  state {k + 1:5d}  wall {time.perf_counter() - start:6.1f} s  "
-                  f".rrd {size / 1e6:8.2f} MB  bridge RSS {rss_mb(bridge.pid):7.1f} MB",
-                  flush=True)
+            size = (rrd.stat().st_size if rrd.exists() else 0) / 1e6
+            wall, rss = time.perf_counter() - start, rss_mb(bridge.pid)
+            samples.append(((k + 1) * DT, wall, size, rss))
+            print(f"  state {k + 1:5d}  wall {wall:6.1f} s  .rrd {size:8.2f} MB  "
+                  f"bridge RSS {rss:7.1f} MB", flush=True)
+    per_minute(samples, "bridge (live)")
     time.sleep(2.0)
     bridge.send_signal(signal.SIGINT)
     bridge.wait(timeout=60)
