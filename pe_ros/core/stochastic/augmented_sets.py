@@ -13,10 +13,11 @@ The ellipse is the quadratic form of ``Sigma`` (the text's ``g_P`` after Def. 6.
 matrix ``[[c, s], [s, c]]``, not a rotation: :func:`~.moments.ellipse_points`).
 
 **On the grid.** The front is the zero contour of the mean field as segments (marching
-squares, :func:`~pe_ros.core.level_set.contour.zero_contour`; sub-cell by linear
-interpolation). Each segment ``k`` carries one covariance ``Sigma_k`` and its ellipse map
-``M_k = sqrt(alpha) Sigma_k^{1/2}``; the segment swept by its ellipse is the unit
-neighbourhood of the segment in the metric ``|M_k^-1 .|``, so for a node ``Y``
+squares, :func:`~pe_ros.core.level_set.contour.zero_contour`, compiled bit for bit as
+``_contour_kernel``; sub-cell by linear interpolation). Each segment ``k`` carries one
+covariance ``Sigma_k`` and its ellipse map ``M_k = sqrt(alpha) Sigma_k^{1/2}``; the segment
+swept by its ellipse is the unit neighbourhood of the segment in the metric ``|M_k^-1 .|``,
+so for a node ``Y``
 
     d_k(Y) = min_{X in segment k} |M_k^-1 (Y - X)|       (exact, closed form)
 
@@ -52,6 +53,7 @@ optimal there (a limit, docs/chapter6.md).
 from __future__ import annotations
 
 import abc
+import functools
 
 import numba as nb
 import numpy as np
@@ -59,12 +61,13 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
 from ..flow.flow_field import FlowField
-from ..level_set.contour import zero_contour
 from ..level_set.grid import Grid
 from .moments import lyapunov_covariance
 
 #: regularisation of a singular covariance, in grid cells
 REGULARISE_CELLS = 1e-4
+#: relative slack of the kernels' lower bounds (rounding; ~1e4 ulp)
+BOUND_SLACK = 1e-12
 
 
 class CovarianceModel(abc.ABC):
@@ -99,9 +102,20 @@ class UniformCovariance(CovarianceModel):
         self._phi = np.asarray(expm(self.D * delta), float)
         self._s_delta = np.asarray(lyapunov_covariance(self.D, self.GGt, delta), float)
         self._table = [np.zeros_like(self.D)]
+        self._last: tuple[float, NDArray[np.float64]] | None = None
+        self._last_axis: tuple[float, float] | None = None
 
     def matrix(self, t: float) -> NDArray[np.float64]:
-        """``Sigma(t)``, shape ``(d, d)``."""
+        """``Sigma(t)``, shape ``(d, d)`` (read-only: the last time's is kept, a front step
+        asks for it once per player and pass)."""
+        if self._last is not None and self._last[0] == t:
+            return self._last[1]
+        S = self._matrix(t)
+        S.flags.writeable = False
+        self._last = (t, S)
+        return S
+
+    def _matrix(self, t: float) -> NDArray[np.float64]:
         x = max(0.0, t - self.t0) / self.TABLE_STEP
         k = int(x)
         while len(self._table) < k + 2:
@@ -117,7 +131,10 @@ class UniformCovariance(CovarianceModel):
 
     def largest_axis(self, t: float) -> float:
         """``sqrt(lambda_max(Sigma(t)))``."""
-        return float(np.sqrt(max(0.0, np.linalg.eigvalsh(self.matrix(t))[-1])))
+        if self._last_axis is None or self._last_axis[0] != t:
+            self._last_axis = (t, float(np.sqrt(max(0.0, np.linalg.eigvalsh(
+                self.matrix(t))[-1]))))
+        return self._last_axis[1]
 
 
 class CharacteristicCovariance(CovarianceModel):
@@ -208,7 +225,77 @@ def front_segments(grid: Grid, phi: NDArray[np.float64], window: tuple[NDArray[n
     cols = np.flatnonzero(neg.any(axis=0)) + b0
     i0, i1 = max(a0, rows[0] - 1), min(a1, rows[-1] + 2)
     j0, j1 = max(b0, cols[0] - 1), min(b1, cols[-1] + 2)
-    return zero_contour(x[i0:i1], y[j0:j1], phi[i0:i1, j0:j1])
+    xs, ys = np.ascontiguousarray(x[i0:i1], float), np.ascontiguousarray(y[j0:j1], float)
+    h = min(float(np.min(np.diff(xs))), float(np.min(np.diff(ys))))
+    return _contour_kernel(xs, ys, np.ascontiguousarray(phi[i0:i1, j0:j1], float), 1e-9 * h)
+
+
+@nb.njit(cache=True)
+def _contour_kernel(x, y, f, min_length):  # pragma: no cover
+    """:func:`~pe_ros.core.level_set.contour.zero_contour` compiled, bit for bit: the same
+    edge crossings ``p0 + clip(f0 / (f0 - f1), 0, 1) (p1 - p0)``, saddle rule, segment order
+    (two-crossing cells in C order, then the saddles' first pieces, then their second) and
+    zero-length filter (``> min_length``). numpy's version costs ~1 ms per call in small
+    windows, three calls per front step."""
+    nx, ny = f.shape
+    n2 = 0
+    n4 = 0
+    for i in range(nx - 1):
+        for j in range(ny - 1):
+            sa, sb = f[i, j] < 0, f[i + 1, j] < 0
+            sc, sd = f[i + 1, j + 1] < 0, f[i, j + 1] < 0
+            k = int(sa != sb) + int(sb != sc) + int(sd != sc) + int(sa != sd)
+            if k == 2:
+                n2 += 1
+            elif k == 4:
+                n4 += 1
+    out = np.empty((n2 + 2 * n4, 4))          # rows x0, y0, x1, y1
+    px = np.empty(4)
+    py = np.empty(4)
+    k2 = 0
+    k4 = 0
+    for i in range(nx - 1):
+        for j in range(ny - 1):
+            a, b, c, d = f[i, j], f[i + 1, j], f[i + 1, j + 1], f[i, j + 1]
+            h0, h1, h2, h3 = (a < 0) != (b < 0), (b < 0) != (c < 0), \
+                (d < 0) != (c < 0), (a < 0) != (d < 0)
+            k = int(h0) + int(h1) + int(h2) + int(h3)
+            if k != 2 and k != 4:
+                continue
+            x0, x1, y0, y1 = x[i], x[i + 1], y[j], y[j + 1]
+            # only crossed edges: there f0 - f1 != 0 (one sign negative, one not)
+            if h0:
+                px[0], py[0] = x0 + min(max(a / (a - b), 0.0), 1.0) * (x1 - x0), y0
+            if h1:
+                px[1], py[1] = x1, y0 + min(max(b / (b - c), 0.0), 1.0) * (y1 - y0)
+            if h2:
+                px[2], py[2] = x0 + min(max(d / (d - c), 0.0), 1.0) * (x1 - x0), y1
+            if h3:
+                px[3], py[3] = x0, y0 + min(max(a / (a - d), 0.0), 1.0) * (y1 - y0)
+            if k == 2:
+                # the two crossed edges, in order
+                e = 0 if h0 else (1 if h1 else 2)
+                g = 3 if h3 else (2 if h2 else 1)
+                out[k2, 0], out[k2, 1], out[k2, 2], out[k2, 3] = px[e], py[e], px[g], py[g]
+                k2 += 1
+            else:
+                # join the edges around the corner whose sign differs from the centre
+                inside_a = (a < 0) == (((a + b + c + d) / 4.0) < 0)
+                e1 = 1 if inside_a else 3
+                e2, e3 = (2, 3) if inside_a else (1, 2)
+                r1, r2 = n2 + k4, n2 + n4 + k4
+                out[r1, 0], out[r1, 1], out[r1, 2], out[r1, 3] = px[0], py[0], px[e1], py[e1]
+                out[r2, 0], out[r2, 1], out[r2, 2], out[r2, 3] = px[e2], py[e2], px[e3], py[e3]
+                k4 += 1
+    m = 0
+    for r in range(out.shape[0]):
+        dx = out[r, 2] - out[r, 0]
+        dy = out[r, 3] - out[r, 1]
+        if np.sqrt(dx * dx + dy * dy) > min_length:
+            for q in range(4):
+                out[m, q] = out[r, q]
+            m += 1
+    return out[:m].copy().reshape(m, 2, 2)
 
 
 def ellipse_inverse_maps(S: NDArray[np.float64], alpha: float, h: float
@@ -222,10 +309,30 @@ def ellipse_inverse_maps(S: NDArray[np.float64], alpha: float, h: float
     return np.einsum("kij,kj,klj->kil", V, 1.0 / np.sqrt(alpha * lam), V)
 
 
+def _maps_and_axes(S: NDArray[np.float64], alpha: float, h: float
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`ellipse_inverse_maps` of ``(k, 2, 2)`` covariances and their semi-axes
+    ``(k, 2)`` (largest, smallest)."""
+    Minv = ellipse_inverse_maps(S, alpha, h)
+    sv = np.linalg.svd(Minv, compute_uv=False)            # 1 / semi-axes, descending
+    axes = np.stack([1.0 / sv[:, 1], 1.0 / sv[:, 0]], -1)
+    return np.ascontiguousarray(Minv), np.ascontiguousarray(axes)
+
+
+@functools.lru_cache(maxsize=64)
+def _ellipse_maps(S_bytes: bytes, alpha: float, h: float
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_maps_and_axes` of one ``(2, 2)`` covariance given by its bytes (the r-pass's
+    disk is the same at every step, a uniform Sigma for every player of a step)."""
+    M, ax = _maps_and_axes(np.frombuffer(S_bytes, float).reshape(1, 2, 2), alpha, h)
+    M.flags.writeable = ax.flags.writeable = False
+    return M[0], ax[0]
+
+
 def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.float64],
                     covariances: NDArray[np.float64], alpha: float, *,
-                    region: NDArray[np.bool_] | None = None, fill: float = 1.0
-                    ) -> NDArray[np.float64]:
+                    region: NDArray[np.bool_] | None = None, fill: float = 1.0,
+                    clip_outside: float | None = None) -> NDArray[np.float64]:
     """``psi`` of the module docstring on the grid's nodes (shape ``grid.shape``) [m].
 
     ``phi``: the mean set's field (its sign says inside/outside); ``segments`` ``(k, 2, 2)``
@@ -235,7 +342,9 @@ def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.f
     Computed values are clipped to ``[-fill, fill]``: a segment whose lower bound (``q =
     dist / a_max - 1`` times ``a_min`` if ``q >= 0``, else ``a_max``; ``dist`` to its bounding
     box, ``a`` its ellipse's semi-axes: ``d_k >= dist / a_max`` and ``1 / |M^-1 n|`` lies in
-    ``[a_min, a_max]``) is not below the best value so far is skipped.
+    ``[a_min, a_max]``) is not below the best value so far is skipped. ``clip_outside``
+    (default ``fill``): a lower clip for the computed nodes outside the mean set, for a
+    caller that needs only the sign of ``psi`` beyond it (a smaller search radius).
     """
     out = np.where(phi <= 0.0, -float(fill), float(fill))
     k = len(segments)
@@ -243,10 +352,13 @@ def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.f
         return out
     S = np.asarray(covariances, float)
     if S.ndim == 2:
-        S = np.broadcast_to(S, (k, 2, 2))
-    Minv = np.ascontiguousarray(ellipse_inverse_maps(S, alpha, grid.min_spacing))
-    sv = np.linalg.svd(Minv, compute_uv=False)            # 1 / semi-axes, descending
-    axes = np.ascontiguousarray(np.stack([1.0 / sv[:, 1], 1.0 / sv[:, 0]], -1))  # max, min
+        # one covariance for all (a uniform Sigma, the capture radius's disk): its map and
+        # axes once (the same LAPACK calls on one matrix: the same bits), then broadcast
+        M1, ax1 = _ellipse_maps(S.tobytes(), float(alpha), grid.min_spacing)
+        Minv = np.ascontiguousarray(np.broadcast_to(M1, (k, 2, 2)))
+        axes = np.ascontiguousarray(np.broadcast_to(ax1, (k, 2)))
+    else:
+        Minv, axes = _maps_and_axes(S, alpha, grid.min_spacing)
     seg = np.ascontiguousarray(segments, dtype=float)
     bbox = np.ascontiguousarray(np.concatenate([seg.min(axis=1), seg.max(axis=1)], -1))
     a = np.einsum("kij,kj->ki", Minv, seg[:, 0])
@@ -257,51 +369,93 @@ def augmented_level(grid: Grid, phi: NDArray[np.float64], segments: NDArray[np.f
     inside = np.ascontiguousarray(phi.reshape(-1)[nodes] <= 0.0)
     vals = np.empty(len(nodes))
     _psi_kernel(pts, inside, Minv, np.ascontiguousarray(a), np.ascontiguousarray(b), bbox, axes,
-                float(fill), vals)
+                float(fill), float(fill if clip_outside is None else clip_outside), vals)
     flat[nodes] = vals
     return out
 
 
 @nb.njit(cache=True)
-def _psi_kernel(pts, inside, Minv, a, b, bbox, axes, cutoff, out):  # pragma: no cover
-    """For each point: min over segments of the metric distance (module docstring), clipped
-    at ``cutoff``; segments whose lower bound exceeds it are skipped."""
+def _segment_value(y0, y1, inside, Minv, a, b, k):  # pragma: no cover
+    """``(d_k + 1) / g`` inside, ``(d_k - 1) / g`` outside, for segment ``k`` (module
+    docstring)."""
+    m00, m01, m10, m11 = Minv[k, 0, 0], Minv[k, 0, 1], Minv[k, 1, 0], Minv[k, 1, 1]
+    p0 = m00 * y0 + m01 * y1
+    p1 = m10 * y0 + m11 * y1
+    e0 = b[k, 0] - a[k, 0]
+    e1 = b[k, 1] - a[k, 1]
+    ee = e0 * e0 + e1 * e1
+    s = 0.0
+    if ee > 0.0:
+        s = ((p0 - a[k, 0]) * e0 + (p1 - a[k, 1]) * e1) / ee
+        s = min(1.0, max(0.0, s))
+    n0 = p0 - a[k, 0] - s * e0
+    n1 = p1 - a[k, 1] - s * e1
+    d = np.sqrt(n0 * n0 + n1 * n1)
+    if d > 0.0:
+        n0 /= d
+        n1 /= d
+    elif ee > 0.0:                   # on the segment: its normal
+        ne = np.sqrt(ee)
+        n0, n1 = -e1 / ne, e0 / ne
+    else:
+        n0, n1 = 1.0, 0.0
+    g0 = m00 * n0 + m10 * n1         # M^-T n (M^-1 is symmetric: either)
+    g1 = m01 * n0 + m11 * n1
+    g = np.sqrt(g0 * g0 + g1 * g1)
+    return (d + 1.0) / g if inside else (d - 1.0) / g
+
+
+@nb.njit(cache=True)
+def _segment_bound(y0, y1, inside, bbox, axes, k):  # pragma: no cover
+    """A lower bound of :func:`_segment_value` from the distance to the segment's box."""
+    dx = max(bbox[k, 0] - y0, 0.0, y0 - bbox[k, 2])
+    dy = max(bbox[k, 1] - y1, 0.0, y1 - bbox[k, 3])
+    dist = np.sqrt(dx * dx + dy * dy)
+    q = dist / axes[k, 0] + (1.0 if inside else -1.0)
+    lb = q * axes[k, 1] if q >= 0.0 else q * axes[k, 0]   # 1/g in [a_min, a_max]
+    # the bound is tight (an isotropic ellipse, the nearest point a box corner): less a
+    # rounding slack, so that a segment is never skipped for the last bit and the minimum
+    # does not depend on the order the segments are visited in
+    return lb - BOUND_SLACK * (1.0 + abs(lb))
+
+
+@nb.njit(cache=True)
+def _psi_kernel_all(pts, inside, Minv, a, b, bbox, axes, cutoff, cutoff_out,  # pragma: no cover
+                    out):
+    """The reference of :func:`_psi_kernel`: for each point the min over all segments of
+    the metric distance (module docstring), clipped at ``cutoff`` (``cutoff_out`` at the
+    points outside the mean set); a segment whose lower bound is not below the best so far
+    is skipped (it cannot be the minimum)."""
     for i in range(pts.shape[0]):
         y0, y1 = pts[i, 0], pts[i, 1]
-        best = cutoff
+        best = cutoff if inside[i] else cutoff_out
         for k in range(Minv.shape[0]):
-            dx = max(bbox[k, 0] - y0, 0.0, y0 - bbox[k, 2])
-            dy = max(bbox[k, 1] - y1, 0.0, y1 - bbox[k, 3])
-            dist = np.sqrt(dx * dx + dy * dy)
-            q = dist / axes[k, 0] + (1.0 if inside[i] else -1.0)
-            lb = q * axes[k, 1] if q >= 0.0 else q * axes[k, 0]   # 1/g in [a_min, a_max]
-            if lb >= best:
+            if _segment_bound(y0, y1, inside[i], bbox, axes, k) >= best:
                 continue
-            m00, m01, m10, m11 = Minv[k, 0, 0], Minv[k, 0, 1], Minv[k, 1, 0], Minv[k, 1, 1]
-            p0 = m00 * y0 + m01 * y1
-            p1 = m10 * y0 + m11 * y1
-            e0 = b[k, 0] - a[k, 0]
-            e1 = b[k, 1] - a[k, 1]
-            ee = e0 * e0 + e1 * e1
-            s = 0.0
-            if ee > 0.0:
-                s = ((p0 - a[k, 0]) * e0 + (p1 - a[k, 1]) * e1) / ee
-                s = min(1.0, max(0.0, s))
-            n0 = p0 - a[k, 0] - s * e0
-            n1 = p1 - a[k, 1] - s * e1
-            d = np.sqrt(n0 * n0 + n1 * n1)
-            if d > 0.0:
-                n0 /= d
-                n1 /= d
-            elif ee > 0.0:                   # on the segment: its normal
-                ne = np.sqrt(ee)
-                n0, n1 = -e1 / ne, e0 / ne
-            else:
-                n0, n1 = 1.0, 0.0
-            g0 = m00 * n0 + m10 * n1         # M^-T n (M^-1 is symmetric: either)
-            g1 = m01 * n0 + m11 * n1
-            g = np.sqrt(g0 * g0 + g1 * g1)
-            v = (d + 1.0) / g if inside[i] else (d - 1.0) / g
+            v = _segment_value(y0, y1, inside[i], Minv, a, b, k)
             if v < best:
                 best = v
         out[i] = -best if inside[i] else best
+
+
+@nb.njit(cache=True)
+def _psi_kernel(pts, inside, Minv, a, b, bbox, axes, cutoff, cutoff_out,  # pragma: no cover
+                out):
+    """:func:`_psi_kernel_all`, warm-started: each point first takes the previous point's
+    minimiser (a neighbour, in grid order), so that the bounds prune from the first
+    segment. The minimum, hence ``out``, is the reference's bit for bit (the same values,
+    a min; the bounds carry a rounding slack, so no order can skip the minimiser)."""
+    last = -1
+    for i in range(pts.shape[0]):
+        y0, y1 = pts[i, 0], pts[i, 1]
+        ins = inside[i]
+        best = cutoff if ins else cutoff_out
+        prev, last = last, -1
+        for j in range(-1, Minv.shape[0]):
+            k = prev if j < 0 else j
+            if k < 0 or _segment_bound(y0, y1, ins, bbox, axes, k) >= best:
+                continue
+            v = _segment_value(y0, y1, ins, Minv, a, b, k)
+            if v < best:
+                best, last = v, k
+        out[i] = -best if ins else best

@@ -194,6 +194,7 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
                            problem.domain.obstacle_distance(grid.points))
     validate(problem, grid, prop)
     h = grid.min_spacing
+    h_max = float(np.max(grid.spacing))
     pad = PAD_CELLS * h
     r = problem.capture_radius
     pursuers, ev = problem.pursuers, problem.evader
@@ -216,11 +217,19 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
         model = models[aid]
         if model is None or len(segs) == 0:
             return np.zeros((len(segs), 2, 2))
+        if isinstance(model, UniformCovariance):    # one Sigma: augmented_level broadcasts
+            return model.matrix(t)
         return model.at(0.5 * (segs[:, 0] + segs[:, 1]), t)
 
     def extent(aid: str, t: float) -> float:
         model = models[aid]
         return 0.0 if model is None else float(np.sqrt(alpha) * model.largest_axis(t))
+
+    gx, gy = grid.axes
+
+    def in_box(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.bool_]:
+        # the nodes P with lo <= P <= hi, from the axes (the grid is a tensor product)
+        return ((gx >= lo[0]) & (gx <= hi[0]))[:, None] & ((gy >= lo[1]) & (gy <= hi[1]))
 
     def augmented(ph: dict[str, NDArray[np.float64]], t: float, full: bool = False
                   ) -> dict[str, NDArray[np.float64]]:
@@ -231,15 +240,14 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
         if not full and len(seg_e):
             lo = seg_e.reshape(-1, 2).min(0) - extent(ev.id, t) - pad
             hi = seg_e.reshape(-1, 2).max(0) + extent(ev.id, t) + pad
-            P = grid.points
-            region = np.all((P >= lo) & (P <= hi), axis=-1)
+            region = in_box(lo, hi)
         out[ev.id] = augmented_level(grid, ph[ev.id], seg_e, sigma(ev.id, seg_e, t), alpha,
                                      region=region, fill=pad)
         near = None if full else out[ev.id] < pad
         box = None
         if near is not None and near.any():
-            nodes = grid.points[near]
-            box = (nodes.min(0), nodes.max(0))
+            rows, cols = np.flatnonzero(near.any(axis=1)), np.flatnonzero(near.any(axis=0))
+            box = (np.array([gx[rows[0]], gy[cols[0]]]), np.array([gx[rows[-1]], gy[cols[-1]]]))
         for i in pids:
             reach = extent(i, t) + 2 * pad
             window = None if box is None else (box[0] - reach, box[1] + reach)
@@ -252,16 +260,18 @@ def solve_stochastic_game(problem: CaptureGameProblem, settings: LevelSetSetting
                 region_r = None
                 window0 = window
                 if box is not None:
-                    wide = reach + pad
-                    P = grid.points
+                    wide = reach + 2.0 * h_max
                     # the r-front lies r outside the mean set: nodes more than two cells
                     # inside it only need their sign (the fill)
-                    region_r = np.all((P >= box[0] - wide) & (P <= box[1] + wide), axis=-1) \
-                        & (ph[i] > -2.0 * h)
+                    region_r = in_box(box[0] - wide, box[1] + wide) & (ph[i] > -2.0 * h)
                     window0 = (box[0] - wide - r - pad, box[1] + wide + r + pad)
                 seg0 = front_segments(grid, ph[i], window0)
+                # outside the mean set phi_r is needed exactly only next to its zero set
+                # (the crossed edges' ends, |phi_r| <= a cell: phi_r is a distance less r);
+                # farther out its sign (> 0) is all the tests below read
                 phi_r = augmented_level(grid, ph[i], seg0, (r * r / alpha) * np.eye(2), alpha,
-                                        region=region_r, fill=pad + r)
+                                        region=region_r, fill=pad + r,
+                                        clip_outside=None if box is None else 2.0 * h_max)
             # only the front pieces that can be nearest to a node of the region (psi is a
             # distance to first order: farther ones give values above the pad; the window
             # also keeps out the r-front's spurious pieces at the edge of region_r)

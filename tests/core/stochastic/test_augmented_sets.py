@@ -16,7 +16,11 @@ from pe_ros.core.level_set.grid import Grid
 from pe_ros.core.stochastic.augmented_sets import (
     CharacteristicCovariance,
     UniformCovariance,
+    _contour_kernel,
+    _psi_kernel,
+    _psi_kernel_all,
     augmented_level,
+    ellipse_inverse_maps,
     front_segments,
 )
 from pe_ros.core.stochastic.sampling import euler_maruyama
@@ -204,3 +208,93 @@ def test_characteristic_covariance_matches_sampled_paths_in_a_nonaffine_flow() -
         assert rel < 0.12, (j, rel)
         S_start = 2.0 * diffusion.covariance_rate(np.array([1.0, 0.0]), 0.0)   # D=0, G(x0)
         assert np.linalg.norm(S_start - S_lin) / np.linalg.norm(S_lin) > 0.25
+
+
+def test_compiled_contour_is_zero_contour_bit_for_bit() -> None:
+    """The compiled marching squares of front_segments against chapter 4's numpy
+    zero_contour (the slow obvious version) on smooth fields, fields with exact zeros and
+    ties (rounded), and noise (many saddles): the same segments in the same order, bit for
+    bit. Catches a wrong saddle rule, swapped edge ends, an interpolation written another
+    way (other bits), a lost zero-length filter, and a window cut of front_segments that
+    drops a crossed cell."""
+    rng = np.random.default_rng(11)
+    x, y = np.linspace(0.0, 3.0, 31), np.linspace(-1.0, 2.0, 41)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    h = min(np.diff(x).min(), np.diff(y).min())
+    grid = Grid.from_box(Box((0.0, -1.0), (3.0, 2.0)), (31, 41))
+    assert np.array_equal(grid.axes[0], x) and np.array_equal(grid.axes[1], y)
+    for trial in range(60):
+        f = np.sin(rng.uniform(1, 5) * X + rng.uniform()) * np.cos(rng.uniform(1, 5) * Y) \
+            + rng.uniform(-0.5, 0.5)
+        if trial % 3 == 0:
+            f = np.round(f, 1)
+        if trial % 4 == 1:
+            f = rng.normal(size=f.shape)
+        ref = zero_contour(x, y, f)
+        got = _contour_kernel(x, y, np.ascontiguousarray(f), 1e-9 * h)
+        assert got.shape == ref.shape and np.array_equal(got, ref), trial
+        whole = front_segments(grid, f)        # cropped to the crossed cells' box first
+        assert np.array_equal(np.sort(whole.reshape(-1)), np.sort(ref.reshape(-1))), trial
+
+
+def test_warm_started_psi_kernel_is_the_plain_loop_bit_for_bit() -> None:
+    """_psi_kernel (each point starts from the previous point's minimiser) against
+    _psi_kernel_all (every segment, in order) on random closed fronts with anisotropic or
+    isotropic covariances, a few segments, a zero-length one, points in grid order or
+    shuffled, and inside/outside cutoffs that differ: the same values bit for bit. Catches
+    a warm start that leaks the previous point's value instead of its segment, a cutoff
+    swapped between inside and outside points, and bounds without rounding slack (the
+    minimum then depends on the visiting order by the last bit: seen with an isotropic
+    ellipse whose nearest point is a box corner)."""
+    rng = np.random.default_rng(5)
+    for trial in range(80):
+        K = int(rng.integers(1, 250))
+        th = np.sort(rng.uniform(0, 2 * np.pi, K + 1))
+        P = rng.uniform(-3, 3, 2) + rng.uniform(1, 5) * np.stack(
+            [np.cos(th) * (1 + 0.3 * np.sin(3 * th)), np.sin(th)], -1)
+        seg = np.stack([P[:-1], P[1:]], 1)
+        if trial % 7 == 0:
+            seg = seg[:3]
+        if trial % 11 == 0:
+            seg[0, 1] = seg[0, 0]
+        k = len(seg)
+        if trial % 2:
+            L = rng.normal(size=(k, 2, 2)) * rng.uniform(0.01, 1)
+            S = L @ np.transpose(L, (0, 2, 1))
+        else:
+            S = np.broadcast_to(rng.uniform(1e-3, 0.5) * np.eye(2), (k, 2, 2))
+        Minv = np.ascontiguousarray(ellipse_inverse_maps(S, ALPHA, 0.1))
+        sv = np.linalg.svd(Minv, compute_uv=False)
+        axes = np.ascontiguousarray(np.stack([1 / sv[:, 1], 1 / sv[:, 0]], -1))
+        bbox = np.ascontiguousarray(np.concatenate([seg.min(1), seg.max(1)], -1))
+        a = np.ascontiguousarray(np.einsum("kij,kj->ki", Minv, seg[:, 0]))
+        b = np.ascontiguousarray(np.einsum("kij,kj->ki", Minv, seg[:, 1]))
+        pts = rng.uniform(-12, 12, (1500, 2))
+        if trial % 3:
+            pts = pts[np.lexsort((pts[:, 1], np.round(pts[:, 0])))]
+        inside = rng.uniform(size=len(pts)) < 0.4
+        cut = float(rng.choice([0.3, 1.0, 1e9]))
+        cut_out = float(rng.choice([0.05, cut]))
+        ref, got = np.empty(len(pts)), np.empty(len(pts))
+        _psi_kernel_all(pts, inside, Minv, a, b, bbox, axes, cut, cut_out, ref)
+        _psi_kernel(pts, inside, Minv, a, b, bbox, axes, cut, cut_out, got)
+        assert np.array_equal(got, ref), trial
+
+
+def test_clip_outside_changes_only_values_beyond_it() -> None:
+    """augmented_level's clip_outside (the game's r-pass needs exact values only within a
+    cell or two of the zero set outside the mean set): the same sign at every node, the
+    same values inside the mean set and wherever |psi| is below the clip, the clip beyond.
+    Catches a clip applied inside (it would move the pursuers' -pad region) or one that
+    flips a sign."""
+    grid = _grid(81)
+    P = grid.points
+    phi = np.linalg.norm(P - [0.3, -0.2], axis=-1) - 2.0
+    segs = front_segments(grid, phi)
+    full = augmented_level(grid, phi, segs, SIGMA, ALPHA, fill=3.0)
+    clip = 0.25
+    cut = augmented_level(grid, phi, segs, SIGMA, ALPHA, fill=3.0, clip_outside=clip)
+    assert np.array_equal(np.sign(cut), np.sign(full))
+    keep = (phi <= 0) | (full < clip)
+    assert np.array_equal(cut[keep], full[keep])
+    assert np.all(cut[~keep] == clip) and (~keep).sum() > 100
