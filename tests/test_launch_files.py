@@ -1,0 +1,196 @@
+"""launch/*.launch.py: what can be checked without the ROS ``launch`` package (no wheel).
+
+The launch file is parsed, not run: it must take its arguments and nodes from
+pe_ros.launch_description, whose plan is checked here against ``pe-ros launch``
+(pe_ros.launch) and against the nodes themselves. Running it needs a ROS 2 distribution
+(docs/ros_distribution.md).
+"""
+
+from __future__ import annotations
+
+import ast
+import runpy
+from importlib.metadata import distribution
+from pathlib import Path
+
+import pytest
+
+from pe_ros import launch as pe_launch
+from pe_ros.launch_description import (
+    LAUNCH_ARGUMENTS,
+    launch_plan,
+    monitor_parameters,
+    plan_from_arguments,
+)
+from pe_ros.resources import bundled_scenarios
+from pe_ros.scenario_file import load, resolve
+
+ROOT = Path(__file__).resolve().parents[1]
+LAUNCH_FILES = sorted((ROOT / "launch").glob("*.launch.py"))
+
+
+def _console_scripts() -> set[str]:
+    """The console scripts of the installed pe_ros (its metadata, written from setup.py)."""
+    return {ep.name for ep in distribution("pe_ros").entry_points
+            if ep.group == "console_scripts"}
+
+
+def _calls(tree: ast.AST, name: str) -> list[ast.Call]:
+    return [n for n in ast.walk(tree) if isinstance(n, ast.Call)
+            and ((isinstance(n.func, ast.Name) and n.func.id == name)
+                 or (isinstance(n.func, ast.Attribute) and n.func.attr == name))]
+
+
+def test_there_is_a_launch_file() -> None:
+    assert [p.name for p in LAUNCH_FILES] == ["pe_ros.launch.py"]
+
+
+@pytest.mark.parametrize("path", LAUNCH_FILES, ids=lambda p: p.name)
+def test_launch_file_takes_nodes_and_arguments_from_the_shared_plan(path: Path) -> None:
+    """The launch file parses; ``generate_launch_description`` exists; it declares the
+    arguments of LAUNCH_ARGUMENTS and starts only the nodes of plan_from_arguments, as
+    ``Node(package="pe_ros", executable=<planned>.name, parameters=[<planned>.parameters])``.
+    Catches a launch file that hard-codes node names or parameters (and so drifts from
+    ``pe-ros launch``), names another package, or forgets the parameters."""
+    tree = ast.parse(path.read_text(), str(path))
+    functions = {f.name for f in tree.body if isinstance(f, ast.FunctionDef)}
+    assert "generate_launch_description" in functions
+    imported = {(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+                for a in n.names}
+    assert {("pe_ros.launch_description", "LAUNCH_ARGUMENTS"),
+            ("pe_ros.launch_description", "plan_from_arguments")} <= imported
+    (declare,) = _calls(tree, "DeclareLaunchArgument")
+    comps = [n for n in ast.walk(tree) if isinstance(n, ast.ListComp)
+             and n.elt is declare]
+    assert comps and ast.unparse(comps[0].generators[0].iter) == "LAUNCH_ARGUMENTS"
+    (plan_call,) = _calls(tree, "plan_from_arguments")
+    loops = [n for n in ast.walk(tree) if isinstance(n, ast.For) and n.iter is plan_call]
+    assert len(loops) == 1
+    planned = ast.unparse(loops[0].target)
+    nodes = _calls(tree, "Node")
+    assert len(nodes) == 1 and nodes[0] in list(ast.walk(loops[0]))
+    kw = {k.arg: ast.unparse(k.value) for k in nodes[0].keywords}
+    assert kw["package"] == "'pe_ros'"
+    assert kw["executable"] == f"{planned}.name" and kw["name"] == f"{planned}.name"
+    assert kw["parameters"] == f"[{planned}.parameters]"
+
+
+def test_launch_arguments_are_the_issues_four_and_parse() -> None:
+    """``scenario``, ``use_sim_time``, ``rerun`` and ``record`` (issue 16) are declared, and
+    the defaults alone give a plan (a default that is not a bundled scenario would fail)."""
+    names = [a.name for a in LAUNCH_ARGUMENTS]
+    assert len(names) == len(set(names))
+    assert {"scenario", "use_sim_time", "rerun", "record"} <= set(names)
+    plan = plan_from_arguments({"output_dir": "/tmp/pe_ros-plan"})
+    assert [n.name for n in plan][0] == "run_monitor"
+
+
+def _cases() -> list[tuple[str, bool, bool]]:
+    """Every bundled scenario once (loading one takes up to ~3 s), the option sets alternating:
+    with the bridge and no bag, without the bridge and with a bag."""
+    return [(name, i % 2 == 0, i % 2 == 1) for i, name in enumerate(bundled_scenarios())]
+
+
+@pytest.mark.parametrize("scenario,rerun,record", _cases())
+def test_plan_is_what_pe_ros_launch_starts(scenario: str, rerun: bool, record: bool,
+                                          tmp_path: Path) -> None:
+    """For every bundled scenario: the plan starts run_monitor and then exactly the nodes of
+    ``pe-ros launch`` (pe_ros.launch.launched_nodes) in its order, each with ``pe-ros
+    launch``'s parameters plus ``use_sim_time``; every node is a console script of setup.py;
+    fleet_sim waits for exactly the other nodes the plan starts (so none misses step 0 and
+    fleet_sim does not wait for one that never comes); ``record`` true is ``<output>/bag`` as
+    ``pe-ros launch --record``. Catches the launch file's options mapped wrongly (rerun or
+    record ignored, relative paths), a node the launch file starts that fleet_sim does not wait
+    for, or a node name that is no executable."""
+    out = tmp_path / "out"
+    plan = plan_from_arguments({"scenario": scenario, "output_dir": str(out),
+                                "rerun": str(rerun).lower(), "record": str(record).lower(),
+                                "use_sim_time": "true"})
+    file = resolve(scenario).resolve()
+    sc = load(str(file))
+    opts = pe_launch.LaunchOptions(output_dir=out, rerun=rerun,
+                                   record=out / "bag" if record else None)
+    expected_nodes = pe_launch.launched_nodes(sc, opts)
+    expected = pe_launch.node_parameters(file, sc, opts)
+    names = [n.name for n in plan]
+    assert names == ["run_monitor", *expected_nodes]
+    assert set(names) <= _console_scripts()
+    assert ("rerun_bridge" in names) == rerun and ("recorder" in names) == record
+    for node in plan[1:]:
+        assert node.parameters == {**expected.get(node.name, {}), "use_sim_time": True}
+    assert plan[0].parameters == {**monitor_parameters(sc, opts), "use_sim_time": True}
+    fleet = next(n for n in plan if n.name == "fleet_sim").parameters
+    listeners = set(names) - {"fleet_sim"}
+    assert set(fleet["wait_for_nodes"]) == listeners
+    assert fleet["wait_for_subscribers"] == len(listeners)
+    assert set(fleet["wait_for_assignment_nodes"]) <= listeners
+    if record:
+        assert next(n for n in plan if n.name == "recorder").parameters["output"] == \
+            str(out / "bag")
+
+
+def test_relative_paths_become_absolute(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``ros2 launch`` may start nodes in another folder than the one the arguments were meant
+    for: output_dir and record are made absolute against the launching folder."""
+    monkeypatch.chdir(tmp_path)
+    plan = {n.name: n.parameters
+            for n in launch_plan("demo", output_dir="out", record="bags/run1")}
+    assert plan["run_monitor"]["output_dir"] == str(tmp_path / "out")
+    assert plan["recorder"]["output"] == str(tmp_path / "bags" / "run1")
+
+
+@pytest.mark.parametrize("arg", ["rerun", "use_sim_time"])
+def test_a_bad_boolean_names_the_argument(arg: str) -> None:
+    with pytest.raises(ValueError, match=f"launch argument {arg}: expected true or false"):
+        plan_from_arguments({"output_dir": "/tmp/x", arg: "maybe"})
+
+
+def test_run_monitor_gets_what_pe_ros_launch_gives_it(tmp_path: Path) -> None:
+    """``pe-ros launch`` hosts run_monitor itself (pe_ros.launch._make_monitor); the launch
+    file starts it as a node with monitor_parameters. Read back from real nodes: the hosted
+    monitor's parameters equal the plan's, and a RunMonitor built from the plan declares every
+    planned parameter (an undeclared override would be dropped silently by rclpy). Catches the
+    two launchers' monitor settings drifting apart."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from pe_ros.nodes.run_monitor import RunMonitor
+
+    sc = load(str(resolve("demo")))
+    opts = pe_launch.LaunchOptions(output_dir=tmp_path, progress=False)
+    planned = {n.name: n.parameters for n in launch_plan("demo", output_dir=tmp_path)}
+    started = not rclpy.ok()
+    if started:
+        rclpy.init()
+    try:
+        hosted = pe_launch._make_monitor(sc, opts)
+        got = {k: hosted.get_parameter(k).value for k in monitor_parameters(sc, opts)}
+        hosted.destroy_node()
+        assert got == monitor_parameters(sc, opts)
+        params = planned["run_monitor"]
+        node = RunMonitor(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        try:
+            assert {k: node.get_parameter(k).value for k in params if node.has_parameter(k)} \
+                == params
+        finally:
+            node.destroy_node()
+    finally:
+        if started:
+            rclpy.try_shutdown()
+
+
+def test_setup_installs_launch_files_and_config() -> None:
+    """setup.py's data_files put every launch file under share/pe_ros/launch, every config file
+    under share/pe_ros/config/..., package.xml and the ament index marker where colcon's
+    ament_python and ``ros2 launch pe_ros ...`` look (the colcon build in
+    tests/test_ros_package.py checks the installed result)."""
+    setup = runpy.run_path(str(ROOT / "setup.py"), run_name="pe_ros_setup")
+    installed = {(dest, src) for dest, files in setup["data_files"]() for src in files}
+    assert ("share/ament_index/resource_index/packages", "resource/pe_ros") in installed
+    assert ("share/pe_ros", "package.xml") in installed
+    for f in LAUNCH_FILES:
+        assert ("share/pe_ros/launch", f"launch/{f.name}") in installed
+    for f in (ROOT / "config").rglob("*"):
+        if f.is_file():
+            rel = f.relative_to(ROOT)
+            assert (f"share/pe_ros/{rel.parent}", str(rel)) in installed
