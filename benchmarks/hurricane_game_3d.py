@@ -17,7 +17,7 @@ the ratio of each grid's time to it; the issue's goal is the 128^3 game in < 30 
 with peak memory < 2 GB.
 
 Usage: ``python benchmarks/hurricane_game_3d.py [--grids 33,65,129] [--band 8] [--threads 1]
-[--repeats 5] [--preset default]``
+[--repeats 5] [--preset default] [--rk-order 2]``
 """
 
 from __future__ import annotations
@@ -64,10 +64,11 @@ def _problem() -> tuple[TeamGameProblem, object]:
 
 
 def _settings(sc: object, nodes: int, band: float, threads: int,
-              preset: str = "default") -> LevelSetSettings:
+              preset: str = "default", rk_order: int = 0) -> LevelSetSettings:
     d = sc.domain  # type: ignore[attr-defined]
-    return replace(PRESETS[preset](), grid_shape=grid_shape(d.lower, d.upper, nodes),
-                   band_cells=band, threads=threads)
+    s = replace(PRESETS[preset](), grid_shape=grid_shape(d.lower, d.upper, nodes),
+                band_cells=band, threads=threads)
+    return replace(s, rk_order=rk_order) if rk_order else s
 
 
 def _phases(res: object) -> dict[str, float]:
@@ -78,14 +79,15 @@ def _phases(res: object) -> dict[str, float]:
     return out
 
 
-def child(nodes: int, band: float, threads: int, repeats: int, preset: str) -> None:
+def child(nodes: int, band: float, threads: int, repeats: int, preset: str,
+          rk_order: int = 0) -> None:
     """One grid, printed as one JSON line (run in its own process)."""
     problem, sc = _problem()
     warnings.simplefilter("ignore")
-    solve_team_game(problem, _settings(sc, 25, band, threads, preset))     # cache load
+    solve_team_game(problem, _settings(sc, 25, band, threads, preset, rk_order))  # cache
     base = _status("VmRSS")
     _reset_peak()
-    s = _settings(sc, nodes, band, threads, preset)
+    s = _settings(sc, nodes, band, threads, preset, rk_order)
     walls, phases, res = [], [], None
     for _ in range(repeats):
         res = None          # the previous result (its path history) is not part of the peak
@@ -111,14 +113,18 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--preset", choices=sorted(PRESETS), default="default",
                     help="level-set scheme preset (default: WENO5 + RK3; fast: ENO2 + RK2)")
+    ap.add_argument("--rk-order", type=int, choices=(0, 1, 2, 3), default=0,
+                    help="TVD-RK order instead of the preset's (0: the preset's)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         band = float("inf") if args.band <= 0 else args.band
-        child(args.child, band, args.threads, args.repeats, args.preset)
+        child(args.child, band, args.threads, args.repeats, args.preset, args.rk_order)
         return
     print(f"chapter5_hurricane, whole team game (Prop. 5.1 + both teams: fronts, "
-          f"classification, paths), preset {args.preset}, {args.threads} thread(s), medians of "
+          f"classification, paths), preset {args.preset}"
+          + (f" with TVD-RK{args.rk_order}" if args.rk_order else "")
+          + f", {args.threads} thread(s), medians of "
           f"{args.repeats}; 33^3 dense is the baseline")
     print(f"{'grid':>6} {'band':>5} {'wall s':>8} {'x 33^3':>7} {'assign':>7} {'fronts':>7} "
           f"{'classif':>7} {'paths':>6} {'steps':>6} {'T_1':>7} {'T_2':>7} "
@@ -128,7 +134,7 @@ def main() -> None:
         band = 0.0 if n == 33 else args.band
         out = subprocess.run([sys.executable, __file__, "--child", str(n), "--band", str(band),
                               "--threads", str(args.threads), "--repeats", str(args.repeats),
-                              "--preset", args.preset],
+                              "--preset", args.preset, "--rk-order", str(args.rk_order)],
                              check=True, capture_output=True, text=True)
         r = json.loads(out.stdout.strip().splitlines()[-1])
         if n == 33:

@@ -10,10 +10,13 @@ walls; both front errors are measured against it (:func:`.accuracy.front_error`,
 hj_reachability runs "very_high" (WENO5 + TVD-RK3, global Lax-Friedrichs, CFL 0.75) as
 shipped (JAX float32 default), as the backward reachable set of dX/dt = -(u + w) from the
 ball (the forward set of dX/dt = u + w), compiled by a first call; ours runs WENO5 + TVD-RK3
-(upwind flux) dense, on a narrow band, with 1 and 2 threads, and ENO2 + RK2 on a band (the
-``fast`` preset's scheme). Per-step times are the medians of ``--repeats`` (>= 5) whole
-solves divided by the steps each took, and ratios against hj in the same run; the CPU
-column is process CPU time / wall time (how many cores a solver kept busy).
+(upwind flux) dense, on narrow bands of 8, 6 and 5 cells, with 1 and 2 threads, at CFL 0.5
+and hj's 0.75; WENO5 + TVD-RK2 on the 5-cell band (the stage count is the per-step cost:
+RK2 is two thirds of RK3, and whether its front error stays at or below hj's is what the
+error column shows); and ENO2 + RK2 on a band (the ``fast`` preset's scheme). Per-step
+times are the medians of ``--repeats`` (>= 5) whole solves divided by the steps each took,
+and ratios against hj in the same run; the CPU column is process CPU time / wall time (how
+many cores a solver kept busy).
 
 Then the same problem at 64^3, 128^3 and 256^3 cells (65, 129, 257 nodes; the sphere scales
 with the grid), one child process per size for the peak memory (VmHWM, reset after the
@@ -184,6 +187,12 @@ def comparison(repeats: int, with_hj: bool) -> None:
                                                                  cfl=0.75)),
         ("pe_ros WENO5+RK3 band 6, cfl 0.75, 2 thr", LevelSetSettings(
             **weno, band_cells=6.0, cfl=0.75, threads=2)),
+        ("pe_ros WENO5+RK3 band 5, cfl 0.75, 2 thr", LevelSetSettings(
+            **weno, band_cells=5.0, cfl=0.75, threads=2)),
+        ("pe_ros WENO5+RK2 band 5, cfl 0.75", LevelSetSettings(
+            **{**weno, "rk_order": 2}, band_cells=5.0, cfl=0.75)),
+        ("pe_ros WENO5+RK2 band 5, cfl 0.75, 2 thr", LevelSetSettings(
+            **{**weno, "rk_order": 2}, band_cells=5.0, cfl=0.75, threads=2)),
         ("pe_ros ENO2+RK2 band 6 (fast preset)", LevelSetSettings.fast(
             grid_shape=65, reinit_every=0)),
     ]
