@@ -46,7 +46,9 @@ class Planner(CaptureGameAction, EncounterService, Node):
     Mode ``relay`` | ``zvd`` | ``reachability``. Subscribes to ``/pe/fleet/state``; publishes
     ``/pe/assignments`` (latched history), ``/<id>/cmd_vel`` (unless a controller steers),
     ``/pe/zvd/cells``, ``/pe/reachability/plan`` and, with ``assess_pairs``, ``/pe/encounters``;
-    serves ``~/reset``, ``~/assess_encounter`` and the action ``~/solve_capture_game``.
+    serves ``~/reset`` (refused unless ``allow_reset`` is true at start), ``~/assess_encounter``
+    and the action ``~/solve_capture_game`` (bad requests logged once per cause, then
+    throttled).
     Reachability settings and ``front_snapshots`` can be set live.
     """
 
