@@ -322,3 +322,112 @@ def test_colcon_builds_both_packages_and_the_installed_node_starts(workspace: Pa
     assert (iface / "share" / "pe_ros_interfaces" / "package.xml").is_file()
     _check_pe_ros_install(install)
     _start_installed_node(workspace, iface)
+
+
+_PROBE_CMAKE = """cmake_minimum_required(VERSION 3.16)
+project(np_probe_msgs NONE)
+enable_language(C CXX)
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+include("{drop}")
+rosidl_generate_interfaces(${{PROJECT_NAME}} "msg/Probe.msg")
+pe_ros_drop_missing_include_dirs()
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
+"""
+
+_PROBE_XML = """<?xml version="1.0"?>
+<package format="3">
+  <name>np_probe_msgs</name>
+  <version>0.0.1</version>
+  <description>numpy ABI probe</description>
+  <maintainer email="maintainers@pe-ros.org">pe_ros maintainers</maintainer>
+  <license>Apache-2.0</license>
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+  <exec_depend>rosidl_default_runtime</exec_depend>
+  <member_of_group>rosidl_interface_packages</member_of_group>
+  <export><build_type>ament_cmake</build_type></export>
+</package>
+"""
+
+_ROUND_TRIP = """
+import numpy as np
+from rclpy.serialization import deserialize_message, serialize_message
+from np_probe_msgs.msg import Probe
+assert int(np.__version__.split(".")[0]) >= 2, np.__version__
+msg = Probe(fixed=np.array([1.5, 2.5, 3.5], dtype=np.float32), samples=[0.0, 0.25, 1.0],
+            counts=[1, -2, 3])
+back = deserialize_message(serialize_message(msg), Probe)
+assert isinstance(back.fixed, np.ndarray) and back.fixed.tolist() == [1.5, 2.5, 3.5]
+assert list(back.samples) == [0.0, 0.25, 1.0] and list(back.counts) == [1, -2, 3]
+print("round trip under numpy", np.__version__)
+"""
+
+_CONTROL_C = """#include <Python.h>
+#include <numpy/arrayobject.h>
+static struct PyModuleDef def = {PyModuleDef_HEAD_INIT, "abi_control", NULL, -1, NULL};
+PyMODINIT_FUNC PyInit_abi_control(void) { import_array(); return PyModule_Create(&def); }
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+@pytest.mark.skipif(os.environ.get("PE_ROS_TEST_NUMPY_ABI") != "1",
+                    reason="downloads numpy 1.26 and compiles a message package (~30 s); "
+                           "PE_ROS_TEST_NUMPY_ABI=1 runs it")
+def test_messages_built_against_numpy_1_run_under_numpy_2(tmp_path: Path) -> None:
+    """docs "The numpy question": a message package whose C extension is compiled against
+    numpy 1.26's headers (as Ubuntu 24.04's are) converts a numpy-array field both ways under
+    this venv's numpy 2. Positive control: a C extension compiled against the same headers
+    that calls ``import_array()`` is refused by numpy 2 ("compiled using NumPy 1.x"), so the
+    probe would have seen an ABI break. Catches the docs' claim being wrong for the rosidl
+    generator of the wheels (e.g. a version that starts calling import_array)."""
+    import sysconfig
+    import zipfile
+
+    subprocess.run([str(VENV_PY), "-m", "pip", "download", "-q", "--no-deps",
+                    "--only-binary=:all:", "numpy==1.26.4", "-d", str(tmp_path / "whl")],
+                   check=True, timeout=300)
+    (wheel,) = (tmp_path / "whl").glob("numpy-1.26.4-*.whl")
+    with zipfile.ZipFile(wheel) as z:
+        z.extractall(tmp_path / "np126",
+                     [n for n in z.namelist() if n.startswith("numpy/core/include/")])
+    include = tmp_path / "np126" / "numpy" / "core" / "include"
+    config = (include / "numpy" / "_numpyconfig.h").read_text()
+    assert "#define NPY_ABI_VERSION 0x01000009" in config        # numpy 1.x's ABI
+
+    pkg = tmp_path / "np_probe_msgs"
+    (pkg / "msg").mkdir(parents=True)
+    (pkg / "msg" / "Probe.msg").write_text("float32[3] fixed\nfloat64[] samples\nint32[] counts\n")
+    drop = MANIFESTS["pe_ros_interfaces"].parent / "cmake" / "drop_missing_include_dirs.cmake"
+    (pkg / "CMakeLists.txt").write_text(_PROBE_CMAKE.format(drop=drop))
+    (pkg / "package.xml").write_text(_PROBE_XML)
+    env, build, prefix = _build_env(), tmp_path / "build", tmp_path / "install"
+    for cmd in (["cmake", "-S", str(pkg), "-B", str(build), f"-DCMAKE_INSTALL_PREFIX={prefix}",
+                 f"-DPython3_EXECUTABLE={VENV_PY}", "-DBUILD_TESTING=OFF",
+                 f"-DPython3_NumPy_INCLUDE_DIR={include}"],
+                ["cmake", "--build", str(build), "--parallel", "2"],
+                ["cmake", "--install", str(build)]):
+        done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=400)
+        assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    flags = (build / "CMakeFiles" / "np_probe_msgs__rosidl_generator_py.dir" / "flags.make")
+    assert f"-I{include}" in flags.read_text()    # compiled against 1.26's headers
+
+    run_env = dict(env, PYTHONPATH=str(prefix / "lib" / "python3.11" / "site-packages"),
+                   LD_LIBRARY_PATH=f"{prefix / 'lib'}{os.pathsep}{env['LD_LIBRARY_PATH']}")
+    trip = subprocess.run([str(VENV_PY), "-c", _ROUND_TRIP], env=run_env, capture_output=True,
+                          text=True, timeout=120)
+    assert trip.returncode == 0, trip.stderr[-3000:]
+
+    ctl = tmp_path / "control"
+    ctl.mkdir()
+    (ctl / "abi_control.c").write_text(_CONTROL_C)
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    subprocess.run(["cc", "-shared", "-fPIC", "-w", f"-I{sysconfig.get_paths()['include']}",
+                    f"-I{include}", str(ctl / "abi_control.c"), "-o",
+                    str(ctl / f"abi_control{suffix}")], check=True, timeout=120)
+    refused = subprocess.run([str(VENV_PY), "-c", "import abi_control"], cwd=ctl,
+                             capture_output=True, text=True, timeout=120)
+    assert refused.returncode != 0
+    assert "compiled using NumPy 1.x" in refused.stdout + refused.stderr
