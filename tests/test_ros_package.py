@@ -92,6 +92,58 @@ def test_rosdep_crawlers_find_both_packages_from_the_two_paths(workspace: Path) 
     assert {p.name for p in find_packages(workspace / "src").values()} == {"pe_ros"}
 
 
+def _rosdep_keys(ws: Path, tmp: Path, *paths: str) -> set[str]:
+    """``rosdep keys --from-paths <paths> --ignore-src``, offline: rosdep initialised with a
+    local sources list (one unrelated rule) and an empty rosdistro index, since ``rosdep
+    update`` would download both. ``keys`` reads the workspace only, through rosdep's own
+    crawler and its ``--ignore-src`` logic."""
+    sources = tmp / "sources.list.d"
+    sources.mkdir(parents=True, exist_ok=True)
+    (tmp / "rules.yaml").write_text("pe-ros-unrelated-key:\n  ubuntu: [hello]\n")
+    (sources / "10-local.list").write_text(f"yaml {(tmp / 'rules.yaml').as_uri()}\n")
+    (tmp / "index-v4.yaml").write_text("%YAML 1.1\n---\ndistributions: {}\ntype: index\n"
+                                       "version: 4\n")
+    env = dict(os.environ, ROSDEP_SOURCE_PATH=str(sources), ROS_HOME=str(tmp / "ros_home"),
+               ROSDISTRO_INDEX_URL=(tmp / "index-v4.yaml").as_uri(), ROS_DISTRO="kilted",
+               ROS_PYTHON_VERSION="3")
+    rosdep = _tool("rosdep")
+    subprocess.run([rosdep, "update"], env=env, capture_output=True, check=True, timeout=60)
+    out = subprocess.run([rosdep, "keys", "--from-paths", *paths, "--ignore-src"], cwd=ws,
+                         env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stdout + out.stderr
+    return set(out.stdout.split())
+
+
+def test_rosdep_keys_of_the_workspace(workspace: Path, tmp_path: Path) -> None:
+    """rosdep itself (offline): from the docs' two paths the keys to install are every key of
+    both package.xml files except the two packages the workspace holds; from ``src`` alone
+    rosdep asks to install pe_ros_interfaces (issue 16's finding, why the docs name both
+    paths). Catches a layout or command under which ``rosdep install`` fails on the
+    interface package, and a key rosdep does not read from package.xml."""
+    declared = set().union(*_manifest_keys().values())
+    both = _rosdep_keys(workspace, tmp_path / "rosdep", *BASE_PATHS)
+    assert both == declared - set(MANIFESTS), (both ^ (declared - set(MANIFESTS)))
+    alone = _rosdep_keys(workspace, tmp_path / "rosdep", "src")
+    assert "pe_ros_interfaces" in alone
+
+
+@pytest.mark.slow
+def test_a_symlink_makes_the_plain_commands_work(workspace: Path, tmp_path: Path) -> None:
+    """The docs' alternative to the second path, ``ln -s pe_ros/msg_defs/pe_ros_interfaces
+    src/pe_ros_interfaces``: plain ``colcon list``, catkin_pkg's crawler and ``rosdep keys
+    --from-paths src --ignore-src`` then see both packages (each once). Catches the docs
+    recommending a symlink the crawlers do not follow."""
+    from catkin_pkg.packages import find_packages
+
+    (workspace / "src" / "pe_ros_interfaces").symlink_to("pe_ros/msg_defs/pe_ros_interfaces")
+    assert _colcon_list(workspace) == [("pe_ros_interfaces", "src/pe_ros_interfaces"),
+                                       ("pe_ros", "src/pe_ros")]
+    found = [p.name for p in find_packages(workspace / "src").values()]
+    assert sorted(found) == ["pe_ros", "pe_ros_interfaces"]
+    keys = _rosdep_keys(workspace, tmp_path / "rosdep", "src")
+    assert keys == set().union(*_manifest_keys().values()) - set(MANIFESTS)
+
+
 def _key_table() -> dict[str, tuple[str, set[str]]]:
     """docs/ros_distribution.md's rosdep key table: key -> (kind, imported modules); rows with
     no key are stored under '-<module>'."""
