@@ -22,7 +22,6 @@ from pe_ros.launch_description import (
     monitor_parameters,
     plan_from_arguments,
 )
-from pe_ros.resources import bundled_scenarios
 from pe_ros.scenario_file import load, resolve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,15 +85,18 @@ def test_launch_arguments_are_the_issues_four_and_parse() -> None:
 
 
 def _cases() -> list[tuple[str, bool, bool]]:
-    """Every bundled scenario once (loading one takes up to ~3 s), the option sets alternating:
-    with the bridge and no bag, without the bridge and with a bag."""
-    return [(name, i % 2 == 0, i % 2 == 1) for i, name in enumerate(bundled_scenarios())]
+    """The node set depends on the controller (gtddp adds gtddp_controller) and the options:
+    both option sets (bridge without bag, bag without bridge) for a scenario of each kind, and
+    one 3D scenario (loading a scenario takes up to a few seconds, so not all of them)."""
+    cases = [(name, rerun, not rerun) for name in ("demo", "gtddp_pursuit")
+             for rerun in (True, False)]
+    return [*cases, ("chapter5_hurricane_live", True, True)]
 
 
 @pytest.mark.parametrize("scenario,rerun,record", _cases())
 def test_plan_is_what_pe_ros_launch_starts(scenario: str, rerun: bool, record: bool,
                                           tmp_path: Path) -> None:
-    """For every bundled scenario: the plan starts run_monitor and then exactly the nodes of
+    """For each case: the plan starts run_monitor and then exactly the nodes of
     ``pe-ros launch`` (pe_ros.launch.launched_nodes) in its order, each with ``pe-ros
     launch``'s parameters plus ``use_sim_time``; every node is a console script of setup.py;
     fleet_sim waits for exactly the other nodes the plan starts (so none misses step 0 and
@@ -116,6 +118,7 @@ def test_plan_is_what_pe_ros_launch_starts(scenario: str, rerun: bool, record: b
     assert names == ["run_monitor", *expected_nodes]
     assert set(names) <= _console_scripts()
     assert ("rerun_bridge" in names) == rerun and ("recorder" in names) == record
+    assert ("gtddp_controller" in names) == (scenario == "gtddp_pursuit")
     for node in plan[1:]:
         assert node.parameters == {**expected.get(node.name, {}), "use_sim_time": True}
     assert plan[0].parameters == {**monitor_parameters(sc, opts), "use_sim_time": True}
