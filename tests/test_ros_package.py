@@ -9,6 +9,7 @@ ROS side is the Kilted wheels of this venv. What a ROS 2 distribution adds (``ro
 from __future__ import annotations
 
 import ast
+import json
 import os
 import re
 import signal
@@ -247,6 +248,44 @@ def test_rerun_is_optional_outside_the_bridge() -> None:
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip() == "bridge: rerun blocked"
+
+
+def test_venv_recipe_path_order(tmp_path: Path) -> None:
+    """The mechanics of docs/ros_distribution.md's venv: ``python3 -m venv
+    --system-site-packages`` from this venv's base interpreter (standing in for Ubuntu's
+    /usr/bin/python3), with a PYTHONPATH folder standing in for the /opt/ros site-packages
+    that ``setup.bash`` adds. In it: the PYTHONPATH package and the base's packages (numpy
+    here, apt's python3-* there) import, and sys.path puts the PYTHONPATH folder first, then
+    the venv's site-packages, then the system's, so what pip installs into the venv (numpy 2,
+    scipy, ...) shadows apt's copies but not /opt/ros. Catches the docs relying on an order
+    Python does not give (the numpy answer depends on it). Not tested: Ubuntu's interpreter
+    and /opt/ros themselves."""
+    base = getattr(sys, "_base_executable", sys.executable)
+    venv = tmp_path / "venv"
+    subprocess.run([base, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)],
+                   check=True, timeout=120)
+    ros = tmp_path / "opt_ros_site_packages"
+    (ros / "pe_probe_ros").mkdir(parents=True)
+    (ros / "pe_probe_ros" / "__init__.py").write_text("")
+    script = textwrap.dedent("""
+        import json, site, sys, sysconfig
+        import numpy, pe_probe_ros
+        print(json.dumps({"path": sys.path, "venv": sysconfig.get_paths()["purelib"],
+                          "numpy": numpy.__file__, "ros": pe_probe_ros.__file__}))
+    """)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONHOME", "VIRTUAL_ENV")}
+    env["PYTHONPATH"] = str(ros)
+    out = subprocess.run([str(venv / "bin" / "python"), "-c", script], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-3000:]
+    got = json.loads(out.stdout)
+    path = [str(Path(p).resolve()) for p in got["path"] if p]
+    venv_site = str(Path(got["venv"]).resolve())
+    system_site = str(Path(got["numpy"]).resolve().parents[1])
+    assert venv_site.startswith(str(venv.resolve()))
+    assert not system_site.startswith(str(venv.resolve()))       # numpy came from the base
+    assert Path(got["ros"]).resolve().parent.parent == ros.resolve()
+    assert path.index(str(ros.resolve())) < path.index(venv_site) < path.index(system_site)
 
 
 def _wait_for_line(proc: subprocess.Popen, pattern: str, timeout: float) -> tuple[bool, str]:
