@@ -312,7 +312,7 @@ def _colcon_build(ws: Path, *extra: str) -> None:
         build = subprocess.run(
             [str(VENV_PY), "-m", "colcon", "build", "--base-paths", *BASE_PATHS, *extra,
              "--cmake-args", f"-DPython3_EXECUTABLE={VENV_PY}", "-DBUILD_TESTING=OFF"],
-            cwd=ws, env=_build_env(), stdout=out, stderr=subprocess.STDOUT, timeout=840)
+            cwd=ws, env=_build_env(), stdout=out, stderr=subprocess.STDOUT, timeout=1700)
     assert build.returncode == 0, log.read_text()[-6000:]
 
 
@@ -396,9 +396,9 @@ def test_colcon_builds_pe_ros_and_the_installed_node_starts(workspace: Path) -> 
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(900)
+@pytest.mark.timeout(1800)
 @pytest.mark.skipif(os.environ.get("PE_ROS_TEST_COLCON_FULL") != "1",
-                    reason="cold CMake build of pe_ros_interfaces (2.5-6 min on 2 cores); "
+                    reason="cold CMake build of pe_ros_interfaces (3-10 min on 2 cores); "
                            "PE_ROS_TEST_COLCON_FULL=1 runs it")
 def test_colcon_builds_both_packages_and_the_installed_node_starts(workspace: Path) -> None:
     """The docs' ``python -m colcon build --base-paths src src/pe_ros/msg_defs`` builds both
