@@ -158,6 +158,22 @@ def _to_fine(nodes: FloatArray) -> FloatArray:
     return fine
 
 
+def _inv(A: FloatArray) -> NDArray[np.floating[Any]]:
+    """``np.linalg.inv`` of a stack ``(T, k, k)``; for ``k = 1`` the reciprocal, which is what
+    LAPACK's LU solve returns for a 1 x 1 matrix (bit for bit) at a tenth of the cost."""
+    if A.shape[-1] == 1:
+        return 1.0 / A
+    return np.linalg.inv(A)
+
+
+def _eigvalsh(A: FloatArray) -> NDArray[np.floating[Any]]:
+    """``np.linalg.eigvalsh`` of a symmetric stack ``(T, k, k)``; a 1 x 1 matrix is its own
+    eigenvalue."""
+    if A.shape[-1] == 1:
+        return A[..., 0]
+    return np.linalg.eigvalsh(A)
+
+
 @dataclass(frozen=True)
 class _Linearization:
     coeffs: tuple[FloatArray, ...]
@@ -201,24 +217,26 @@ def _linearize(
     def full(a: Any, shape: tuple[int, ...]) -> FloatArray:
         # always a fresh writable C-ordered copy: the compiled sweeps are specialised on the
         # arrays' flags, so a read-only view here and a copy there would compile twice
-        return np.array(np.broadcast_to(np.asarray(a, dtype=float), (T,) + shape), order="C")
+        out = np.empty((T,) + shape)
+        out[...] = a
+        return out
 
     Quu, Qvv, Quv = full(d.L_uu, (m, m)), full(d.L_vv, (q, q)), full(d.L_uv, (m, q))
     saddle_error = ""
-    if m and np.min(np.linalg.eigvalsh(0.5 * (Quu + np.swapaxes(Quu, 1, 2)))) <= 0.0:
+    if m and np.min(_eigvalsh(0.5 * (Quu + np.swapaxes(Quu, 1, 2)))) <= 0.0:
         saddle_error = "Q_uu = L_uu is not positive definite along the nominal (eq. 166)"
-    if q and np.max(np.linalg.eigvalsh(0.5 * (Qvv + np.swapaxes(Qvv, 1, 2)))) >= 0.0:
+    if q and np.max(_eigvalsh(0.5 * (Qvv + np.swapaxes(Qvv, 1, 2)))) >= 0.0:
         saddle_error = "Q_vv = L_vv is not negative definite along the nominal (eq. 167)"
     Kvv: NDArray[np.floating[Any]]   # np.linalg.inv is typed floating, not float64
     if saddle_error or q == 0:
-        Su_inv = np.linalg.inv(Quu) if not saddle_error else np.zeros_like(Quu)
+        Su_inv = _inv(Quu) if not saddle_error else np.zeros_like(Quu)
         Kuu, Kuv = -Su_inv, np.zeros((T, m, q))
         Kvv, Kvu = np.zeros((T, q, q)), np.zeros((T, q, m))
     else:
-        Quu_inv, Qvv_inv = np.linalg.inv(Quu), np.linalg.inv(Qvv)
+        Quu_inv, Qvv_inv = _inv(Quu), _inv(Qvv)
         Qvu = np.swapaxes(Quv, 1, 2)
-        Su_inv = np.linalg.inv(Quu - Quv @ Qvv_inv @ Qvu)
-        Sv_inv = np.linalg.inv(Qvv - Qvu @ Quu_inv @ Quv)
+        Su_inv = _inv(Quu - Quv @ Qvv_inv @ Qvu)
+        Sv_inv = _inv(Qvv - Qvu @ Quu_inv @ Quv)
         Kuu, Kuv = -Su_inv, Su_inv @ Quv @ Qvv_inv
         Kvv, Kvu = -Sv_inv, Sv_inv @ Qvu @ Quu_inv
     w = game.n_w if stochastic else 0

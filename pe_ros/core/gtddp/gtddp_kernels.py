@@ -14,26 +14,36 @@ from numba import njit
 
 
 @njit(cache=True)
+def _workspace(n, m, q):  # pragma: no cover - compiled
+    """Scratch arrays of :func:`_rhs`, allocated once per sweep instead of once per call
+    (the allocations, not the arithmetic, dominated the sweep for small games)."""
+    return (
+        np.empty(n), np.empty(m), np.empty(q), np.empty((n, n)), np.empty((m, n)),
+        np.empty((q, n)), np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(m),
+        np.empty((m, n)), np.empty(q), np.empty((q, n)), np.empty(m), np.empty((m, n)),
+        np.empty(q),
+    )
+
+
+@njit(cache=True)
 def _rhs(
-    i, Vxx, Vx, c, out_dV, out_dVx, out_dVxx, lu, Lu, lv, Lv, has_uv
+    i, Vxx, Vx, c, out_dV, out_dVx, out_dVxx, lu, Lu, lv, Lv, has_uv, ws
 ):  # pragma: no cover - compiled
     """``-dV/dt, -dV_x/dt, -dV_xx/dt`` of eq. (169) (eq. 170 if ``not has_uv``) at fine ``i``.
 
     ``c`` is the tuple of coefficient arrays built by :func:`pe_ros.core.gtddp.gtddp`; the
     stochastic Q-terms of eq. (198) enter through ``G`` and ``G_x`` (zero-width if n_w = 0).
-    Also writes the gains (162)-(165) into ``lu, Lu, lv, Lv``.
+    Also writes the gains (162)-(165) into ``lu, Lu, lv, Lv``. ``ws`` is :func:`_workspace`.
     """
     Fx, Fu, Fv, L0, Lx, Lu_, Lv_, Lxx, Lux, Lvx, Quu, Qvv, Quv, Kuu, Kuv, Kvv, Kvu, G, Gx = c
+    Qx, Qu, Qv, Qxx, Qux, Qvx, VF, VG, VGx = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], \
+        ws[7], ws[8]
+    Quu_lu, Quu_Lu, Qvv_lv, Qvv_Lv, Quv_lv, Quv_Lv, Qvu_lu = ws[9], ws[10], ws[11], ws[12], \
+        ws[13], ws[14], ws[15]
     n = Vx.shape[0]
     m = Fu.shape[2]
     q = Fv.shape[2]
     w = G.shape[2]
-    Qx = np.empty(n)
-    Qu = np.empty(m)
-    Qv = np.empty(q)
-    Qxx = np.empty((n, n))
-    Qux = np.empty((m, n))
-    Qvx = np.empty((q, n))
     # eq. (158) / (198): first-order Q-terms
     for a in range(n):
         s = Lx[i, a]
@@ -51,7 +61,6 @@ def _rhs(
             s += Fv[i, b, a] * Vx[b]
         Qv[a] = s
     # Q_xx = L_xx + V_xx F_x + F_x^T V_xx: the symmetric part of "2 V_xx F_x" in eq. (158)
-    VF = np.zeros((n, n))
     for a in range(n):
         for b in range(n):
             s = 0.0
@@ -76,7 +85,7 @@ def _rhs(
     # stochastic terms of eq. (198)
     trace_term = 0.0
     for j in range(w):
-        VG = np.zeros(n)  # V_xx G^(j)
+        # VG = V_xx G^(j)
         for a in range(n):
             s = 0.0
             for b in range(n):
@@ -89,7 +98,7 @@ def _rhs(
             for b in range(n):
                 s += VG[b] * Gx[i, b, j, c_]
             Qx[c_] += s
-        VGx = np.zeros((n, n))  # V_xx grad G^(j)
+        # VGx = V_xx grad G^(j)
         for a in range(n):
             for b in range(n):
                 s = 0.0
@@ -132,23 +141,23 @@ def _rhs(
                 s += Kvu[i, a, b] * Qux[b, c_]
             Lv[a, c_] = s
     # products with Q_uu, Q_vv, Q_uv
-    Quu_lu = np.zeros(m)
-    Quu_Lu = np.zeros((m, n))
+    Quu_lu[:] = 0.0
+    Quu_Lu[:, :] = 0.0
     for a in range(m):
         for b in range(m):
             Quu_lu[a] += Quu[i, a, b] * lu[b]
             for c_ in range(n):
                 Quu_Lu[a, c_] += Quu[i, a, b] * Lu[b, c_]
-    Qvv_lv = np.zeros(q)
-    Qvv_Lv = np.zeros((q, n))
+    Qvv_lv[:] = 0.0
+    Qvv_Lv[:, :] = 0.0
     for a in range(q):
         for b in range(q):
             Qvv_lv[a] += Qvv[i, a, b] * lv[b]
             for c_ in range(n):
                 Qvv_Lv[a, c_] += Qvv[i, a, b] * Lv[b, c_]
-    Quv_lv = np.zeros(m)
-    Quv_Lv = np.zeros((m, n))
-    Qvu_lu = np.zeros(q)
+    Quv_lv[:] = 0.0
+    Quv_Lv[:, :] = 0.0
+    Qvu_lu[:] = 0.0
     if has_uv:
         for a in range(m):
             for b in range(q):
@@ -232,6 +241,20 @@ def _interp_c(c, i0, sig):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _stage(y, y0, a, g):  # pragma: no cover - compiled
+    """``y = y0 + a g`` on flat views, without the temporaries of an array expression."""
+    for j in range(y.size):
+        y[j] = y0[j] + a * g[j]
+
+
+@njit(cache=True)
+def _rk4_step(y, y0, a, g1, g2, g3, g4):  # pragma: no cover - compiled
+    """``y = y0 + a (g1 + 2 g2 + 2 g3 + g4)`` on flat views (RK4 update, ``a = h / 6``)."""
+    for j in range(y.size):
+        y[j] = y0[j] + a * (g1[j] + 2.0 * g2[j] + 2.0 * g3[j] + g4[j])
+
+
+@njit(cache=True)
 def backward_rk4(
     c, dt, V_f, Vx_f, Vxx_f, bound, has_uv, V, Vx, Vxx, lu, Lu, lv, Lv
 ):  # pragma: no cover - compiled
@@ -248,6 +271,7 @@ def backward_rk4(
     V[N] = V_f
     Vx[N] = Vx_f
     Vxx[N] = Vxx_f
+    ws = _workspace(n, m, q)
     k1 = np.empty(1)
     k2 = np.empty(1)
     k3 = np.empty(1)
@@ -266,54 +290,62 @@ def backward_rk4(
     tLv = np.empty((q, n))
     yx = np.empty(n)
     yxx = np.empty((n, n))
+    sVx = np.empty(n)
+    sVxx = np.empty((n, n))
+    # flat views of the matrices for the elementwise RK4 stages
+    nn = n * n
+    Vxx_f, yxx_f, sVxx_f = Vxx.reshape((N + 1, nn)), yxx.reshape(nn), sVxx.reshape(nn)
+    h1f, h2f, h3f, h4f = h1.reshape(nn), h2.reshape(nn), h3.reshape(nn), h4.reshape(nn)
     # row 0 of the interpolated coefficients, as a typed integer: a literal ``0`` would
     # compile a second specialisation of _rhs (numba types constants as Literal[int])
     row0 = 0 * N
+    half, sixth = 0.5 * dt, dt / 6.0
     for k in range(N - 1, -1, -1):
         i1 = 2 * k + 2
         im = 2 * k + 1
         i0 = 2 * k
         _rhs(i1, Vxx[k + 1], Vx[k + 1], c, k1, g1, h1, lu[k + 1], Lu[k + 1], lv[k + 1],
-             Lv[k + 1], has_uv)
+             Lv[k + 1], has_uv, ws)
         nsub = _substeps(c, i1, Lu[k + 1], Lv[k + 1], dt)
         if nsub == 1:
-            yx[:] = Vx[k + 1] + 0.5 * dt * g1
-            yxx[:, :] = Vxx[k + 1] + 0.5 * dt * h1
-            _rhs(im, yxx, yx, c, k2, g2, h2, tl, tL, tlv, tLv, has_uv)
-            yx[:] = Vx[k + 1] + 0.5 * dt * g2
-            yxx[:, :] = Vxx[k + 1] + 0.5 * dt * h2
-            _rhs(im, yxx, yx, c, k3, g3, h3, tl, tL, tlv, tLv, has_uv)
-            yx[:] = Vx[k + 1] + dt * g3
-            yxx[:, :] = Vxx[k + 1] + dt * h3
-            _rhs(i0, yxx, yx, c, k4, g4, h4, tl, tL, tlv, tLv, has_uv)
-            V[k] = V[k + 1] + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-            Vx[k] = Vx[k + 1] + dt / 6.0 * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
-            Vxx[k] = Vxx[k + 1] + dt / 6.0 * (h1 + 2.0 * h2 + 2.0 * h3 + h4)
+            _stage(yx, Vx[k + 1], half, g1)
+            _stage(yxx_f, Vxx_f[k + 1], half, h1f)
+            _rhs(im, yxx, yx, c, k2, g2, h2, tl, tL, tlv, tLv, has_uv, ws)
+            _stage(yx, Vx[k + 1], half, g2)
+            _stage(yxx_f, Vxx_f[k + 1], half, h2f)
+            _rhs(im, yxx, yx, c, k3, g3, h3, tl, tL, tlv, tLv, has_uv, ws)
+            _stage(yx, Vx[k + 1], dt, g3)
+            _stage(yxx_f, Vxx_f[k + 1], dt, h3f)
+            _rhs(i0, yxx, yx, c, k4, g4, h4, tl, tL, tlv, tLv, has_uv, ws)
+            V[k] = V[k + 1] + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            _rk4_step(Vx[k], Vx[k + 1], sixth, g1, g2, g3, g4)
+            _rk4_step(Vxx_f[k], Vxx_f[k + 1], sixth, h1f, h2f, h3f, h4f)
         else:
             # stiff interval (fast closed loop): RK4 substeps, coefficients interpolated
             # linearly between the fine samples
             h = dt / nsub
+            hh, h6 = 0.5 * h, h / 6.0
             sV = V[k + 1]
-            sVx = Vx[k + 1].copy()
-            sVxx = Vxx[k + 1].copy()
+            sVx[:] = Vx[k + 1]
+            sVxx[:, :] = Vxx[k + 1]
             for j in range(nsub):
                 sig = 2.0 * (nsub - j) / nsub  # fine-index offset from 2k, running down to 0
                 ca = _interp_c(c, i0, sig)
                 cb = _interp_c(c, i0, sig - 1.0 / nsub)
                 cc = _interp_c(c, i0, sig - 2.0 / nsub)
-                _rhs(row0, sVxx, sVx, ca, k1, g1, h1, tl, tL, tlv, tLv, has_uv)
-                yx[:] = sVx + 0.5 * h * g1
-                yxx[:, :] = sVxx + 0.5 * h * h1
-                _rhs(row0, yxx, yx, cb, k2, g2, h2, tl, tL, tlv, tLv, has_uv)
-                yx[:] = sVx + 0.5 * h * g2
-                yxx[:, :] = sVxx + 0.5 * h * h2
-                _rhs(row0, yxx, yx, cb, k3, g3, h3, tl, tL, tlv, tLv, has_uv)
-                yx[:] = sVx + h * g3
-                yxx[:, :] = sVxx + h * h3
-                _rhs(row0, yxx, yx, cc, k4, g4, h4, tl, tL, tlv, tLv, has_uv)
-                sV = sV + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-                sVx = sVx + h / 6.0 * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
-                sVxx = sVxx + h / 6.0 * (h1 + 2.0 * h2 + 2.0 * h3 + h4)
+                _rhs(row0, sVxx, sVx, ca, k1, g1, h1, tl, tL, tlv, tLv, has_uv, ws)
+                _stage(yx, sVx, hh, g1)
+                _stage(yxx_f, sVxx_f, hh, h1f)
+                _rhs(row0, yxx, yx, cb, k2, g2, h2, tl, tL, tlv, tLv, has_uv, ws)
+                _stage(yx, sVx, hh, g2)
+                _stage(yxx_f, sVxx_f, hh, h2f)
+                _rhs(row0, yxx, yx, cb, k3, g3, h3, tl, tL, tlv, tLv, has_uv, ws)
+                _stage(yx, sVx, h, g3)
+                _stage(yxx_f, sVxx_f, h, h3f)
+                _rhs(row0, yxx, yx, cc, k4, g4, h4, tl, tL, tlv, tLv, has_uv, ws)
+                sV = sV + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+                _rk4_step(sVx, sVx, h6, g1, g2, g3, g4)
+                _rk4_step(sVxx_f, sVxx_f, h6, h1f, h2f, h3f, h4f)
             V[k] = sV
             Vx[k] = sVx
             Vxx[k] = sVxx
@@ -325,7 +357,7 @@ def backward_rk4(
                     worst = val
         if not (worst <= bound):
             return k
-    _rhs(row0, Vxx[0], Vx[0], c, k1, g1, h1, lu[0], Lu[0], lv[0], Lv[0], has_uv)
+    _rhs(row0, Vxx[0], Vx[0], c, k1, g1, h1, lu[0], Lu[0], lv[0], Lv[0], has_uv, ws)
     return -1
 
 
