@@ -120,19 +120,29 @@ class CommandGuard:
 
     def check(self, vehicle_id: str, topic: str, info: Mapping | None) -> str | None:
         """None if the message may command ``vehicle_id``; else why not (and counted)."""
-        allowed = self.commanders.get(vehicle_id, frozenset())
+        verdict = self.verdict(vehicle_id, topic, info)
+        if verdict is True:
+            return None
+        return self.refuse(vehicle_id, self.sender(topic, info))
+
+    def verdict(self, key: str, topic: str, info: Mapping | None) -> bool | None:
+        """True if the sender is one of ``key``'s commanders, False if it is another node,
+        None if the graph does not name the sender (yet)."""
+        allowed = self.commanders.get(key, frozenset())
         if ANYONE in allowed:
-            return None
+            return True
         who = self.sender(topic, info)
-        if who is not None and who in allowed:
-            return None
-        key = who or "<unidentified>"
-        if key not in self.ignored and len(self.ignored) >= MAX_COUNTED_SENDERS:
-            key = "<other>"
-        self.ignored[key] = self.ignored.get(key, 0) + 1
+        return None if who is None else who in allowed
+
+    def refuse(self, key: str, who: str | None, what: str = "a command for") -> str:
+        """Count a refused message of ``who`` (None: unidentified) and say why."""
+        name = who or "<unidentified>"
+        if name not in self.ignored and len(self.ignored) >= MAX_COUNTED_SENDERS:
+            name = "<other>"
+        self.ignored[name] = self.ignored.get(name, 0) + 1
         src = f"node {who.lstrip('/')}" if who else "a publisher the ROS graph does not name"
-        return (f"ignored a command for {vehicle_id} from {src}: only "
-                f"{self.names(vehicle_id)} may command it")
+        verb = "command it" if what == "a command for" else "publish it"
+        return f"ignored {what} {key} from {src}: only {self.names(key)} may {verb}"
 
     def present(self, vehicle_id: str, topic: str) -> bool:
         """An allowed commander has a publisher on ``topic`` (any publisher for ``"*"``)."""

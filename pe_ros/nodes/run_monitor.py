@@ -7,11 +7,21 @@ on ``finished`` writes the summary into ``output_dir`` and (``exit_on_finish``) 
 The summary's ``status`` is the run status's reason up to a ``:``: ``all_captured``,
 ``time_limit``, ``interrupted`` or ``stalled``; what follows the ``:`` (for ``stalled``: who
 was silent, e.g. ``no command for 120 s from planner (p1, p2)``) goes into ``status_detail``.
+
+The run's status, captures and fleet state are taken only from ``run_publishers`` (default
+``fleet_sim``), the assignments only from ``assignment_publishers`` (default ``planner``);
+``"*"`` accepts anyone (pe_ros/nodes/command_guard.py: the sender is found by publisher GID
+and the ROS graph). A stranger's ``finished`` status ended the summary early and its
+captures and assignments went into it. A message whose sender the graph does not name yet
+is held (up to ``HOLD_SECONDS``, in order) rather than dropped: a latched status is sent
+once. What was ignored, per sender, is in the summary's ``ignored_messages``.
 """
 
 from __future__ import annotations
 
 import json
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 from pe_ros_interfaces.msg import AssignmentArray, CaptureEvent, FleetState, RunStatus
@@ -20,7 +30,13 @@ from rclpy.node import Node
 from .. import conversions as cv
 from ..core.sim.decision import AssignmentLog
 from . import common
+from .command_guard import CommandGuard
 from .parameters import parameters_of
+
+#: wall seconds a message of a sender the ROS graph does not name yet is held
+HOLD_SECONDS = 5.0
+#: messages held at most (then the oldest are refused)
+MAX_HELD = 1000
 
 
 class RunMonitor(Node):
@@ -39,19 +55,70 @@ class RunMonitor(Node):
         self.output_dir = Path(p("output_dir", "runs/latest", "where summary.json goes"))
         self.exit_on_finish = p("exit_on_finish", True, "stop the node once the run ended")
         self.scenario_name = p("scenario", "", "scenario name written into the summary")
+        sim = p("run_publishers", ["fleet_sim"], "nodes whose /pe/run/status, /pe/captures "
+                "and /pe/fleet/state are taken ('*' = anyone)")
+        planner = p("assignment_publishers", ["planner"],
+                    "nodes whose /pe/assignments are taken ('*' = anyone)")
+        self.guard = CommandGuard(self, {
+            common.RUN_STATUS: common.node_names(sim), common.CAPTURES: common.node_names(sim),
+            common.FLEET_STATE: common.node_names(sim),
+            common.ASSIGNMENTS: common.node_names(planner)})
+        self.rejected = common.Rejections(self)
+        self.held: list[tuple[float, str, object, object, Callable]] = []  # type: ignore[type-arg]
         self.finished = False
         self.pending: RunStatus | None = None
         self.summary_path: Path | None = None
         self.written = False
         self.status: str | None = None    # the summary's status once written
         self._reset_record()
-        self.create_subscription(RunStatus, common.RUN_STATUS, self._on_status, common.LATCHED)
-        self.create_subscription(CaptureEvent, common.CAPTURES, self._on_capture,
-                                 common.LATCHED_LOG)
-        self.create_subscription(AssignmentArray, common.ASSIGNMENTS, self._on_assignments,
-                                 common.LATCHED_LOG)
-        self.create_subscription(FleetState, common.FLEET_STATE, self._on_state,
-                                 common.RELIABLE)
+        for msg_type, topic, handler, qos in (
+                (RunStatus, common.RUN_STATUS, self._on_status, common.LATCHED),
+                (CaptureEvent, common.CAPTURES, self._on_capture, common.LATCHED_LOG),
+                (AssignmentArray, common.ASSIGNMENTS, self._on_assignments, common.LATCHED_LOG),
+                (FleetState, common.FLEET_STATE, self._on_state, common.RELIABLE)):
+            self.create_subscription(msg_type, topic, self._from_publisher(topic, handler), qos)
+        self.create_timer(0.1, self._release_held)
+
+    def _from_publisher(self, topic: str, handler: Callable):  # type: ignore[no-untyped-def,type-arg]
+        """``handler`` for the messages of ``topic``'s assigned publishers only."""
+        def on_msg(msg, info) -> None:  # type: ignore[no-untyped-def]
+            if any(t == topic for _, t, _, _, _ in self.held):   # keep the order
+                self._hold(topic, msg, info, handler)
+                return
+            verdict = self.guard.verdict(topic, topic, info)
+            if verdict is None:
+                self._hold(topic, msg, info, handler)
+            elif verdict:
+                handler(msg)
+            else:
+                self._refuse(topic, self.guard.sender(topic, info))
+        return on_msg
+
+    def _hold(self, topic: str, msg, info, handler) -> None:  # type: ignore[no-untyped-def]
+        if len(self.held) >= MAX_HELD:
+            _, old_topic, _, _, _ = self.held.pop(0)
+            self._refuse(old_topic, None)
+        self.held.append((time.monotonic() + HOLD_SECONDS, topic, msg, info, handler))
+
+    def _release_held(self) -> None:
+        """Decide the held messages whose senders the graph now names, in order per topic;
+        refuse those held longer than ``HOLD_SECONDS``."""
+        now, keep, blocked = time.monotonic(), [], set()
+        for item in self.held:
+            deadline, topic, msg, info, handler = item
+            verdict = None if topic in blocked else self.guard.verdict(topic, topic, info)
+            if verdict is None and now < deadline:
+                keep.append(item)
+                blocked.add(topic)
+            elif verdict:
+                handler(msg)
+            else:
+                self._refuse(topic, self.guard.sender(topic, info))
+        self.held = keep
+
+    def _refuse(self, topic: str, who: str | None) -> None:
+        self.rejected(f"{topic} not from its publisher",
+                      self.guard.refuse(topic, who, what="a message on"))
 
     def _reset_record(self) -> None:
         self.captures: dict[str, dict] = {}
@@ -103,6 +170,8 @@ class RunMonitor(Node):
             "captures": captures,
             "assignment_changes": [
                 {"time": t, "target": tgt, "pursuer": p} for t, tgt, p in self.log.changes],
+            **({"ignored_messages": {k.lstrip("/"): n for k, n in self.guard.ignored.items()}}
+               if self.guard.ignored else {}),
         }
         self.output_dir.mkdir(parents=True, exist_ok=True)
         self.summary_path = self.output_dir / "summary.json"

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from pe_ros_interfaces.msg import FleetState
+from pe_ros_interfaces.msg import FleetState, RunStatus
 from pe_ros_interfaces.srv import ResetScenario
 from rclpy.parameter import Parameter
 
@@ -227,3 +227,33 @@ def test_stall_is_measured_from_the_first_unanswered_state() -> None:
     assert w.silent(110.9) == ()
     assert w.silent(111.0) == ("p2",)
     assert StallWatch(0.0, ["p1"]).silent(1e9) == ()      # 0 = never
+
+
+def test_run_monitor_takes_the_run_status_only_from_fleet_sim(ros, tmp_path) -> None:
+    """Bug caught: run_monitor took /pe/run/status and /pe/captures from anyone, so a
+    stranger's ``finished`` status wrote the summary (and stopped ``pe-ros launch``) with its
+    reason and captures. Here the run's publisher is the test's ``sim_stand_in`` node
+    (``run_publishers``); the stranger's capture and finished status must be counted as
+    ignored (the positive event waited for) before the stand-in's status is sent, and the
+    summary must hold the stand-in's reason, no capture, and the stranger's two messages."""
+    from pe_ros_interfaces.msg import CaptureEvent
+
+    from pe_ros.conversions import run_status_msg
+
+    monitor = ros.add(RunMonitor(context=ros.context, parameter_overrides=[
+        Parameter("output_dir", value=str(tmp_path / "run")),
+        Parameter("run_publishers", value=["sim_stand_in"])]))
+    stranger = ros.node("stranger")
+    fake_status = stranger.create_publisher(RunStatus, common.RUN_STATUS, common.LATCHED)
+    fake_capture = stranger.create_publisher(CaptureEvent, common.CAPTURES, common.LATCHED_LOG)
+    fake_capture.publish(CaptureEvent(pursuer_id="p1", evader_id="e1"))
+    fake_status.publish(run_status_msg(1.0, True, "all_captured", 0, 20))
+    ros.wait_for(lambda: monitor.guard.ignored.get("/stranger", 0) == 2,
+                 what="the stranger's two messages ignored")
+    real = ros.node("sim_stand_in").create_publisher(RunStatus, common.RUN_STATUS,
+                                                     common.LATCHED)
+    real.publish(run_status_msg(30.0, True, "time_limit", 1, 600))
+    ros.wait_for(lambda: monitor.written, what="summary.json")
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["status"] == "time_limit" and summary["steps"] == 600
+    assert summary["captures"] == [] and summary["ignored_messages"] == {"stranger": 2}

@@ -3,6 +3,7 @@ lockstep timeout for ever, with no terminal run status. With ``stall_timeout`` t
 ``stalled`` naming who was silent, and the summary says so."""
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -39,7 +40,7 @@ def test_a_killed_planner_ends_the_run_stalled(ros, tmp_path) -> None:
     summary is never written and the wait times out). The planner runs as its own process
     and answers states (the run is under way: at least 10 states with a pursuer
     commanded) before it is SIGKILLed; within the stall timeout (1.5 s) plus slack the
-    status must say ``stalled`` and name the planner and both pursuers, summary.json must
+    status must say ``stalled`` and name the planner and its silent pursuers, summary.json must
     carry status ``stalled`` with that detail, and no state may follow the end."""
     path = tmp_path / "stall.yaml"
     path.write_text(SCENARIO)
@@ -73,7 +74,10 @@ def test_a_killed_planner_ends_the_run_stalled(ros, tmp_path) -> None:
         planner.communicate(timeout=10)
     end = status[-1]
     assert end.finished and end.reason.startswith("stalled: "), end.reason
-    assert "no command for 1.5 s from planner (p1, p2)" in end.reason
+    # both pursuers, or the one of them whose command for the last state the kill cut off
+    # (it went silent one state earlier than the other, so it alone reached the timeout)
+    named = re.fullmatch(r"stalled: no command for 1\.5 s from planner \((.*)\)", end.reason)
+    assert named and named.group(1) in ("p1, p2", "p1", "p2"), end.reason
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["status"] == "stalled"
     assert summary["status_detail"] == end.reason.partition(": ")[2]
