@@ -29,6 +29,7 @@ class LaunchOptions:
 
     * ``output_dir``: where summary.json, ``<scenario>.rrd`` and ``logs/<node>.log`` go.
     * ``in_process``: every node on one executor in this process, not one process each.
+    * ``markers``: start rviz_markers (``/pe/markers`` for RViz / Foxglove);
     * ``rerun``: start rerun_bridge; ``spawn_viewer`` / ``serve_viewer``: open the native
       viewer / serve a web viewer on ``bind_address``:``web_port`` (gRPC on ``grpc_port``).
     * ``real_time_factor``: sim s per wall s, 0 = as fast as possible, None = the scenario's.
@@ -40,6 +41,7 @@ class LaunchOptions:
     output_dir: Path
     in_process: bool = False
     rerun: bool = True
+    markers: bool = True
     spawn_viewer: bool = False
     serve_viewer: bool = False
     bind_address: str = "127.0.0.1"
@@ -68,6 +70,7 @@ class LaunchResult:
 def launched_nodes(scenario: Scenario, opts: LaunchOptions) -> list[str]:
     """The nodes a launch starts, in start order (it hosts ``run_monitor`` itself)."""
     optional = {"recorder": opts.record is not None, "rerun_bridge": opts.rerun,
+                "rviz_markers": opts.markers,
                 "gtddp_controller": scenario.controller.kind == "gtddp"}
     return [n for n in LAUNCH_ORDER if optional.get(n, True)]
 

@@ -38,6 +38,7 @@ LAUNCH_ARGUMENTS: tuple[LaunchArgument, ...] = (
     LaunchArgument("use_sim_time", "false",
                    "true: every node takes its time from /clock (fleet_sim publishes it)"),
     LaunchArgument("rerun", "true", "start rerun_bridge (it writes <output_dir>/<name>.rrd)"),
+    LaunchArgument("markers", "true", "start rviz_markers (/pe/markers for RViz / Foxglove)"),
     LaunchArgument("record", "",
                    "record every topic: a bag folder, or true for <output_dir>/bag; "
                    "empty or false: no recording"),
@@ -77,8 +78,8 @@ def parse_bool(text: str, name: str) -> bool:
 
 
 def launch_plan(scenario_name: str, *, output_dir: str | Path | None = None, rerun: bool = True,
-                record: str | Path | bool | None = None, use_sim_time: bool = False
-                ) -> list[NodeLaunch]:
+                record: str | Path | bool | None = None, use_sim_time: bool = False,
+                markers: bool = True) -> list[NodeLaunch]:
     """The nodes to start for ``scenario_name`` (bundled name or YAML path): ``run_monitor``
     (``pe-ros launch`` hosts it first), then ``pe-ros launch``'s start order, each with its
     parameters and ``use_sim_time``. ``output_dir`` None is ``runs/<scenario name>-<time>``
@@ -94,7 +95,8 @@ def launch_plan(scenario_name: str, *, output_dir: str | Path | None = None, rer
     out = Path(output_dir).absolute()
     bag = None if record is None or record is False else \
         out / "bag" if record is True else Path(record).absolute()
-    opts = LaunchOptions(output_dir=out, rerun=rerun, record=bag, progress=False)
+    opts = LaunchOptions(output_dir=out, rerun=rerun, markers=markers, record=bag,
+                         progress=False)
     params = node_parameters(scenario_file, scenario, opts)
     plan = [NodeLaunch("run_monitor", monitor_parameters(scenario, opts))]
     plan += [NodeLaunch(n, dict(params.get(n, {}))) for n in launched_nodes(scenario, opts)]
@@ -116,4 +118,5 @@ def plan_from_arguments(arguments: Mapping[str, str]) -> list[NodeLaunch]:
         record = args["record"]
     return launch_plan(args["scenario"], output_dir=args["output_dir"] or None,
                        rerun=parse_bool(args["rerun"], "rerun"), record=record,
+                       markers=parse_bool(args["markers"], "markers"),
                        use_sim_time=parse_bool(args["use_sim_time"], "use_sim_time"))

@@ -43,7 +43,9 @@ fi
 
 "$PY" "$ROOT/tools/build_interfaces.py"
 
-pkg_hash="$(hash_of "$ROOT/setup.py" "$ROOT/setup.cfg" "$ROOT/package.xml")"
+# the node registry makes the console scripts (setup.py reads it): a new node reinstalls
+pkg_hash="$(hash_of "$ROOT/setup.py" "$ROOT/setup.cfg" "$ROOT/package.xml" \
+  "$ROOT/pe_ros/nodes/registry.py")"
 if [ "$(cat "$stamp_dir/package" 2>/dev/null)" != "$pkg_hash" ] \
     || ! "$PY" -c 'import pe_ros.cli' 2>/dev/null; then
   say "installing pe_ros (editable)"

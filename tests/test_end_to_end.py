@@ -65,4 +65,5 @@ def test_live_run_matches_offline(tmp_path: Path, name: str, mode: str) -> None:
     assert contents.rows["/world/pursuers"] >= ref.steps
     if mode == "processes":
         assert sorted(p.name for p in (out / "logs").iterdir()) == [
-            "fleet_sim.log", "flow_field_server.log", "planner.log", "rerun_bridge.log"]
+            "fleet_sim.log", "flow_field_server.log", "planner.log", "rerun_bridge.log",
+            "rviz_markers.log"]

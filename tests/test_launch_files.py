@@ -107,10 +107,11 @@ def test_plan_is_what_pe_ros_launch_starts(scenario: str, rerun: bool, record: b
     out = tmp_path / "out"
     plan = plan_from_arguments({"scenario": scenario, "output_dir": str(out),
                                 "rerun": str(rerun).lower(), "record": str(record).lower(),
+                                "markers": str(not record).lower(),
                                 "use_sim_time": "true"})
     file = resolve(scenario).resolve()
     sc = load(str(file))
-    opts = pe_launch.LaunchOptions(output_dir=out, rerun=rerun,
+    opts = pe_launch.LaunchOptions(output_dir=out, rerun=rerun, markers=not record,
                                    record=out / "bag" if record else None)
     expected_nodes = pe_launch.launched_nodes(sc, opts)
     expected = pe_launch.node_parameters(file, sc, opts)
@@ -118,6 +119,7 @@ def test_plan_is_what_pe_ros_launch_starts(scenario: str, rerun: bool, record: b
     assert names == ["run_monitor", *expected_nodes]
     assert set(names) <= _console_scripts()
     assert ("rerun_bridge" in names) == rerun and ("recorder" in names) == record
+    assert ("rviz_markers" in names) == (not record)
     assert ("gtddp_controller" in names) == (scenario == "gtddp_pursuit")
     for node in plan[1:]:
         assert node.parameters == {**expected.get(node.name, {}), "use_sim_time": True}

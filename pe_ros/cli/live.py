@@ -69,6 +69,7 @@ def launch_scenario(args: argparse.Namespace, scenario: str) -> int:
     out = args.output or timestamped(sc.name)
     opts = LaunchOptions(
         output_dir=out, in_process=args.in_process, rerun=not args.no_rerun,
+        markers=not args.no_markers,
         spawn_viewer=args.spawn_viewer, serve_viewer=args.serve_viewer,
         bind_address=args.bind, web_port=args.web_port, grpc_port=args.grpc_port,
         real_time_factor=args.rtf, wall_timeout=args.timeout, progress=not args.quiet,

@@ -24,6 +24,8 @@ def add_live_options(p: argparse.ArgumentParser) -> None:
     real-time factor, wall-clock timeout [s] and recording."""
     p.add_argument("--in-process", action="store_true", help="all nodes in this process")
     p.add_argument("--no-rerun", action="store_true", help="do not start the Rerun bridge")
+    p.add_argument("--no-markers", action="store_true",
+                   help="do not start rviz_markers (/pe/markers for RViz / Foxglove)")
     p.add_argument("--spawn-viewer", action="store_true", help="open the native Rerun viewer")
     p.add_argument("--serve-viewer", action="store_true", help="serve a headless web viewer")
     p.add_argument("--bind", default="127.0.0.1", help="address of the served viewer")

@@ -20,6 +20,7 @@ NODES: dict[str, str] = {
     "fleet_sim": "pe_ros.nodes.fleet_sim:FleetSim",
     "planner": "pe_ros.nodes.planner:Planner",
     "rerun_bridge": "pe_ros.nodes.rerun_bridge:RerunBridge",
+    "rviz_markers": "pe_ros.nodes.rviz_markers:RvizMarkers",
     "run_monitor": "pe_ros.nodes.run_monitor:RunMonitor",
     "gtddp_controller": "pe_ros.nodes.gtddp_controller:GtddpController",
     "recorder": "pe_ros.nodes.recorder:Recorder",
@@ -28,7 +29,7 @@ NODES: dict[str, str] = {
 
 #: the order ``pe-ros launch`` starts the nodes it needs in: the recorder first (it sees
 #: every topic from its start), fleet_sim last (it waits for the others by name)
-LAUNCH_ORDER = ("recorder", "flow_field_server", "planner", "rerun_bridge",
+LAUNCH_ORDER = ("recorder", "flow_field_server", "planner", "rerun_bridge", "rviz_markers",
                 "gtddp_controller", "fleet_sim")
 
 #: nodes that keep what they receive (their class has ``drain_on_stop = True``): a launch
