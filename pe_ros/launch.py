@@ -187,14 +187,15 @@ def _make_monitor(scenario: Scenario, opts: LaunchOptions):  # type: ignore[no-u
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     from rclpy.parameter import Parameter
 
-    from .nodes.common import ros_start_error
+    from .nodes.common import quiet_failed_node, ros_start_error
     from .nodes.run_monitor import RunMonitor
 
     try:
-        node = RunMonitor(parameter_overrides=[
-            Parameter("output_dir", value=str(opts.output_dir)),
-            Parameter("scenario", value=scenario.name),
-        ])
+        with quiet_failed_node():
+            node = RunMonitor(parameter_overrides=[
+                Parameter("output_dir", value=str(opts.output_dir)),
+                Parameter("scenario", value=scenario.name),
+            ])
     except _rclpy.RCLError as exc:   # SROS2 without security libraries: one line, exit 2
         rclpy.try_shutdown()
         raise ros_start_error(exc) from None

@@ -302,6 +302,18 @@ def ros_start_error(exc: Exception) -> RosStartError:
     return RosStartError(f"cannot start ROS: {short(first, 300)}")
 
 
+@contextmanager
+def quiet_failed_node() -> Iterator[None]:
+    """Silence rclpy's RuntimeWarning "Failed to fini rosout publisher", which a node whose
+    creation rcl refused prints before the RCLError: the error is reported as one line."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Failed to fini rosout publisher",
+                                category=RuntimeWarning)
+        yield
+
+
 def init_ros(args: list[str] | None) -> None:
     """``rclpy.init`` without rclpy's signal handlers (use :func:`stop_on_signals`); raises
     :class:`RosStartError` if rcl refuses (e.g. a missing SROS2 keystore)."""
@@ -329,7 +341,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         try:
             try:
                 try:
-                    node = factory()
+                    with quiet_failed_node():
+                        node = factory()
                 except _rclpy.RCLError as exc:     # e.g. SROS2 without security libraries
                     raise ros_start_error(exc) from None
             except (ScenarioError, BagError, ValueError) as exc:
