@@ -65,11 +65,14 @@ def deserialize(store: Typestore, data: bytes, msgtype: str) -> object:
         return message
 
 
+@functools.lru_cache(maxsize=1024)
 def same_as_build(msgtype: str, definition: str) -> bool:
     """Whether a bag's embedded ``definition`` of ``msgtype`` (with its dependencies)
     declares the same fields as this build, compared parsed (formatting and comments do
     not count). Unknown types, and text that does not parse, count as the same: this
-    build's definition is then the only one there is to decode with."""
+    build's definition is then the only one there is to decode with. Cached per (type,
+    text): a bag has one schema per vehicle topic, and parsing them was half of a
+    conversion."""
     fielddefs = typestore().fielddefs
     if msgtype not in fielddefs or not definition.strip():
         return True

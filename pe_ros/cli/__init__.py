@@ -20,10 +20,15 @@ from . import bag_commands, live, solve
 from .skeleton import EXIT_BAD_INPUT
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``pe-ros`` argument parser; each subcommand sets ``handler(args) -> int``."""
+def build_parser(*, only_bags: bool = False) -> argparse.ArgumentParser:
+    """The ``pe-ros`` argument parser; each subcommand sets ``handler(args) -> int``.
+    ``only_bags``: just ``record``, ``replay`` and ``bag`` (the ``solve`` subcommands import
+    every solver module to build their arguments, seconds a bag conversion does not need)."""
     parser = argparse.ArgumentParser(prog="pe-ros", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
+    if only_bags:
+        bag_commands.add_commands(sub)
+        return parser
     live.add_commands(sub)             # demo, launch, run
     bag_commands.add_commands(sub)     # record, replay, bag
     live.add_scenarios_command(sub)
@@ -35,7 +40,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``pe-ros`` and ``python -m pe_ros.cli``: run the subcommand of ``argv``
     (default ``sys.argv[1:]``) and return its exit status; bad input (ScenarioError, ValueError,
     BagError) prints one ``error:`` line and returns 2."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    only_bags = bool(argv) and argv[0] in bag_commands.COMMANDS
+    args = build_parser(only_bags=only_bags).parse_args(argv)
     try:
         return int(args.handler(args))
     except (ValueError, BagError) as exc:   # ScenarioError, bag and solver input errors

@@ -12,6 +12,9 @@ from ..nodes.registry import ros_arguments
 from ..time_units import seconds_from_nanos
 from .skeleton import add_common_options, timestamped
 
+#: the subcommands :func:`add_commands` adds
+COMMANDS = ("record", "replay", "bag")
+
 
 def add_commands(sub) -> None:  # type: ignore[no-untyped-def]
     """Add ``record``, ``replay`` and ``bag`` to the ``pe-ros`` subparsers ``sub``."""
