@@ -258,3 +258,29 @@ def test_planner_node_refuses_a_mode_that_cannot_use_the_diffusion(ros) -> None:
     node = ros.add(Planner(context=ros.context,
                            parameter_overrides=[Parameter("scenario", value=NAME)]))
     assert node.mode == "reachability"
+
+
+def test_live_planner_plays_the_team_game_by_the_union() -> None:
+    """The planner's reachability mode on chapter6_stochastic_team (three pursuers, the
+    node's own code path, offline): the first plan carries Prop. 6.1's T of the whole team,
+    which the team reference (exact support-function sets, branch and bound, no grid)
+    brackets within T_TOL, and the augmented sets of all four players. Catches a live
+    planner that plays the stochastic game for the nearest pursuer only (its T is > 3 s) or
+    drops the other pursuers' sets from the plan."""
+    from pe_ros.core.stochastic.affine_reference import AffineTeamGame
+
+    sc = scenario_file.load("chapter6_stochastic_team")
+    planner = planner_for(sc)
+    p = planner.plan(Fleet(sc).snapshot(), sc.flow).plan
+    assert p is not None and p.stochastic is not None
+    T = p.stochastic.result.capture_time
+    assert T is not None and p.stochastic.result.probability == pytest.approx(0.9025)
+    team = AffineTeamGame(tuple(
+        AffineStochasticGame(A, -A @ X_S, np.array(v.position), v.max_speed,
+                             np.array(sc.evaders[0].position), 1.0, Q, Q, chi2_radius(0.95, 2),
+                             capture_radius=0.5) for v in sc.pursuers))
+    assert team.margin_bounds(T - T_TOL)[0] > 0.0 and team.margin_bounds(T + T_TOL)[1] <= 0.0
+    fronts = front_snapshots(p.result, 3, p.capture_radius, evader_id=p.evader_id)
+    aug = augmented_snapshots(p.result, p.stochastic, fronts)
+    assert aug and set(aug[-1].fronts) == {"p1", "p2", "p3", "e1"}
+    assert all(len(aug[-1].fronts[k]) for k in ("p1", "p2", "p3", "e1"))

@@ -7,7 +7,9 @@ confidence ellipses, Def. 6.3) lies inside the pursuers', with probability ``bet
 cell is played as point capture); ``--confidence`` is ``beta``.
 
 For an affine steady drift with a constant diffusion the exact reference (support functions,
-:mod:`~pe_ros.core.stochastic.affine_reference`) is printed beside the grid's T (one pursuer),
+:mod:`~pe_ros.core.stochastic.affine_reference`) is printed beside the grid's T (one pursuer;
+for a team, by the union, the evader's augmented set sampled against each pursuer's exact
+set: :class:`~pe_ros.core.stochastic.affine_reference.AffineTeamGame`),
 and ``--monte-carlo N`` samples N noisy games (the evader on its mean-game path to X_f, the
 pursuer replanning the mean game from the observed states every step,
 :mod:`~pe_ros.core.stochastic.sampled_games`) and reports the share captured by T with its
@@ -30,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..core.level_set import PRESETS
-from ..core.stochastic.affine_reference import AffineStochasticGame
+from ..core.stochastic.affine_reference import AffineStochasticGame, AffineTeamGame
 from ..core.stochastic.moments import chi2_radius
 from ..core.stochastic.sampled_games import STRATEGIES, sample_games
 from ..core.stochastic.stochastic_game import (
@@ -88,12 +90,12 @@ def _check(args: argparse.Namespace) -> None:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
 
 
-def _affine_game(problem: Any, confidence: float) -> AffineStochasticGame | None:
-    """The exact reference of a one-pursuer game in an affine steady drift with a constant
-    diffusion (or none); ``None`` otherwise."""
+def _affine_games(problem: Any, confidence: float) -> tuple[AffineStochasticGame, ...] | None:
+    """The exact references, one per pursuer against the evader, of a game in an affine
+    steady drift with a constant diffusion (or none); ``None`` otherwise."""
     flow = problem.flow
     diffusion = getattr(flow, "diffusion", None) if flow.is_stochastic else None
-    if len(problem.pursuers) != 1 or not (flow.is_affine and flow.is_steady):
+    if not (flow.is_affine and flow.is_steady):
         return None
     if diffusion is not None and not diffusion.is_constant:
         return None
@@ -102,10 +104,19 @@ def _affine_game(problem: Any, confidence: float) -> AffineStochasticGame | None
     b = np.asarray(flow.velocity(origin, problem.t0), float)[0]
     Q = (np.zeros((2, 2)) if diffusion is None
          else np.asarray(diffusion.covariance_rate(origin, problem.t0), float)[0])
-    p, e = problem.pursuers[0], problem.evader
-    return AffineStochasticGame(A, b, np.array(p.position), p.max_speed, np.array(e.position),
-                                e.max_speed, Q, Q, chi2_radius(confidence, 2),
-                                capture_radius=problem.capture_radius, t0=problem.t0)
+    e = problem.evader
+    return tuple(AffineStochasticGame(A, b, np.array(p.position), p.max_speed,
+                                      np.array(e.position), e.max_speed, Q, Q,
+                                      chi2_radius(confidence, 2),
+                                      capture_radius=problem.capture_radius, t0=problem.t0)
+                 for p in problem.pursuers)
+
+
+def _affine_game(problem: Any, confidence: float) -> AffineStochasticGame | None:
+    """The exact reference of a one-pursuer game (:func:`_affine_games`); ``None`` for a
+    team or where it does not apply."""
+    games = _affine_games(problem, confidence)
+    return games[0] if games is not None and len(games) == 1 else None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -145,10 +156,20 @@ def run(args: argparse.Namespace) -> int:
             close()
     report_warnings(caught, out)
     out.update(_result_dict(res))
+    team = _affine_games(problem, args.confidence) if ref is None else None
     if ref is not None:
         T_ref = ref.capture_time(problem.t0 + problem.horizon, scan=100)
         out["exact_reference"] = {"capture_time": None if math.isinf(T_ref) else T_ref,
                                   "method": "support functions (affine drift, constant G)"}
+    elif team is not None:
+        lo, hi = AffineTeamGame(team).capture_interval(problem.t0 + problem.horizon,
+                                                       step=0.1, tol=1e-3)
+        out["exact_reference"] = {
+            "capture_time": None if math.isinf(hi) else 0.5 * (lo + hi),
+            "interval": [lo, hi] if math.isfinite(hi) else None,
+            "method": "team: the evader's augmented set against each pursuer's exact "
+                      "support-function set, bounded by branch and bound (affine drift, "
+                      "constant G)"}
     mc = None
     if args.monte_carlo and res.captured and ref is not None:
         seed = sc.simulation.seed if args.seed is None else args.seed
@@ -194,7 +215,8 @@ def _print_text(out: dict[str, Any]) -> None:
             print(f"  note: {out[k]}")
     ref = out.get("exact_reference")
     if ref is not None and ref["capture_time"] is not None:
-        print(f"  exact reference (support functions): T={ref['capture_time']:.4f} s")
+        print(f"  exact reference ({ref['method'].split(':')[0].split(' (')[0]}): "
+              f"T={ref['capture_time']:.4f} s")
     mc = out.get("monte_carlo")
     if mc is not None:
         lo, hi = mc["interval"]

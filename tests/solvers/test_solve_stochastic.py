@@ -72,3 +72,24 @@ def test_deterministic_flow_is_zero_diffusion_and_says_so(
     assert "zero diffusion" in res["diffusion_note"]
     assert res["covariance_mode"] == "none"
     assert all(v == [[0.0, 0.0], [0.0, 0.0]] for v in res["covariances"].values())
+
+
+def test_team_scenario_prints_the_team_reference(capsys) -> None:  # type: ignore[no-untyped-def]
+    """`pe-ros solve stochastic chapter6_stochastic_team` (three pursuers, by the union):
+    the grid's T at 81 nodes lies within 0.03 s (a tenth of a 0.375 m cell at the closing
+    speed, plus the reference's own width) of the team reference's interval, which must be
+    a proper bracket; --monte-carlo is refused for a team with one line, exit 2 (the
+    sampled games have one pursuer). Catches a team reference built from the first pursuer
+    only (its T is > 3 s), one left out of the output, and a team silently sampled as one
+    pursuer."""
+    assert main(["solve", "stochastic", "chapter6_stochastic_team", "--grid", "81", "--json",
+                 "--quiet"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["pursuers"] == ["p1", "p2", "p3"] and res["status"] == "captured"
+    lo, hi = res["exact_reference"]["interval"]
+    assert lo <= hi < lo + 0.01
+    assert lo - 0.03 <= res["capture_time"] <= hi + 0.03, (lo, res["capture_time"], hi)
+    assert main(["solve", "stochastic", "chapter6_stochastic_team", "--monte-carlo", "10",
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "one pursuer" in err[0]

@@ -224,3 +224,153 @@ def first_root(f: Callable[[float], float], t0: float, t_end: float, scan: int, 
         if fb <= 0.0:
             return float(b) if fb == 0.0 else float(brentq(f, a, b, xtol=1e-12, rtol=1e-12))
     return math.inf
+
+
+@dataclass(frozen=True)
+class AffineTeamGame:
+    """Prop. 6.1 for a team: several pursuers, one evader, by the union (chapters 4-5),
+    checked by brute force on the exact convex sets (no grid, no level set).
+
+    ``games``: one :class:`AffineStochasticGame` per pursuer, all with the same drift,
+    evader and ``alpha``. The evader's augmented set ``K = R_E + E_E`` and every pursuer's
+    ``C_i = R_Pi + E_Pi + B(r)`` are convex with closed-form support functions (:meth:`support`);
+    their union is not, so containment is decided point by point: ``dist_i(y) = max_{|l|=1}
+    l . y - h_i(l) - r`` is the signed distance to ``C_i`` and ``K`` is covered iff ``f_max =
+    max_{y in K} min_i dist_i(y) <= 0``. ``f = min_i dist_i`` is 1-Lipschitz, so a
+    branch-and-bound over square cells bounds ``f_max`` rigorously (:meth:`margin_bounds`):
+    a cell of half side ``s`` and centre ``c`` holds values ``<= f(c) + s sqrt 2``, cells
+    whose centre lies more than ``s sqrt 2`` outside ``K`` or whose bound is below the best
+    centre value in ``K`` are dropped, the rest split in four, ``levels`` times. The last
+    uncovered spot may be a hole inside ``K`` where three pursuers' sets meet: sampling
+    ``K``'s boundary alone (or a few shrunk copies of it) misses it and answers early (seen
+    on the team scenario: 0.07 s). The maximum over ``directions`` unit directions
+    underestimates a distance ``d`` by ``d (1 - cos(pi / directions))``, ~1e-5 d.
+
+    Unlike one pursuer, equal covariances do not cancel here: a gap between two pursuers'
+    sets narrower than the ellipse is closed by ``E``, so the team's ``T`` comes before the
+    mean game's.
+    """
+
+    games: tuple[AffineStochasticGame, ...]
+    directions: int = 720
+    cell: float = 0.2
+    levels: int = 5
+
+    #: Gauss-Legendre nodes of ``int_0^tau |e^{A' s} l| ds`` (a smooth integrand)
+    QUADRATURE = 48
+
+    def _directions(self) -> NDArray[np.float64]:
+        th = 2 * np.pi * np.arange(self.directions) / self.directions
+        return np.stack([np.cos(th), np.sin(th)], -1)
+
+    def support(self, i: int | None, L: NDArray[np.float64], t: float
+                ) -> NDArray[np.float64]:
+        """``h~(l, t)`` of pursuer ``i`` (``None``: the evader) at unit directions ``L``
+        ``(n, 2)``, without the capture radius: ``l . c(t) + u int_0^tau |e^{A' s} l| ds +
+        sqrt(alpha l' Sigma(tau) l)`` (the same as
+        :meth:`AffineStochasticGame.augmented_support`, with one Gauss-Legendre rule for
+        all directions: that one refines per direction and costs ~100x more here)."""
+        g = self.games[0 if i is None else i]
+        reach = g.evader if i is None else g.pursuer
+        tau = max(0.0, t - g.t0)
+        x, w = np.polynomial.legendre.leggauss(self.QUADRATURE)
+        s = 0.5 * tau * (x + 1.0)
+        E = batch_expm(np.asarray(g.A, float).T[None] * s[:, None, None])   # e^{A' s}
+        spread = 0.5 * tau * np.einsum("q,qn->n", w,
+                                       np.linalg.norm(np.einsum("qij,nj->qni", E, L), axis=-1))
+        S = g.covariances(t)[1 if i is None else 0]
+        q = np.einsum("ni,ij,nj->n", L, S, L)
+        return L @ reach.center(t) + reach.u_bar * spread + np.sqrt(g.alpha * np.clip(q, 0, None))
+
+    def evader_boundary(self, L: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        """The support points ``(n, 2)`` [m] of the evader's augmented set ``K`` for unit
+        directions ``L`` (points of ``K`` where ``l . y = h~_E(l)``): ``c(t) + v int_0^tau
+        e^{A s} m(s) ds + sqrt(alpha) Sigma l / sqrt(l' Sigma l)``, ``m = e^{A' s} l /
+        |e^{A' s} l|`` (the time-optimal control that ends there)."""
+        g = self.games[0]
+        tau = max(0.0, t - g.t0)
+        x, w = np.polynomial.legendre.leggauss(self.QUADRATURE)
+        sq = 0.5 * tau * (x + 1.0)
+        Et = batch_expm(np.asarray(g.A, float).T[None] * sq[:, None, None])  # e^{A' s}
+        m = np.einsum("qij,nj->qni", Et, L)
+        m /= np.linalg.norm(m, axis=-1, keepdims=True)
+        drift = 0.5 * tau * np.einsum("q,qji,qnj->ni", w, Et, m)        # e^{A s} = (e^{A' s})'
+        S = g.covariances(t)[1]
+        SL = L @ S
+        q = np.sqrt(np.clip(np.einsum("ni,ni->n", SL, L), 1e-300, None))
+        return g.evader.center(t) + g.v_bar * drift + np.sqrt(g.alpha) * SL / q[:, None]
+
+    def _signed(self, points: NDArray[np.float64], L: NDArray[np.float64],
+                h: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.empty(len(points))
+        for j in range(0, len(points), 1024):          # bounded temporaries
+            out[j:j + 1024] = np.max(points[j:j + 1024] @ L.T - h, axis=1)
+        return out
+
+    def distances(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        """``dist_i(y)`` [m] for points ``(m, 2)``: shape ``(pursuers, m)``; ``<= 0``
+        inside ``C_i`` (with the capture radius)."""
+        L = self._directions()
+        return np.stack([self._signed(points, L, self.support(i, L, t)) - g.capture_radius
+                         for i, g in enumerate(self.games)])
+
+    def margin_bounds(self, t: float) -> tuple[float, float]:
+        """``(lower, upper)`` bounds of ``f_max(t)`` [m] (class docstring): ``upper <= 0``
+        proves the union covers the evader's augmented set, ``lower > 0`` that it does not."""
+        L = self._directions()
+        h_e = self.support(None, L, t)
+        hs = [self.support(i, L, t) for i in range(len(self.games))]
+        r = np.array([g.capture_radius for g in self.games])
+        # K's box from its support function in the axis directions
+        x0, x1 = -self.support(None, np.array([[-1.0, 0.0]]), t)[0], \
+            self.support(None, np.array([[1.0, 0.0]]), t)[0]
+        y0, y1 = -self.support(None, np.array([[0.0, -1.0]]), t)[0], \
+            self.support(None, np.array([[0.0, 1.0]]), t)[0]
+        s = 0.5 * self.cell
+        gx = np.arange(x0 + s, x1 + s, 2 * s)
+        gy = np.arange(y0 + s, y1 + s, 2 * s)
+        C = np.stack(np.meshgrid(gx, gy, indexing="ij"), -1).reshape(-1, 2)
+        # points of K for the lower bound: its support points (its boundary, where the
+        # maximum is for one pursuer) and the centre c_E(t) (u = 0 is admissible)
+        B = np.concatenate([self.evader_boundary(L, t), self.games[0].evader.center(t)[None]])
+        lower = float(np.max(np.min(np.stack([self._signed(B, L, h) for h in hs])
+                                    - r[:, None], axis=0)))
+        upper = -np.inf
+        for level in range(self.levels + 1):
+            g_in = self._signed(C, L, h_e)                     # signed distance to K
+            C = C[g_in <= s * np.sqrt(2.0)]
+            g_in = g_in[g_in <= s * np.sqrt(2.0)]
+            f = np.min(np.stack([self._signed(C, L, h) for h in hs]) - r[:, None], axis=0)
+            if np.any(g_in <= 0.0):
+                lower = max(lower, float(np.max(f[g_in <= 0.0])))
+            bound = f + s * np.sqrt(2.0)
+            keep = bound > lower
+            upper = float(np.max(bound[keep])) if keep.any() else lower
+            if level == self.levels or not keep.any():
+                break
+            C, s = C[keep], 0.5 * s
+            C = np.concatenate([C + [dx * s, dy * s] for dx in (-1, 1) for dy in (-1, 1)])
+        return lower, max(upper, lower)
+
+    def capture_interval(self, t_end: float, *, step: float = 0.05, tol: float = 1e-4
+                         ) -> tuple[float, float]:
+        """``(T_lo, T_hi)`` [s] around Prop. 6.1's team ``T``: the first times (scan of
+        ``step``, then bisection to ``tol``) at which the lower / upper bound of
+        :meth:`margin_bounds` reaches 0; ``T_hi`` is certified (covered there), ``T_lo``
+        is below the true ``T`` (not covered before it). ``inf`` when not before
+        ``t_end``."""
+        def first(k: int) -> float:
+            t0 = self.games[0].t0
+            if self.margin_bounds(t0)[k] <= 0.0:
+                return float(t0)
+            a = t0
+            while a < t_end:
+                b = min(a + step, t_end)
+                if self.margin_bounds(b)[k] <= 0.0:
+                    while b - a > tol:
+                        m = 0.5 * (a + b)
+                        a, b = (a, m) if self.margin_bounds(m)[k] <= 0.0 else (m, b)
+                    return float(b)
+                a = b
+            return math.inf
+        return first(0), first(1)

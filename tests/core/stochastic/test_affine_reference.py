@@ -1,5 +1,7 @@
 """The exact affine reference of Prop. 6.1: its matrix exponential and covariance against
-scipy and the covariance ODE, and its capture time against chapter 5's affine capture time."""
+scipy and the covariance ODE, and its capture time against chapter 5's affine capture time;
+the team reference (union of pursuers, brute force on the exact sets) against the one-pursuer
+support-function time."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ from scipy.linalg import expm
 from pe_ros.core.capture_game.affine_reach import AffineReachableSet, capture_time
 from pe_ros.core.stochastic.affine_reference import (
     AffineStochasticGame,
+    AffineTeamGame,
     batch_expm,
     van_loan_covariance,
 )
@@ -54,3 +57,28 @@ def test_zero_noise_reference_equals_chapter_5s_affine_capture_time() -> None:
     T5 = capture_time(p, e, 4.0, scan=80)
     assert g.capture_time(4.0, scan=80) == pytest.approx(T5, abs=1e-9)
     assert T5 == pytest.approx(1.71763, abs=1e-5)
+
+
+Q_138 = 0.0625 * np.eye(2)            # B B', B = 0.25 I (section 6.4)
+
+
+def _games(pursuers, r: float, noise: float = 1.0, x_e=(14.0, 14.0)):  # type: ignore[no-untyped-def]
+    return tuple(AffineStochasticGame(A, B_VEC, np.array(p, float), u, np.array(x_e, float),
+                                      1.0, noise * Q_138, noise * Q_138, 5.991,
+                                      capture_radius=r) for p, u in pursuers)
+
+
+@pytest.mark.parametrize("r", [0.0, 0.5])
+def test_team_bounds_with_one_pursuer_enclose_the_support_function_margin(r: float) -> None:
+    """One pursuer: the team reference's branch-and-bound bounds of max_{y in K} dist(y, C)
+    must enclose the support-function margin max_l h~_E - h~_P - r (equal for convex sets)
+    before, near and after section 6.4's T, within 0.02 m of each other. Catches a wrong
+    support point of K, a Lipschitz slack missing (upper below the truth), cells dropped
+    that hold the maximum, the capture radius dropped or doubled, and the players'
+    covariances swapped."""
+    (g,) = _games((((12.0, 12.0), 3.0),), r)
+    team = AffineTeamGame((g,))
+    for t in (0.6, 1.45 if r else 1.7, 2.2):
+        lo, hi = team.margin_bounds(t)
+        m = g.margin(t)
+        assert lo - 1e-6 <= m <= hi + 1e-6 and hi - lo <= 0.02, (t, lo, m, hi)

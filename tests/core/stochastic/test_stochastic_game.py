@@ -14,7 +14,7 @@ from pe_ros.core.domain import Box
 from pe_ros.core.flow.flow_models import AffineFlow
 from pe_ros.core.flow.stochastic_flow import ConstantDiffusion, StochasticFlow
 from pe_ros.core.level_set import LevelSetSettings
-from pe_ros.core.stochastic.affine_reference import AffineStochasticGame
+from pe_ros.core.stochastic.affine_reference import AffineStochasticGame, AffineTeamGame
 from pe_ros.core.stochastic.moments import chi2_radius
 from pe_ros.core.stochastic.stochastic_game import solve_stochastic_game
 
@@ -148,3 +148,44 @@ def test_two_pursuers_by_the_union_match_chapter_4_without_noise() -> None:
     alone = solve_capture_game(problem.with_pursuers(["P1"]), _settings(61), classify=False,
                                paths=False)
     assert alone.capture_time > res.capture_time + 0.1
+
+
+def test_team_scenario_matches_the_team_reference_by_the_union() -> None:
+    """chapter6_stochastic_team (three pursuers at 2 m/s around the evader, the flow (138)
+    with B = 0.25 I, 0.5 m): the augmented-set game on 101 nodes against the team reference
+    (no grid: the evader's augmented set against each pursuer's exact support-function set,
+    branch and bound over K, AffineTeamGame). Within 0.02 s (the one-pursuer live test's
+    tolerance: a tenth of a cell at the closing speed), the reference proves the union does
+    not cover K before T - 0.02 and covers it by T + 0.02, while every pursuer alone is far
+    from covering it then (so the union is what the grid game found); without the noise the
+    reference is still uncovered at T + 0.02 (the ellipses close the gaps between the
+    pursuers: for a team the equal covariances do not cancel). Catches a union taken as one
+    pursuer or an intersection, a team game that dilates by the ellipses only once, and the
+    old reference's early answer (it sampled K's boundary only and missed the hole where
+    the three sets meet: 1.2386 s). Measured: grid 1.3121 s, reference T in [1.3058,
+    1.3078] s, without noise [1.7267, 1.7297] s (grid 1.7259 s); 151 nodes: 1.3113 s."""
+    from pe_ros.scenario_file import load
+
+    sc = load("chapter6_stochastic_team")
+    pursuers = list(sc.pursuers)
+    e = sc.evaders[0]
+    problem = problem_from_arrays(sc.flow, sc.domain, [p.position for p in pursuers],
+                                  [p.max_speed for p in pursuers], e.position, e.max_speed,
+                                  capture_radius=sc.simulation.capture_radius, horizon=4.0)
+    res = solve_stochastic_game(problem, _settings(101))
+    assert res.captured and res.covariance_mode == "uniform"
+    T = float(res.capture_time)             # type: ignore[arg-type]
+    Q = np.asarray(sc.flow.diffusion.covariance_rate(np.zeros((1, 2)), 0.0))[0]
+
+    def games(noise: float) -> tuple[AffineStochasticGame, ...]:
+        return tuple(AffineStochasticGame(A, -A @ X_S, np.array(p.position), p.max_speed,
+                                          np.array(e.position), e.max_speed, noise * Q,
+                                          noise * Q, chi2_radius(0.95, 2),
+                                          capture_radius=sc.simulation.capture_radius)
+                     for p in pursuers)
+
+    team = AffineTeamGame(games(1.0))
+    assert team.margin_bounds(T - 0.02)[0] > 0.0          # not covered yet
+    assert team.margin_bounds(T + 0.02)[1] <= 0.0         # covered
+    assert min(g.margin(T + 0.02) for g in games(1.0)) > 0.3
+    assert AffineTeamGame(games(0.0)).margin_bounds(T + 0.02)[0] > 0.0
