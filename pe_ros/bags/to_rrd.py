@@ -74,13 +74,16 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
                                  snaps[-1].roles, np.array([s.positions for s in snaps]),
                                  np.array([s.captured for s in snaps]))
     if assignments:
-        by_time = {s.time: dict(zip(s.ids, s.positions)) for s in snaps}
+        # the last fleet state of each time (as a dict would keep it), positions by vehicle
+        # built only for the assignment times: one dict per fleet state was 5 % of a long bag
+        by_time = {s.time: i for i, s in enumerate(snaps)}
         times = np.array([cv.seconds_from_stamp(m.header.stamp) for m in assignments])
         actives = [cv.active_pursuers(m) for m in assignments]
+        at = [by_time.get(t) for t in times]
         logger.log_assignment_history(
             times, actives,
             [cv.predicted_capture_times(m) for m in assignments],
-            [by_time.get(t, {}) for t in times])
+            [{} if i is None else dict(zip(snaps[i].ids, snaps[i].positions)) for i in at])
         for t, active, m in zip(times, actives, assignments):
             for time_, tgt, p in sink.log.update(float(t), active):
                 logger.log_assignment_change(time_, tgt, p)
