@@ -285,3 +285,7 @@ class BagReader:
         store = self._typestore
         for topic, msgtype, stamp, data in self.raw(topics):
             yield topic, stamp, deserialize(store, data, msgtype)
+
+    def decode(self, msgtype: str, data: bytes) -> object:
+        """One payload of :meth:`raw` decoded as :meth:`decoded` does."""
+        return deserialize(self._typestore, data, msgtype)

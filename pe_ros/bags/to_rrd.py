@@ -23,6 +23,7 @@ from ..topics import ASSIGNMENTS, FLEET_STATE
 from ..viz.message_sink import TOPICS, MessageSink
 from ..viz.rerun_logger import RerunLogger, default_blueprint
 from .bag_reader import BagReader
+from .fleet_state_cdr import fleet_snapshot_from_cdr
 
 
 @dataclass(frozen=True)
@@ -57,13 +58,19 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
         info = reader.topics()
         topics = [t for t in TOPICS if t in info]
         total = sum(info[t].count for t in topics)
-        for topic, _, msg in reader.decoded(topics):
+        # fleet states (most of a bag) are read straight from their bytes when the bag's
+        # definition is this build's; anything unexpected takes the typestore path
+        direct = FLEET_STATE in info and info[FLEET_STATE].same_definition
+        for topic, msgtype, _, data in reader.raw(topics):
             count += 1
             if topic == FLEET_STATE:
-                snaps.append(cv.snapshot_from_msg(msg))
+                snap = fleet_snapshot_from_cdr(data) if direct else None
+                snaps.append(snap if snap is not None
+                             else cv.snapshot_from_msg(reader.decode(msgtype, data)))
             elif topic == ASSIGNMENTS:
-                assignments.append(msg)
+                assignments.append(reader.decode(msgtype, data))
             else:
+                msg = reader.decode(msgtype, data)
                 sparse_time = cv.seconds_from_stamp(msg.header.stamp)  # type: ignore[attr-defined]
                 _positions_at(logger, snaps, sparse_time)
                 sink.handle(topic, msg)

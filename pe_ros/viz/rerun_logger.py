@@ -47,6 +47,7 @@ from __future__ import annotations
 from collections import defaultdict
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
@@ -95,6 +96,22 @@ def default_blueprint(dimension: int = 2) -> rrb.Blueprint:
         rrb.TimePanel(timeline=TIMELINE),
         collapse_panels=True,
     )
+
+
+def strips_arrow(strips: list[NDArray[np.float64]], d: int) -> pa.Array:
+    """Line strips ``(k_i, d)`` as the Arrow array of ``LineStrip2D``/``3D`` components, built
+    in one go: Rerun's own conversion of a list of strips takes each strip through Python
+    (most of the trails of a long bag). Same float32 values, same offsets."""
+    batch = rr.components.LineStrip2DBatch if d == 2 else rr.components.LineStrip3DBatch
+    kind = batch._ARROW_DATATYPE
+    lengths = np.fromiter((len(a) for a in strips), dtype=np.int32, count=len(strips))
+    offsets = np.zeros(len(strips) + 1, dtype=np.int32)
+    np.cumsum(lengths, out=offsets[1:])
+    flat = (np.concatenate([np.asarray(a, dtype=np.float32).reshape(-1) for a in strips])
+            if strips else np.zeros(0, dtype=np.float32))
+    points = pa.FixedSizeListArray.from_arrays(pa.array(flat, type=pa.float32()),
+                                               type=kind.value_type)
+    return pa.ListArray.from_arrays(pa.array(offsets), points, type=kind)
 
 
 class RerunLogger:
@@ -223,7 +240,7 @@ class RerunLogger:
         self.rec.send_columns(
             "/world/trails",
             indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=float)[rows])],
-            columns=L2.columns(strips=strips).partition(lengths))
+            columns=L2.columns(strips=strips_arrow(strips, d)).partition(lengths))
         for v, vid in enumerate(ids):
             self.positions[vid] = positions[-1, v]
             self.pending[vid] = [positions[-1, v].copy()]
@@ -285,7 +302,7 @@ class RerunLogger:
         self.rec.send_columns(
             "/world/assignments",
             indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=float))],
-            columns=L2.columns(strips=strips).partition(lengths))
+            columns=L2.columns(strips=strips_arrow(strips, self.dim)).partition(lengths))
         for prefix, series in (("/metrics/distance", dist),
                                ("/metrics/predicted_capture_time", pred)):
             for tgt, rows in series.items():
