@@ -5,7 +5,8 @@ chapter6_stochastic, point capture as the text's Prop. 6.1 and with the scenario
 radius) by :func:`~pe_ros.core.stochastic.stochastic_game.solve_stochastic_game` and by
 chapter 4's :func:`~pe_ros.core.capture_game.solve.solve_capture_game` in the drift alone
 (``classify=False, paths=False``: the fronts and the capture test, what the augmented game
-also does), their ratio (goal: <= 2), both T and the exact reference's; then Prop. 6.1's
+also does), their ratio (goal: <= 2), both T and the exact reference's, the augmented game's
+split (front steps, augmented fields, capture test, covariances); then Prop. 6.1's
 probability by ``--samples`` sampled games (seeded) beside beta^2.
 
     .venv/bin/python benchmarks/stochastic_game.py [--grids 101 201] [--samples 10000]
@@ -63,11 +64,12 @@ def main() -> None:
             aug_p, det_p = _problem(sc, flow, r), _problem(sc, flow.drift, r)
             solve_stochastic_game(aug_p, settings)            # warm the compiled kernels
             solve_capture_game(det_p, settings, classify=False, paths=False)
-            ta, td = [], []
+            ta, td, split = [], [], []
             for _ in range(args.runs):
                 t0 = time.perf_counter()
                 ra = solve_stochastic_game(aug_p, settings)
                 ta.append(time.perf_counter() - t0)
+                split.append(ra.timings)
                 t0 = time.perf_counter()
                 rd = solve_capture_game(det_p, settings, classify=False, paths=False)
                 td.append(time.perf_counter() - t0)
@@ -76,6 +78,11 @@ def main() -> None:
                   f"({ra.capture_time - T_ref:+.5f}), deterministic T = "
                   f"{rd.capture_time:.5f} s; median {ma:.3f} s vs {md:.3f} s: ratio "
                   f"{ma / md:.2f} (goal <= 2)")
+            parts = {k: statistics.median(t[k] for t in split)
+                     for k in ("steps_secs", "augment_secs", "capture_test_secs",
+                               "covariance_secs")}
+            print("        augmented game's medians: " + ", ".join(
+                f"{k.removesuffix('_secs')} {v:.3f} s" for k, v in parts.items()))
     if args.samples:
         r = sc.simulation.capture_radius
         seed = sc.simulation.seed if args.seed is None else args.seed

@@ -21,7 +21,11 @@ from pe_ros.core.planners import stochastic_note
 from pe_ros.core.sim.fleet import FleetSnapshot
 from pe_ros.core.stochastic.affine_reference import AffineStochasticGame, van_loan_covariance
 from pe_ros.core.stochastic.moments import chi2_radius
-from pe_ros.core.stochastic.stochastic_planner import augmented_snapshots, vehicle_ellipses
+from pe_ros.core.stochastic.stochastic_planner import (
+    augmented_snapshots,
+    diffusion_refusal,
+    vehicle_ellipses,
+)
 from pe_ros.scenario_file import load
 
 A = np.array([[0.2, 0.3], [-0.15, 0.1]])           # section 6.4, eq. (138)
@@ -147,10 +151,15 @@ def test_ellipses_at_T(decision) -> None:  # type: ignore[no-untyped-def]
 
 
 def test_modes_say_how_they_treat_the_noise() -> None:
-    """One log line per mode: reachability plays Prop. 6.1, zvd/relay plan on the mean
-    field, a deterministic flow says nothing. Catches a mode silently ignoring G."""
+    """reachability plays Prop. 6.1 (its log line) and is not refused; zvd/relay would plan
+    on the mean field (planners.stochastic_note still says so) and are refused by
+    diffusion_refusal, naming the mode (issue 14: no more warn-and-plan); a deterministic
+    flow says nothing and is refused nowhere. Catches a mode silently ignoring G."""
     sc = load("chapter6_stochastic")
     assert "Prop. 6.1" in stochastic_note(sc)  # type: ignore[operator]
+    assert diffusion_refusal(sc) is None
     for mode in ("zvd", "relay"):
         assert "mean field F" in stochastic_note(sc, mode)  # type: ignore[operator]
+        assert f"mode {mode!r}" in diffusion_refusal(sc, mode)  # type: ignore[operator]
     assert stochastic_note(load("chapter4_flow106")) is None
+    assert diffusion_refusal(load("chapter4_flow106"), "zvd") is None
