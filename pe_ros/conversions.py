@@ -208,17 +208,27 @@ def checked_snapshot(msg: FleetState, dimension: int,
     return snap
 
 
-def odometry_msg(snap: FleetSnapshot, index: int, frame_id: str = "world") -> Odometry:
-    """Vehicle ``index`` of ``snap``: position, ground velocity, heading along the velocity
-    (0 when still)."""
-    vid, vel = snap.ids[index], snap.velocities[index]
-    msg = Odometry(child_frame_id=vid)
+#: the vehicle's body frame: ``child_frame_id`` of its odometry (REP 105's base_link)
+BASE_FRAME = "{id}/base_link"
+
+
+def odometry_msg(snap: FleetSnapshot, index: int, frame_id: str = "world",
+                 base_frame: str = BASE_FRAME) -> Odometry:
+    """Vehicle ``index`` of ``snap`` as REP 105 / nav_msgs define it: the pose (position,
+    heading along the horizontal ground velocity, 0 when still) in ``frame_id``, the twist in
+    the body frame ``child_frame_id`` (``base_frame`` with ``{id}`` replaced by the vehicle id):
+    the ground velocity rotated by minus the heading, ``(|v_xy|, 0, v_z)``. It used to be the
+    world-frame velocity with the bare id as child frame."""
+    vid, vel = snap.ids[index], np.asarray(snap.velocities[index], float)
+    msg = Odometry(child_frame_id=base_frame.replace("{id}", vid))
     msg.header.stamp = stamp_from_seconds(snap.time)
     msg.header.frame_id = frame_id
     msg.pose.pose.position = point(snap.positions[index])
     yaw = math.atan2(vel[1], vel[0]) if np.linalg.norm(vel[:2]) > 0 else 0.0
     msg.pose.pose.orientation = yaw_quaternion(yaw)
-    msg.twist.twist.linear = vector3(vel)
+    c, s = math.cos(yaw), math.sin(yaw)
+    body = np.array([c * vel[0] + s * vel[1], -s * vel[0] + c * vel[1], *vel[2:]])
+    msg.twist.twist.linear = vector3(body)
     return msg
 
 

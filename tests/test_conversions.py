@@ -50,12 +50,15 @@ def _snapshot() -> FleetSnapshot:
 def test_odometry_heads_along_the_velocity() -> None:
     snap = _snapshot()
     moving, still = (cv.odometry_msg(snap, i, "map") for i in (0, 1))
-    assert moving.header.frame_id == "map" and moving.child_frame_id == "p1"
+    assert moving.header.frame_id == "map" and moving.child_frame_id == "p1/base_link"
     assert cv.seconds_from_stamp(moving.header.stamp) == 1.25
     assert (moving.pose.pose.position.x, moving.pose.pose.position.y) == (1.0, 2.0)
     q = moving.pose.pose.orientation
     assert 2 * math.atan2(q.z, q.w) == pytest.approx(math.pi / 2)
-    assert moving.twist.twist.linear.y == 1.0
+    # REP 105: the twist is in the body frame, here the velocity (0, 1) seen from a body
+    # heading +y: (1, 0) - the world-frame (0, 1) it used to be fails
+    assert (moving.twist.twist.linear.x, moving.twist.twist.linear.y) == \
+        pytest.approx((1.0, 0.0), abs=1e-15)
     assert (still.pose.pose.orientation.z, still.pose.pose.orientation.w) == (0.0, 1.0)
 
 
@@ -117,3 +120,26 @@ def test_offline_tools_load_no_rclpy() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_odometry_twist_rotated_by_the_pose_is_the_world_velocity() -> None:
+    """REP 105's contract, checked independently of the code's rotation: the body-frame twist
+    rotated by the pose's own quaternion (scipy) gives back the world-frame ground velocity,
+    in 2D and in 3D; a twist left in the world frame, or rotated the wrong way, fails."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(5)
+    for d in (2, 3):
+        vel = rng.normal(size=(6, d))
+        snap = FleetSnapshot(time=0.0, step=0, ids=tuple(f"v{i}" for i in range(6)),
+                             roles=("pursuer",) * 6, positions=np.zeros((6, d)),
+                             velocities=vel, controls=np.zeros((6, d)),
+                             max_speeds=np.ones(6), captured=np.zeros(6, bool),
+                             capture_radius=0.1)
+        for i in range(6):
+            m = cv.odometry_msg(snap, i, base_frame="{id}_body")
+            assert m.child_frame_id == f"v{i}_body"
+            q = m.pose.pose.orientation
+            t = m.twist.twist.linear
+            world = Rotation.from_quat([q.x, q.y, q.z, q.w]).apply([t.x, t.y, t.z])
+            np.testing.assert_allclose(world[:d], vel[i], atol=1e-12)

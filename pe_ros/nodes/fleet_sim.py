@@ -71,6 +71,8 @@ class FleetSim(Node):
         self.start_delay = p("start_delay", 0.5,
                              "wall seconds between 'everyone is there' and step 0")
         self.frame_id = p("frame_id", "world", "frame of the published positions")
+        self.base_frame = p("base_frame", cv.BASE_FRAME, "each vehicle's body frame, the "
+                            "child_frame_id of its odometry ({id}: the vehicle id)")
         self.commander_overrides = tuple(
             tuple(common.node_names(p(name, Parameter.Type.STRING_ARRAY, text)))
             for name, text in (
@@ -200,7 +202,7 @@ class FleetSim(Node):
             self.get_logger().info(
                 f"capture: {c.pursuer_id} caught {c.evader_id} at t={c.time:.3f} s")
         for i, vid in enumerate(snap.ids):
-            odom = cv.odometry_msg(snap, i, self.frame_id)
+            odom = cv.odometry_msg(snap, i, self.frame_id, self.base_frame)
             self.odom_pubs[vid].publish(odom)  # type: ignore[attr-defined]
         self.state_pub.publish(cv.fleet_state_msg(snap, self.frame_id))
 
