@@ -47,6 +47,11 @@ def diffusion_refusal(scenario: Scenario, mode: str | None = None) -> str | None
 
     if not scenario.flow.is_stochastic:
         return None
+    if scenario.controller.kind == "gtddp":
+        # the GT-DDP controller steers on the drift F (chapter 7's game); chapter 8's
+        # stochastic GT-DDP has its own noise model, not this flow's G
+        return ("controller gtddp cannot use a stochastic flow (it plans on the drift F and "
+                "ignores G); remove the diffusion or the controller")
     mode = mode or scenario.planner.mode
     if plays_stochastic_game(scenario, mode):
         return None

@@ -163,3 +163,8 @@ def test_modes_say_how_they_treat_the_noise() -> None:
         assert f"mode {mode!r}" in diffusion_refusal(sc, mode)  # type: ignore[operator]
     assert stochastic_note(load("chapter4_flow106")) is None
     assert diffusion_refusal(load("chapter4_flow106"), "zvd") is None
+    # a GT-DDP controller steers on the drift alone: refused even where the planner's mode
+    # could play Prop. 6.1 (a controller silently ignoring G fails)
+    from dataclasses import replace
+    with_controller = replace(sc, controller=load("gtddp_pursuit").controller)
+    assert "controller gtddp" in diffusion_refusal(with_controller)  # type: ignore[operator]
