@@ -103,7 +103,9 @@ def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
         "rerun_bridge": {"rrd_path": str(rrd), "spawn": opts.spawn_viewer,
                          "serve": opts.serve_viewer, "bind_address": opts.bind_address,
                          "web_port": opts.web_port, "grpc_port": opts.grpc_port,
-                         "recording_id": f"{scenario.name}"},
+                         # one recording per run (the output folder is per run): two runs
+                         # opened in one viewer stay apart instead of merging
+                         "recording_id": f"{scenario.name}-{opts.output_dir.name}"},
     }
     if opts.real_time_factor is not None:
         params["fleet_sim"]["real_time_factor"] = float(opts.real_time_factor)

@@ -199,3 +199,13 @@ def test_setup_installs_launch_files_and_config() -> None:
         if f.is_file():
             rel = f.relative_to(ROOT)
             assert (f"share/pe_ros/{rel.parent}", str(rel)) in installed
+
+
+def test_each_run_is_its_own_rerun_recording(tmp_path: Path) -> None:
+    """Two runs of one scenario get different Rerun recording ids (issue 16: both were the
+    scenario's name, so two .rrd files opened in one viewer merged into one recording)."""
+    file = resolve("demo").resolve()
+    sc = load(str(file))
+    ids = {pe_launch.node_parameters(file, sc, pe_launch.LaunchOptions(output_dir=tmp_path / d)
+                                     )["rerun_bridge"]["recording_id"] for d in ("a", "b")}
+    assert len(ids) == 2

@@ -98,3 +98,22 @@ def test_node_publishes_vehicles_assignment_and_flow_and_survives_a_nan_state(ro
     np.testing.assert_allclose(arrows[:, 1] - arrows[:, 0], np.tile([1.0, 0.0], (6, 1)))
     assert by_ns["fronts"].action == Marker.DELETE       # no plan: nothing to draw
     assert node.published == 1                           # the NaN state drew nothing
+
+
+def test_the_shipped_rviz_config_shows_the_markers() -> None:
+    """config/rviz/pe_ros.rviz (installed to share/ with config/) subscribes to the topic,
+    namespaces, frame and QoS the node publishes with: a renamed topic or namespace, a fixed
+    frame other than the markers' or a volatile subscription (which misses the latched scene
+    of a viewer started late) fails."""
+    from pathlib import Path
+
+    import yaml
+
+    cfg = yaml.safe_load((Path(__file__).parents[2] / "config/rviz/pe_ros.rviz").read_text())
+    root = cfg["Visualization Manager"]
+    assert root["Global Options"]["Fixed Frame"] == "world"
+    display = next(d for d in root["Displays"]
+                   if d["Class"] == "rviz_default_plugins/MarkerArray")
+    assert display["Topic"]["Value"] == MARKERS
+    assert display["Topic"]["Durability Policy"] == "Transient Local"
+    assert set(display["Namespaces"]) == {la.ns for la in MarkerScene().layers()} | {"trails"}
