@@ -34,7 +34,8 @@ from pe_ros.core.gtddp.gtddp import solve_gtddp
 
 
 def _crocoddyl_problem(n_steps: int, t_f: float, integrator: str):  # noqa: ANN202
-    """The undamped pendulum of the module docstring as a crocoddyl shooting problem."""
+    """The undamped pendulum of the module docstring as a crocoddyl shooting problem, and the
+    objects it refers to (keep them alive as long as the problem)."""
     import crocoddyl
     import pinocchio as pin
 
@@ -60,6 +61,16 @@ def _crocoddyl_problem(n_steps: int, t_f: float, integrator: str):  # noqa: ANN2
 
     def integrated(costs, dt: float):  # noqa: ANN001, ANN202
         dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs)
+        # with the default armature, calc() of crocoddyl 3.2.1 on the pinocchio 4.1.0 wheel
+        # returns u / I without gravity (calcDiff has it); setting it, even to zero, takes
+        # the other branch, which agrees with pinocchio.aba and with our dynamics
+        dam.armature = np.zeros(1)
+        data, x, u = dam.createData(), np.array([2.8, 0.5]), np.array([2.0])
+        dam.calc(data, x, u)
+        ours = game.dynamics(x, u, np.zeros(0), 0.0)[1]
+        if not np.isclose(data.xout[0], ours, rtol=1e-12):
+            raise RuntimeError(f"crocoddyl's pendulum is not ours: theta'' {data.xout[0]} "
+                               f"against {ours}")
         if integrator == "euler":
             return crocoddyl.IntegratedActionModelEuler(dam, dt)
         return crocoddyl.IntegratedActionModelRK(dam, crocoddyl.RKType.four, dt)
@@ -69,19 +80,22 @@ def _crocoddyl_problem(n_steps: int, t_f: float, integrator: str):  # noqa: ANN2
         integrated(terminal, 0.0),
     )
     problem.nthreads = 1
-    return problem
+    # crocoddyl keeps a reference to the pinocchio model, not a copy: the Python objects must
+    # outlive the problem (without this the dynamics read freed memory: no gravity, garbage)
+    return problem, (model, state, actuation, running, terminal)
 
 
 def _crocoddyl_solver(n_steps: int, t_f: float, integrator: str) -> Callable[[], tuple]:
     import crocoddyl
 
-    problem = _crocoddyl_problem(n_steps, t_f, integrator)
+    problem, keep = _crocoddyl_problem(n_steps, t_f, integrator)
     solver = crocoddyl.SolverDDP(problem)
     solver.th_stop = 1e-4
     xs = [problem.x0] * (problem.T + 1)
     us = [np.zeros(1)] * problem.T
 
     def solve() -> tuple[int, float, str]:
+        assert keep
         done = solver.solve(xs, us, 100, False)
         return solver.iter, float(solver.cost), "converged" if done else "max_iterations"
 
