@@ -36,6 +36,7 @@ from pe_ros.bags.bag_reader import BagReader
 from pe_ros.bags.bag_writer import BagWriter
 from pe_ros.bags.to_rrd import bag_to_rrd
 from pe_ros.bags.typestore import typestore
+from pe_ros.time_units import join_nanos, nanos_from_seconds, split_nanos
 from pe_ros.viz.message_sink import TOPICS, MessageSink
 from pe_ros.viz.rerun_logger import RerunLogger, default_blueprint
 
@@ -71,18 +72,19 @@ def tile_bag(bag: Path, out: Path, minutes: float) -> Path:
         topics = [t for t in TOPICS if t in info]
         msgs = list(reader.decoded(topics))
     states = [m for t, _, m in msgs if t == "/pe/fleet/state"]
-    stamp = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
+    stamp = [join_nanos(s.header.stamp.sec, s.header.stamp.nanosec) for s in states]
     step_ns = stamp[1] - stamp[0]
     period_ns = stamp[-1] - stamp[0] + step_ns
     period_steps = states[-1].step - states[0].step + 1
-    tiles = int(np.ceil(minutes * 60e9 / period_ns))
+    tiles = int(np.ceil(nanos_from_seconds(minutes * 60.0) / period_ns))
     writer = BagWriter(out)
     for t in topics:
         writer.add_topic(t, info[t].msgtype)
     for k in range(tiles):
         for topic, log_time, msg in msgs:
-            ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec + k * period_ns
-            stamp_k = replace(msg.header.stamp, sec=ns // 10**9, nanosec=ns % 10**9)
+            ns = join_nanos(msg.header.stamp.sec, msg.header.stamp.nanosec) + k * period_ns
+            sec, nanosec = split_nanos(ns)
+            stamp_k = replace(msg.header.stamp, sec=sec, nanosec=nanosec)
             fields: dict = {"header": replace(msg.header, stamp=stamp_k)}
             if topic == "/pe/fleet/state":
                 fields["step"] = msg.step + k * period_steps
