@@ -46,13 +46,18 @@ class RosHarness:
         self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
         self.nodes: list = []
         self._stop = False
+        # held by the spin loop around each spin_once and by remove(): a node destroyed while
+        # the executor adds its entities to the wait set raised InvalidHandle in the spin
+        # thread (seen in CI: test_record_replay's stop-signal test)
+        self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
         while not self._stop:
             try:
-                self.executor.spin_once(timeout_sec=0.02)
+                with self._lock:
+                    self.executor.spin_once(timeout_sec=0.02)
             except Exception:  # noqa: BLE001 - context shut down under us
                 if self._stop:
                     return
@@ -62,6 +67,16 @@ class RosHarness:
         self.nodes.append(node)
         self.executor.add_node(node)
         return node
+
+    def remove(self, node, *, close: bool = False) -> None:  # type: ignore[no-untyped-def]
+        """Take ``node`` off the executor and destroy it (``close``: call its ``close()``
+        first) between two spins, never under one."""
+        with self._lock:
+            self.nodes.remove(node)
+            self.executor.remove_node(node)
+            if close:
+                node.close()
+            node.destroy_node()
 
     def node(self, name: str):  # type: ignore[no-untyped-def]
         from rclpy.node import Node

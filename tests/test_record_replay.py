@@ -189,9 +189,7 @@ def test_a_stop_signal_loses_nothing_sent_before_it(ros, tmp_path: Path, sig) ->
     rec.send_signal(sig)
     # then the publisher stops (as `pe-ros launch` stops fleet_sim first), so the
     # recorder's drain ends after its quiet time instead of its 5 s budget
-    ros.nodes.remove(sim)
-    ros.executor.remove_node(sim)
-    sim.destroy_node()
+    ros.remove(sim)
     _, stderr = rec.communicate(timeout=30)
     assert "Traceback" not in stderr, stderr
     steps = _steps(bag)                   # opens only if the bag was closed properly

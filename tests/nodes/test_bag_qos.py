@@ -141,10 +141,7 @@ def test_mixed_publishers_through_a_real_recorder_and_replayer(ros, tmp_path) ->
     ros.wait_for(best_effort_recorded, what="a best-effort message recorded")
     ros.wait_for(lambda: got.count(halves) == 6 and got.count(latched) == 3,
                  what="every reliable message recorded")
-    ros.nodes.remove(recorder)
-    ros.executor.remove_node(recorder)
-    recorder.close()
-    recorder.destroy_node()
+    ros.remove(recorder, close=True)
 
     with BagReader(bag) as reader:
         info = reader.topics()
@@ -154,9 +151,7 @@ def test_mixed_publishers_through_a_real_recorder_and_replayer(ros, tmp_path) ->
                      halves: [("RELIABLE", "TRANSIENT_LOCAL"), ("RELIABLE", "VOLATILE")]}
 
     # the live publishers go (a best-effort or volatile one would not match these readers)
-    ros.nodes.remove(live)
-    ros.executor.remove_node(live)
-    live.destroy_node()
+    ros.remove(live)
     readers = ros.node("replay_readers")
     ros.wait_for(lambda: readers.count_publishers(mixed) == readers.count_publishers(halves)
                  == 0, what="the live publishers gone from the graph")

@@ -145,10 +145,7 @@ def test_bridge_writes_expected_entities(ros, tmp_path, game) -> None:
     pubs["plan"].publish(cv.reachability_plan_msg(res, "E", fleet.time, snaps))
     ros.wait_for(lambda: bridge.logger.capture_points and bridge.logger.zones
                  and bridge.logger.plan_entities, what="bridge to log everything")
-    ros.nodes.remove(bridge)
-    ros.executor.remove_node(bridge)
-    bridge.close()
-    bridge.destroy_node()
+    ros.remove(bridge, close=True)
 
     contents = read_rrd(rrd)
     for entity in ("/world/pursuers", "/world/evaders", "/world/flow", "/world/assignments",
@@ -183,10 +180,7 @@ def test_served_web_viewer_binds_the_configured_address_and_stops(ros, tmp_path)
     ros.wait_for(lambda: _http_ok(f"http://127.0.0.1:{web}/"), what="web viewer")
     server = bridge.server
     assert server is not None
-    ros.nodes.remove(bridge)
-    ros.executor.remove_node(bridge)
-    bridge.close()
-    bridge.destroy_node()
+    ros.remove(bridge, close=True)
     assert server.poll() is not None
     try:
         urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=1)
