@@ -281,3 +281,31 @@ def test_bad_bags_give_clear_errors(recorded: Path, tmp_path: Path) -> None:
                            capture_output=True, text=True, timeout=60)
     assert fixed.returncode == 0 and "truncated" in fixed.stdout
     assert _count(truncated.with_name("truncated-recovered")) == expected
+
+
+def test_player_services_under_rosbag2s_names(ros, recorded: Path) -> None:
+    """~/is_paused, ~/play_next, ~/resume, ~/pause, ~/toggle_paused as `ros2 bag play` names
+    them, over DDS: a paused replay publishes exactly one message per play_next and refuses
+    play_next while playing (a service under another name, or a step that publishes more than
+    one message or none, fails)."""
+    from std_srvs.srv import Trigger
+
+    replayer = ros.add(Replayer(context=ros.context, parameter_overrides=[
+        Parameter("bag", value=str(recorded / "bag")), Parameter("start_paused", value=True),
+        Parameter("topics", value=["/pe/fleet/state"])]))
+    client = ros.node("player_client")
+    srv = {n: client.create_client(Trigger, f"/replayer/{n}")
+           for n in ("is_paused", "play_next", "resume", "pause", "toggle_paused")}
+    assert ros.call(srv["is_paused"], Trigger.Request()).success
+    for k in range(3):
+        before = replayer.published
+        assert ros.call(srv["play_next"], Trigger.Request()).success
+        assert replayer.published == before + 1, k
+    assert ros.call(srv["resume"], Trigger.Request()).success
+    assert not ros.call(srv["is_paused"], Trigger.Request()).success
+    assert not ros.call(srv["play_next"], Trigger.Request()).success   # playing: refused
+    assert ros.call(srv["toggle_paused"], Trigger.Request()).success
+    assert ros.call(srv["is_paused"], Trigger.Request()).success
+    assert ros.call(srv["toggle_paused"], Trigger.Request()).success
+    assert ros.call(srv["pause"], Trigger.Request()).success
+    assert ros.call(srv["is_paused"], Trigger.Request()).success

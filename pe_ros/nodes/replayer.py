@@ -1,8 +1,11 @@
 """replayer: publishes a recorded bag back into ROS with its original timing.
 
 Options as ``ros2 bag play``: ``rate``, ``loop``, ``topics``, ``start_offset`` [s],
-``start_paused``; ``~/pause`` (std_srvs/SetBool) pauses or resumes, ``~/step``
-(std_srvs/Trigger) publishes the next message while paused. Topics keep their recorded QoS
+``start_paused``; the services of ``ros2 bag play``'s player under its names, with std_srvs
+types (rosbag2_interfaces has no wheel): ``~/pause``, ``~/resume``, ``~/toggle_paused``,
+``~/is_paused`` (``success`` = paused) and ``~/play_next`` (the next message, while paused),
+all ``std_srvs/Trigger``; also ``~/set_paused`` (``std_srvs/SetBool``) and ``~/step`` (=
+``~/play_next``). Topics keep their recorded QoS
 (a latched flow grid reaches late subscribers). When the bag has no ``/clock`` the
 replayer publishes one from the bag's log time, so nodes with ``use_sim_time`` follow.
 """
@@ -34,7 +37,8 @@ class Replayer(Node):
     """Node ``replayer``: publishes the bag ``bag`` back with its recorded timing and QoS.
 
     ``rate``, ``loop``, ``topics``, ``start_offset`` [s], ``start_paused``; publishes ``/clock``
-    from the log time when the bag has none; serves ``~/pause`` (SetBool) and ``~/step`` (Trigger).
+    from the log time when the bag has none; serves rosbag2's player services (module
+    docstring).
     Raises BagError for a bag it cannot open or a topic it cannot replay.
     """
 
@@ -46,7 +50,7 @@ class Replayer(Node):
         self.loop = p("loop", False, "start again at the end")
         topics = [t for t in p("topics", [""], "topics to replay; empty = all") if t]
         self.start_offset = p("start_offset", 0.0, "seconds of the bag to skip")
-        self.paused = p("start_paused", False, "start paused (~/pause, ~/step)")
+        self.paused = p("start_paused", False, "start paused (~/resume, ~/play_next)")
         self.start_delay = p("start_delay", 0.3, "wall seconds to let discovery match the "
                              "replayed topics' subscribers")
         self.reader = BagReader(self.bag_path)
@@ -63,7 +67,15 @@ class Replayer(Node):
         self.own_clock = common.CLOCK not in info
         self.clock_pub = self.create_publisher(Clock, common.CLOCK, common.SENSOR) \
             if self.own_clock else None
-        self.create_service(SetBool, "~/pause", self._on_pause)
+        # rosbag2's player service names (rosbag2_interfaces has no wheel: std_srvs types);
+        # ~/set_paused (SetBool) and ~/step are this node's own, kept
+        self.create_service(Trigger, "~/pause", lambda q, r: self._set_paused(True, r))
+        self.create_service(Trigger, "~/resume", lambda q, r: self._set_paused(False, r))
+        self.create_service(Trigger, "~/toggle_paused",
+                            lambda q, r: self._set_paused(not self.paused, r))
+        self.create_service(Trigger, "~/is_paused", self._on_is_paused)
+        self.create_service(Trigger, "~/play_next", self._on_step)
+        self.create_service(SetBool, "~/set_paused", self._on_pause)
         self.create_service(Trigger, "~/step", self._on_step)
         self.published = 0
         self.finished = False
@@ -135,6 +147,15 @@ class Replayer(Node):
     def _on_pause(self, req: SetBool.Request, res: SetBool.Response) -> SetBool.Response:
         self.paused = bool(req.data)
         res.success, res.message = True, "paused" if self.paused else "playing"
+        return res
+
+    def _set_paused(self, paused: bool, res: Trigger.Response) -> Trigger.Response:
+        self.paused = paused
+        res.success, res.message = True, "paused" if self.paused else "playing"
+        return res
+
+    def _on_is_paused(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        res.success, res.message = self.paused, "paused" if self.paused else "playing"
         return res
 
     def _on_step(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
