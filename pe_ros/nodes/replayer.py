@@ -145,11 +145,10 @@ class Replayer(Node):
         self.reader.close()
 
     def _on_pause(self, req: SetBool.Request, res: SetBool.Response) -> SetBool.Response:
-        self.paused = bool(req.data)
-        res.success, res.message = True, "paused" if self.paused else "playing"
-        return res
+        return self._set_paused(bool(req.data), res)
 
-    def _set_paused(self, paused: bool, res: Trigger.Response) -> Trigger.Response:
+    def _set_paused(self, paused: bool, res):  # type: ignore[no-untyped-def]
+        """Pause or resume; ``res`` (a Trigger or SetBool response) says which."""
         self.paused = paused
         res.success, res.message = True, "paused" if self.paused else "playing"
         return res

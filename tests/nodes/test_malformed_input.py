@@ -42,6 +42,17 @@ def scenario_path(tmp_path):  # type: ignore[no-untyped-def]
     return str(path)
 
 
+def _publish_ghosts_then_good(pub, snap) -> FleetState:  # type: ignore[no-untyped-def]
+    """Publish :func:`_ghost_states` from t = 1 s, then the scenario's own state at t = 9 s
+    on the same publisher (so handled after them); returns that good state."""
+    for msg in _ghost_states(snap, 1.0):
+        pub.publish(msg)
+    good = fleet_state_msg(snap)
+    good.header.stamp = stamp_from_seconds(9.0)
+    pub.publish(good)
+    return good
+
+
 def _ghost_states(snap, t0: float) -> list[FleetState]:
     """States that are not the scenario's fleet: an id that is no ROS name (``bad id!``:
     the flow server's publisher for it raised InvalidTopicNameException), 2000 unknown ids
@@ -83,11 +94,7 @@ def test_planner_ignores_states_of_another_fleet(ros, scenario_path) -> None:
     ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE),
                      *ros.endpoints(node, common.ASSIGNMENTS),
                      *ros.endpoints(planner, common.ASSIGNMENTS))
-    for msg in _ghost_states(snap, 1.0):
-        pub.publish(msg)
-    good = fleet_state_msg(snap)
-    good.header.stamp = stamp_from_seconds(9.0)
-    pub.publish(good)
+    good = _publish_ghosts_then_good(pub, snap)
     ros.wait_for(lambda: got, what="the answer to the good state")
     assert [stamp_nanos(m.header.stamp) for m in got] == [stamp_nanos(good.header.stamp)]
     assert {a.pursuer_id for a in got[0].assignments} == {"p1", "p2"}
@@ -108,11 +115,7 @@ def test_flow_server_ignores_states_of_another_fleet(ros, scenario_path) -> None
     ros.wait_matched(pub, *ros.endpoints(server, common.FLEET_STATE),
                      *ros.endpoints(node, common.flow_topic("e1")),
                      *ros.endpoints(server, common.flow_topic("e1")))
-    for msg in _ghost_states(snap, 1.0):
-        pub.publish(msg)
-    good = fleet_state_msg(snap)
-    good.header.stamp = stamp_from_seconds(9.0)
-    pub.publish(good)
+    good = _publish_ghosts_then_good(pub, snap)
     ros.wait_for(lambda: flows, what="the flow at the good state")
     assert [stamp_nanos(f.header.stamp) for f in flows] == [stamp_nanos(good.header.stamp)]
     assert set(server.vehicle_pubs) == {"p1", "p2", "e1"}
