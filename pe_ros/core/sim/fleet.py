@@ -27,7 +27,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..flow.flow_field import FlowField
 from ..flow.flow_integrator import advance
-from ..stochastic.sampling import euler_maruyama_step
 from .scenario import EVADER, PURSUER, Scenario
 
 #: largest Euler-Maruyama sub-step [s] in a stochastic flow (weak error O(h): at 5 ms the
@@ -230,6 +229,10 @@ class Fleet:
         """Positions ``tau`` in [0, dt] ahead on this step's Euler-Maruyama path (the
         increments drawn for the step); between sub-step nodes the path is interpolated
         linearly, so ``preview`` is continuous in tau and ``preview(dt)`` is the step."""
+        # deferred: the sampling module imports scipy.stats (~1 s cold), which a fleet in a
+        # deterministic flow - and ``pe-ros replay --to-rrd`` - never needs
+        from ..stochastic.sampling import euler_maruyama_step
+
         k = self.em_substeps
         h = self.sim.dt / k
         out = self.positions + u * tau           # vehicles the flow does not act on
