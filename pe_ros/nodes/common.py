@@ -22,26 +22,41 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from .. import topics as _topics
 from ..bags import BagError
 from ..core.sim.scenario import Scenario
 from ..scenario_file import ScenarioError, load, parse
 from ..time_units import nanos_from_seconds
-from ..topics import (  # noqa: F401 - re-exported for the nodes
-    ASSIGNMENTS,
-    CAPTURES,
-    CLOCK,
-    ENCOUNTERS,
-    FLEET_STATE,
-    FLOW_GRID,
-    FLOW_QUERY,
-    REACHABILITY_PLAN,
-    RUN_STATUS,
-    ZVD_CELLS,
-    cmd_vel_topic,
-    flow_topic,
-    odom_topic,
-)
 from .parameters import parameters_of
+
+# The names the nodes use: relative (module pe_ros.topics), so that ``-r __ns:=/run2`` moves a
+# run; resolved in the default namespace they are pe_ros.topics' constants.
+ASSIGNMENTS = _topics.relative(_topics.ASSIGNMENTS)
+CAPTURES = _topics.relative(_topics.CAPTURES)
+CLOCK = _topics.CLOCK
+ENCOUNTERS = _topics.relative(_topics.ENCOUNTERS)
+FLEET_STATE = _topics.relative(_topics.FLEET_STATE)
+FLOW_GRID = _topics.relative(_topics.FLOW_GRID)
+FLOW_QUERY = _topics.relative(_topics.FLOW_QUERY)
+REACHABILITY_PLAN = _topics.relative(_topics.REACHABILITY_PLAN)
+RUN_STATUS = _topics.relative(_topics.RUN_STATUS)
+ZVD_CELLS = _topics.relative(_topics.ZVD_CELLS)
+
+
+def cmd_vel_topic(vehicle_id: str) -> str:
+    """``<id>/cmd_vel`` (relative; :func:`pe_ros.topics.cmd_vel_topic`)."""
+    return _topics.relative(_topics.cmd_vel_topic(vehicle_id))
+
+
+def odom_topic(vehicle_id: str) -> str:
+    """``<id>/odom`` (relative; :func:`pe_ros.topics.odom_topic`)."""
+    return _topics.relative(_topics.odom_topic(vehicle_id))
+
+
+def flow_topic(vehicle_id: str) -> str:
+    """``<id>/flow`` (relative; :func:`pe_ros.topics.flow_topic`)."""
+    return _topics.relative(_topics.flow_topic(vehicle_id))
+
 
 #: every step matters (lockstep, summaries): reliable, deep queue
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
