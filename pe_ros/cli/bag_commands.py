@@ -103,24 +103,65 @@ def replay(args: argparse.Namespace) -> int:
 
 
 def _to_rrd(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+    import time
 
     from ..bags.to_rrd import bag_to_rrd
 
-    bar = tqdm(unit="msg", disable=args.quiet, file=sys.stderr, desc="bag -> rrd")
+    _arrow_without_pandas()
+    start = time.perf_counter()
+    bar = None
 
     def progress(done: int, total: int) -> None:
+        # tqdm (with importlib.metadata) costs ~0.2 s to import: a bar only for a conversion
+        # that is still running after half a second
+        nonlocal bar
+        if bar is None:
+            if args.quiet or time.perf_counter() - start < 0.5:
+                return
+            from tqdm import tqdm
+
+            bar = tqdm(unit="msg", file=sys.stderr, desc="bag -> rrd")
         bar.total = total
         bar.update(done - bar.n)
 
     conv = bag_to_rrd(args.bag, args.to_rrd, progress=progress)
-    bar.close()
+    if bar is not None:
+        bar.close()
     speed = conv.sim_duration / conv.wall_time if conv.wall_time > 0 else float("inf")
     print(f"wrote {conv.output}: {conv.messages} messages, {conv.sim_duration:.2f} sim s "
           f"in {conv.wall_time:.2f} s ({speed:.0f}x real time)"
           + (" - the bag is truncated: converted up to its last complete record"
              if conv.truncated else ""))
     return 0
+
+
+class _NoPandas:
+    """An import finder that reports pandas as missing (see :func:`_arrow_without_pandas`)."""
+
+    def find_spec(self, name: str, path: object = None, target: object = None) -> None:
+        if name == "pandas" or name.startswith("pandas."):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+
+
+def _arrow_without_pandas() -> None:
+    """Make pyarrow's one look for pandas in this process find none.
+
+    pyarrow imports pandas at its first ``pa.array()`` call (to recognise pandas inputs), and
+    Rerun's default blueprint makes that call: importing pandas was 1.9 s of a cold
+    ``replay --to-rrd`` under load, more than the conversion. A conversion gives pyarrow numpy
+    arrays and lists, never pandas objects, so the look is made here with pandas hidden;
+    pyarrow remembers the answer, and ``import pandas`` works again afterwards. Only for this
+    command: a process that wants ``Table.to_pandas()`` must not call it."""
+    if "pandas" in sys.modules:
+        return
+    import pyarrow as pa
+
+    finder = _NoPandas()
+    sys.meta_path.insert(0, finder)
+    try:
+        pa.array([0])
+    finally:
+        sys.meta_path.remove(finder)
 
 
 def bag(args: argparse.Namespace) -> int:
