@@ -11,6 +11,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 INTERFACES = "pe_ros_interfaces"
+#: the ROS 2 distribution of this build: the wheels' (ros-rclpy 9.1) and the typestore's below
+DISTRO = "kilted"
 
 
 def interface_msg_dir() -> Path:
