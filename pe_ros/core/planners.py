@@ -26,6 +26,10 @@ and the planner node get their planner here, so both run the same arithmetic.
 * ``zvd`` - sections 2.4-2.6: Method I or II with the Zermelo or ROLS law, with the
   Zermelo-Voronoi diagram attached to each decision,
   :class:`~pe_ros.core.relay.multi_target_assignment.SequentialPlanner`;
+* ``predictive`` - issue 18, beyond chapter 2: the relay (or Method II, from
+  ``planner.method``) on predicted intercepts of targets moving at their estimated
+  velocities, with eq. (7) as the fallback,
+  :class:`~pe_ros.core.relay.predictive_planner.PredictivePlanner`;
 * ``reachability`` - chapter 4: the receding-horizon level-set capture game,
   :class:`~pe_ros.core.capture_game.reachability_planner.ReachabilityPlanner`; in 3D with
   several evaders, chapter 5's team game (the ``team`` mode);
@@ -75,6 +79,12 @@ def _zvd(scenario: Scenario, **_: object) -> Planner:
                                                 diagram=True))
 
 
+def _predictive(scenario: Scenario, **_: object) -> Planner:
+    from .relay.predictive_planner import PredictivePlanner, PredictiveSettings
+
+    return PredictivePlanner(PredictiveSettings(method=scenario.planner.method))
+
+
 def _team(scenario: Scenario, *, reachability: object = None,
           progress: Progress | None = None, **_: object) -> Planner:
     from .capture_game.team_planner import TeamPlanner
@@ -97,7 +107,8 @@ def _reachability(scenario: Scenario, *, reachability: object = None,
 
 #: planner.mode -> factory(scenario, **options) (the one list of mode names)
 MODES: dict[str, Callable[..., Planner]] = {
-    "relay": _relay, "zvd": _zvd, "reachability": _reachability, "team": _team}
+    "relay": _relay, "zvd": _zvd, "predictive": _predictive, "reachability": _reachability,
+    "team": _team}
 
 
 def _gtddp(scenario: Scenario, **overrides: float) -> Planner:
