@@ -5,6 +5,9 @@ capture time and the capturing pursuer, and the list of (time, target, active pu
 switches. ``--compare-methods N`` also runs Method I and Method II on N random scenarios
 (the scenario's flow, 12 pursuers, 3 targets) and reports the distribution of
 T_I - T_II; ``--plot DIR`` draws one figure per phase in the style of Figs. 3-14.
+``--predictive`` runs Methods I/II in planner mode ``predictive`` (issue 18): the cells taken
+at the predicted intercept times of targets moving at their estimated velocities
+(:mod:`pe_ros.core.relay.predictive_planner`), with the eq. (7) result beside it.
 """
 
 from __future__ import annotations
@@ -31,10 +34,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--compare-methods", type=int, default=0, metavar="N",
                    help="also compare Methods I and II over N random scenarios")
     p.add_argument("--seed", type=int, default=0, help="seed of the random scenarios")
+    p.add_argument("--predictive", action="store_true",
+                   help="Methods I/II on predicted intercepts (mode predictive, issue 18)")
 
 
 def _t(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
+
+
+def _run(sc, method: str, law: str, predictive: bool):  # type: ignore[no-untyped-def]
+    if predictive:
+        from ..core.relay.predictive_planner import run_predictive_pursuit
+
+        return run_predictive_pursuit(sc, method=method)
+    return run_sequential_pursuit(sc, method=method, law=law)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,7 +60,11 @@ def run(args: argparse.Namespace) -> int:
     flow = sc.flow
     method = args.method or sc.planner.method
     law = args.law or sc.planner.law
-    report = run_sequential_pursuit(sc, method=method, law=law)
+    if args.predictive and law != "zermelo":
+        raise ValueError(f"--predictive steers with the Zermelo law towards the predicted "
+                         f"intercept; --law {law} (or the scenario's planner.law) is not "
+                         "supported with it")
+    report = _run(sc, method, law, args.predictive)
     out = {
         "scenario": sc.name, "method": method, "law": law, "success": report.success,
         "capture_time": _t(report.capture_time),
@@ -58,8 +75,12 @@ def run(args: argparse.Namespace) -> int:
         "dt": sc.simulation.dt,
     }
     other = {"I": "II", "II": "I"}[method]
-    alt = run_sequential_pursuit(sc, method=other, law=law)
+    alt = _run(sc, other, law, args.predictive)
     out[f"capture_time_method_{other}"] = _t(alt.capture_time)
+    if args.predictive:         # only then: the eq. (7) output stays as pinned
+        out["mode"] = "predictive"
+        out["capture_time_eq7"] = _t(run_sequential_pursuit(sc, method=method,
+                                                            law=law).capture_time)
     if args.compare_methods:
         cmp = compare_methods(replace(sc, vehicles=sc.vehicles), args.compare_methods,
                               seed=args.seed, law=law)
@@ -73,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out, indent=2))
     else:
-        print(f"{sc.name}: Method {method}, {law} law: " + (
+        print(f"{sc.name}: Method {method}{' predictive' if args.predictive else ''}, "
+              f"{law} law: " + (
             f"all targets captured by {report.capture_time:.3f} s" if report.success
             else "not every target was captured"))
         for o in out["targets"]:
@@ -83,6 +105,9 @@ def run(args: argparse.Namespace) -> int:
         for s_ in out["switches"]:
             print(f"  t = {s_['time']:7.3f} s  {s_['target']} <- {s_['pursuer']}")
         print(f"  Method {other}: last capture at {out[f'capture_time_method_{other}']}")
+        if args.predictive:
+            print(f"  Method {method} on eq. (7) (mode zvd): last capture at "
+                  f"{out['capture_time_eq7']}")
         if args.compare_methods:
             print("  " + out["comparison"]["summary"])
     return 0 if report.success else 1
