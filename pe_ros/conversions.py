@@ -405,6 +405,14 @@ def predicted_capture_times(msg: AssignmentArray) -> dict[str, float]:
     return {a.target_id: a.predicted_capture_time for a in msg.assignments if a.target_id}
 
 
+def predicted_capture_points(msg: AssignmentArray) -> dict[str, NDArray[np.float64]]:
+    """target id -> predicted capture point (3,) [m] of its active pursuer (NaN when
+    unknown)."""
+    return {a.target_id: np.array([a.predicted_capture_point.x, a.predicted_capture_point.y,
+                                   a.predicted_capture_point.z])
+            for a in msg.assignments if a.role == Assignment.ROLE_ACTIVE and a.target_id}
+
+
 def standby_roles(msg: AssignmentArray) -> dict[str, str]:
     """pursuer id -> ``"guard"`` | ``"redundant"`` (chapter 4, section 4.4.2)."""
     standby = (Assignment.ROLE_GUARD, Assignment.ROLE_REDUNDANT)

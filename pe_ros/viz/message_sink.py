@@ -55,7 +55,8 @@ class MessageSink:
     def assignments(self, msg) -> None:  # type: ignore[no-untyped-def]
         t = cv.seconds_from_stamp(msg.header.stamp)
         active = cv.active_pursuers(msg)
-        self.logger.log_assignments(t, active, cv.predicted_capture_times(msg))
+        self.logger.log_assignments(t, active, cv.predicted_capture_times(msg),
+                                    cv.predicted_capture_points(msg))
         self.logger.log_standby_roles(t, cv.standby_roles(msg))
         self.logger.log_teams({a.pursuer_id: a.target_id for a in msg.assignments
                                if a.target_id})

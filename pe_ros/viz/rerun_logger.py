@@ -15,6 +15,11 @@ Entity layout (2D scenarios use the 2D archetypes, 3D ones the 3D archetypes):
                                        captures
 * ``/metrics/distance/<target>``       distance target - active pursuer [m]
 * ``/metrics/predicted_capture_time/<target>``  planner's predicted capture time [s]
+* ``/world/predicted_intercepts``      the planner's predicted capture point of each actively
+                                       pursued target (labelled pursuer->target @ time), and
+                                       ``/world/predicted_intercepts/lead`` the segment from the
+                                       target to it (mode ``predictive``: where the target
+                                       is predicted to be met; eq. 7 modes: the target itself)
 * ``/world/fronts/<id>``               chapter 4 reachable front of each player at a few
                                        predicted times up to capture, nested rings (older
                                        lighter and thinner), logged at the solve time
@@ -66,6 +71,7 @@ USABLE_COLOR = (0, 160, 60)
 AUGMENTED_PURSUER_COLOR = (0, 180, 220)
 AUGMENTED_EVADER_COLOR = (255, 150, 0)
 ELLIPSE_COLOR = (200, 0, 200)
+INTERCEPT_COLOR = (255, 215, 0)
 
 
 #: team colours (chapter 5): a team's fronts and paths take its evader's colour, by the
@@ -258,9 +264,19 @@ class RerunLogger:
             self.rec.log("/world/flow", rr.Arrows3D(origins=p, vectors=v, colors=[(90, 90, 90)]))
 
     def log_assignments(self, t: float, active: dict[str, str],
-                        predicted: dict[str, float]) -> None:
-        """``active``: target -> pursuer; ``predicted``: target -> predicted capture time."""
+                        predicted: dict[str, float],
+                        points: dict[str, NDArray[np.float64]] | None = None) -> None:
+        """``active``: target -> pursuer; ``predicted``: target -> predicted capture time;
+        ``points``: target -> predicted capture point [m] (NaN when unknown), drawn at
+        ``/world/predicted_intercepts`` when given."""
         self._time(t)
+        if points is not None:
+            pts, labels, leads = self._intercepts(active, predicted, points, self.positions)
+            self._points("/world/predicted_intercepts", np.reshape(pts, (-1, self.dim)),
+                         labels=labels, colors=[INTERCEPT_COLOR],
+                         radii=0.08 if self.dim == 2 else 0.6)
+            self._strips("/world/predicted_intercepts/lead", leads, colors=[INTERCEPT_COLOR],
+                         radii=0.015 if self.dim == 2 else 0.15)
         lines = [np.array([self.positions[p], self.positions[tgt]])
                  for tgt, p in sorted(active.items())
                  if p in self.positions and tgt in self.positions]
@@ -276,13 +292,35 @@ class RerunLogger:
             if np.isfinite(tc):
                 self.rec.log(f"/metrics/predicted_capture_time/{tgt}", rr.Scalars([tc]))
 
+    def _intercepts(self, active: dict[str, str], predicted: dict[str, float],
+                    points: dict[str, NDArray[np.float64]],
+                    pos: dict[str, NDArray[np.float64]]):  # type: ignore[no-untyped-def]
+        """Points, labels and target -> point segments of the finite predicted points of
+        the actively pursued targets."""
+        pts, labels, leads = [], [], []
+        for tgt, p in sorted(active.items()):
+            x = np.asarray(points.get(tgt, ()), dtype=float)[:self.dim]
+            if x.shape != (self.dim,) or not np.all(np.isfinite(x)):
+                continue
+            pts.append(x)
+            tc = predicted.get(tgt, float("nan"))
+            labels.append(f"{p}->{tgt} @ {tc:.2f}s" if np.isfinite(tc) else f"{p}->{tgt}")
+            if tgt in pos:
+                leads.append(np.array([pos[tgt][:self.dim], x]))
+        return pts, labels, leads
+
     def log_assignment_history(self, times: NDArray[np.float64],
                                actives: list[dict[str, str]],
                                predicted: list[dict[str, float]],
-                               positions_at: list[dict[str, NDArray[np.float64]]]) -> None:
+                               positions_at: list[dict[str, NDArray[np.float64]]],
+                               points: list[dict[str, NDArray[np.float64]]] | None = None,
+                               ) -> None:
         """All assignment messages at once (offline conversion), as columns; the same
-        entities as :meth:`log_assignments`. ``positions_at[k]``: vehicle positions then."""
+        entities as :meth:`log_assignments`. ``positions_at[k]``: vehicle positions then;
+        ``points[k]``: target -> predicted capture point (drawn when given)."""
         L2 = rr.LineStrips2D if self.dim == 2 else rr.LineStrips3D
+        if points is not None:
+            self._intercept_history(times, actives, predicted, positions_at, points)
         strips, lengths = [], []
         dist: dict[str, list[tuple[float, float]]] = defaultdict(list)
         pred: dict[str, list[tuple[float, float]]] = defaultdict(list)
@@ -310,6 +348,31 @@ class RerunLogger:
                 self.rec.send_columns(f"{prefix}/{tgt}",
                                       indexes=[rr.TimeColumn(TIMELINE, duration=arr[:, 0])],
                                       columns=rr.Scalars.columns(scalars=arr[:, 1]))
+
+    def _intercept_history(self, times, actives, predicted, positions_at, points  # type: ignore[no-untyped-def]
+                           ) -> None:
+        P2, L2 = ((rr.Points2D, rr.LineStrips2D) if self.dim == 2
+                  else (rr.Points3D, rr.LineStrips3D))
+        pts, labels, n_pts, leads, n_leads = [], [], [], [], []
+        for active, pr, pos, at in zip(actives, predicted, positions_at, points):
+            p, lab, lead = self._intercepts(active, pr, at, pos)
+            pts += p
+            labels += lab
+            leads += lead
+            n_pts.append(len(p))
+            n_leads.append(len(lead))
+        index = [rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=float))]
+        self.rec.log("/world/predicted_intercepts", P2.from_fields(
+            colors=[INTERCEPT_COLOR], radii=0.08 if self.dim == 2 else 0.6), static=True)
+        self.rec.send_columns(
+            "/world/predicted_intercepts", indexes=index,
+            columns=P2.columns(positions=np.reshape(pts, (-1, self.dim)),
+                               labels=labels).partition(n_pts))
+        self.rec.log("/world/predicted_intercepts/lead", L2.from_fields(
+            colors=[INTERCEPT_COLOR], radii=0.015 if self.dim == 2 else 0.15), static=True)
+        self.rec.send_columns(
+            "/world/predicted_intercepts/lead", indexes=index,
+            columns=L2.columns(strips=strips_arrow(leads, self.dim)).partition(n_leads))
 
     def log_assignment_change(self, t: float, target: str, pursuer: str) -> None:
         self._time(t)
