@@ -58,3 +58,35 @@ def test_error_measure_sees_a_shifted_circle() -> None:
     bound = g.min_spacing ** 2 / (4 * 4.0)
     assert front_error(g, phi, C, 4.0) < bound
     assert front_error(g, phi, C, 4.1) == pytest.approx(0.1, abs=bound)
+
+
+def _fast_errors(sizes: tuple[int, ...], t_init: float | None, **overrides: object
+                 ) -> list[float]:
+    out = []
+    for n in sizes:
+        g = Grid.from_box(BOX, n)
+        s = LevelSetSettings.fast(grid_shape=n, **overrides)
+        phi, _ = propagate(UniformFlow(W), g, C, U, T_END, s, t_init=t_init)
+        out.append(front_error(g, phi, C + W * T_END, U * T_END))
+    return out
+
+
+def test_fast_preset_error_shrinks_with_the_grid_from_its_own_start() -> None:
+    """The ``fast`` preset as the game runs it (its start disk 1.5 cells wide, ENO2 + RK2
+    on the 6-cell band, re-initialised every 10 steps): 0.073 -> 0.040 m from 101 to 201
+    (issue 17). Catches a preset whose error stalls with the grid: without the
+    re-initialisation the same preset gives 0.143 -> 0.124 m (a start disk a fixed number
+    of cells wide keeps the edge of its flat interior - the viscosity solution does not go
+    below the disk's minimum - that many cells behind the front, inside the stencil, so
+    the error per step is fixed in cells and the total fixed in metres)."""
+    e101, e201 = _fast_errors((101, 201), None)
+    assert e101 / e201 > 1.5, (e101, e201)
+
+
+def test_band_eno2_converges_from_one_start_disk() -> None:
+    """ENO2 + RK2 on the 6-cell band from the same 0.75 m disk on both grids and without
+    re-initialisation (the fair benchmark's start): 0.041 -> 0.0145 m. Catches an error of
+    the band itself that does not shrink with the grid (a band thinner than the stencil,
+    stale off-band values), which the preset test's re-initialisation could mask."""
+    e101, e201 = _fast_errors((101, 201), T_INIT, reinit_every=0)
+    assert e101 / e201 > 2.2, (e101, e201)
