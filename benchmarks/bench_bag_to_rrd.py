@@ -1,53 +1,96 @@
 """Bag -> .rrd conversion speed, as a multiple of real time: warm, cold, demo bag and long bag.
 
 Records the demo scenario live (``pe-ros demo --record``, as fast as possible), then
-converts the bag with ``bag_to_rrd`` (columnar) and, as the baseline in the same run, with
-the per-message path the live bridge uses (every message through ``MessageSink``). Reports
-the simulated duration divided by the conversion time, median of ``--repeats`` warm runs,
-and the speed-up over the baseline. Then:
+converts the bag with ``bag_to_rrd`` (columns decoded from the CDR bytes) and, as baselines
+in the same run, with ``columnar=False`` (every fleet state and assignment decoded by the
+rosbags typestore: the path before the column decoders) and with the per-message path the
+live bridge uses (every message through ``MessageSink``). Reports the simulated duration
+divided by the conversion time, medians of ``--repeats`` interleaved rounds, and the
+speed-ups over the baselines. Then:
 
 * cold: the user command ``python -m pe_ros.cli replay BAG --to-rrd OUT --quiet`` in a fresh
-  interpreter (imports included; goal >= 50x real time on the demo bag), median of
-  ``--repeats``, next to ``python -c "import rerun"`` (the floor no conversion can beat);
-* long bag (goal >= 200x warm): the demo run tiled to ``--minutes`` of simulated time in a
-  temporary folder: every converted topic's messages re-stamped by ``k`` times the run's
-  length (FleetState steps too) and written with :class:`BagWriter`. It is the demo's own
-  messages repeated (vehicles come back to life at each tile), not a longer simulation: a
-  600 s live run takes too long to record in a benchmark.
+  interpreter (imports included; goal >= 50x real time on the demo bag), next to the floors
+  no conversion can beat: ``python -c pass`` (this venv's interpreter start, which the ROS
+  wheels' bootstrapper makes two) and ``python -c "import rerun"``;
+* long bag (goal >= 200x warm): a recorded run of ``--minutes`` of simulated time
+  (:func:`long_scenario`: the demo with pursuers slower than the evaders), recorded once into
+  ``--long-bag`` (default ``/tmp/pe_long_bag``, outside the repository) and reused; the
+  first run records it (many minutes of wall time on a loaded machine).
 
-Usage: ``python benchmarks/bench_bag_to_rrd.py [--repeats 7] [--bag PATH] [--minutes 10]``
+Usage: ``python benchmarks/bench_bag_to_rrd.py [--repeats 7] [--bag PATH] [--minutes 10]
+[--long-bag DIR]``
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
+import yaml
 
 from pe_ros.bags.bag_reader import BagReader
-from pe_ros.bags.bag_writer import BagWriter
 from pe_ros.bags.to_rrd import bag_to_rrd
-from pe_ros.bags.typestore import typestore
-from pe_ros.time_units import join_nanos, nanos_from_seconds, split_nanos
+from pe_ros.scenario_file import resolve
 from pe_ros.viz.message_sink import TOPICS, MessageSink
 from pe_ros.viz.rerun_logger import RerunLogger, default_blueprint
 
 
-def record_demo(folder: Path) -> Path:
+def record_demo(folder: Path, scenario: str = "demo", timeout: float = 600.0) -> Path:
+    """Record ``scenario`` live as fast as possible (``--rtf 0``) into ``folder``/bag."""
+    # a domain above the tests' 0..101: another run on the machine in the same domain puts its
+    # topics (and its run status, which ends ours) into the bag
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "57"))
-    subprocess.run([sys.executable, "-m", "pe_ros.cli", "demo", "--rtf", "0", "--quiet",
-                    "--no-rerun", "--output", str(folder), "--record"], check=True, env=env,
+               ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "187"))
+    cmd = ["launch", scenario] if scenario != "demo" else ["demo"]
+    subprocess.run([sys.executable, "-m", "pe_ros.cli", *cmd, "--rtf", "0", "--quiet",
+                    "--no-rerun", "--no-markers", "--timeout", str(timeout),
+                    "--output", str(folder), "--record"], check=True, env=env,
                    stdout=subprocess.DEVNULL)
     return folder / "bag"
+
+
+def long_scenario(path: Path, minutes: float) -> Path:
+    """The demo scenario for ``minutes`` of simulated time: the same 12 pursuers, wind and
+    evaders, but pursuers slower than the evaders (0.5 m/s against 0.64 and 0.6), so nobody is
+    caught and the run lasts to ``t_max``; every topic keeps flowing as in the demo."""
+    sc = yaml.safe_load(resolve("demo").read_text())
+    sc["name"] = "demo_long"
+    sc["description"] = f"the demo for {minutes:g} min, pursuers slower than the evaders"
+    sc["simulation"]["t_max"] = minutes * 60.0
+    for v in sc["vehicles"]:
+        if v["role"] == "pursuer":
+            v["max_speed"] = 0.5
+    path.write_text(yaml.safe_dump(sc, sort_keys=False))
+    return path
+
+
+def long_bag(folder: Path, minutes: float) -> Path:
+    """``folder``/bag: a recorded ``minutes``-long run (:func:`long_scenario`), recorded once
+    (several minutes of wall time) and reused by later runs."""
+    bag = folder / "bag"
+    if not (bag / "metadata.yaml").exists():
+        if folder.exists():
+            shutil.rmtree(folder)
+        folder.mkdir(parents=True)
+        scenario = long_scenario(folder / "demo_long.yaml", minutes)
+        print(f"recording the {minutes:g}-minute bag into {bag} (once; minutes of wall time)",
+              file=sys.stderr)
+        record_demo(folder / "run", str(scenario), timeout=7200.0)
+        summary = json.loads((folder / "run" / "summary.json").read_text())
+        if summary["end_time"] < minutes * 60.0 - 1.0 or summary["evaders_left"] == 0:
+            raise SystemExit(f"the long run ended early ({summary['status']} at "
+                             f"{summary['end_time']} s): not a {minutes:g}-minute bag")
+        (folder / "run" / "bag").rename(bag)
+    return bag
 
 
 def per_message(bag: Path, out: Path) -> float:
@@ -64,37 +107,6 @@ def per_message(bag: Path, out: Path) -> float:
     return time.perf_counter() - start
 
 
-def tile_bag(bag: Path, out: Path, minutes: float) -> Path:
-    """The converted topics of ``bag`` repeated, re-stamped, until ``minutes`` of sim time."""
-    store = typestore()
-    with BagReader(bag) as reader:
-        info = reader.topics()
-        topics = [t for t in TOPICS if t in info]
-        msgs = list(reader.decoded(topics))
-    states = [m for t, _, m in msgs if t == "/pe/fleet/state"]
-    stamp = [join_nanos(s.header.stamp.sec, s.header.stamp.nanosec) for s in states]
-    step_ns = stamp[1] - stamp[0]
-    period_ns = stamp[-1] - stamp[0] + step_ns
-    period_steps = states[-1].step - states[0].step + 1
-    tiles = int(np.ceil(nanos_from_seconds(minutes * 60.0) / period_ns))
-    writer = BagWriter(out)
-    for t in topics:
-        writer.add_topic(t, info[t].msgtype)
-    for k in range(tiles):
-        for topic, log_time, msg in msgs:
-            ns = join_nanos(msg.header.stamp.sec, msg.header.stamp.nanosec) + k * period_ns
-            sec, nanosec = split_nanos(ns)
-            stamp_k = replace(msg.header.stamp, sec=sec, nanosec=nanosec)
-            fields: dict = {"header": replace(msg.header, stamp=stamp_k)}
-            if topic == "/pe/fleet/state":
-                fields["step"] = msg.step + k * period_steps
-            shifted = replace(msg, **fields)
-            writer.write(topic, log_time + k * period_ns,
-                         bytes(store.serialize_cdr(shifted, info[topic].msgtype)))
-    writer.close()
-    return out
-
-
 def cold(bag: Path, out: Path) -> float:
     """Wall seconds of the user command in a fresh interpreter."""
     tic = time.perf_counter()
@@ -103,9 +115,10 @@ def cold(bag: Path, out: Path) -> float:
     return time.perf_counter() - tic
 
 
-def import_rerun() -> float:
+def python_c(code: str) -> float:
+    """Wall seconds of ``python -c code`` in a fresh interpreter."""
     tic = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import rerun"], check=True)
+    subprocess.run([sys.executable, "-c", code], check=True)
     return time.perf_counter() - tic
 
 
@@ -114,35 +127,50 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--bag", type=Path, default=None, help="existing bag (default: record)")
     parser.add_argument("--minutes", type=float, default=10.0, help="sim time of the long bag")
+    parser.add_argument("--long-bag", type=Path, default=Path("/tmp/pe_long_bag"),
+                        help="folder of the long bag (recorded there when missing)")
     args = parser.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench-bag-"))
     bag = args.bag or record_demo(tmp / "demo")
-    long_bag = tile_bag(bag, tmp / "long", args.minutes)
+    long = long_bag(args.long_bag, args.minutes)
     bag_to_rrd(bag, tmp / "warm.rrd")             # warm-up: imports, blueprint machinery
+    bag_to_rrd(bag, tmp / "warm-ref.rrd", columnar=False)
     per_message(bag, tmp / "warm-baseline.rrd")
-    fast, slow, cold_s, floor, long_fast, sim, long_sim = [], [], [], [], [], 0.0, 0.0
+    names = ("fast", "ref", "slow", "cold", "pass", "rerun", "long", "long_ref")
+    t: dict[str, list[float]] = {k: [] for k in names}
+    sim = long_sim = 0.0
     for k in range(args.repeats):
         conv = bag_to_rrd(bag, tmp / f"fast{k}.rrd")
-        fast.append(conv.wall_time)
+        t["fast"].append(conv.wall_time)
         sim = conv.sim_duration
-        slow.append(per_message(bag, tmp / f"slow{k}.rrd"))
-        cold_s.append(cold(bag, tmp / f"cold{k}.rrd"))
-        floor.append(import_rerun())
-        conv = bag_to_rrd(long_bag, tmp / f"long{k}.rrd")
-        long_fast.append(conv.wall_time)
+        t["ref"].append(bag_to_rrd(bag, tmp / f"ref{k}.rrd", columnar=False).wall_time)
+        t["slow"].append(per_message(bag, tmp / f"slow{k}.rrd"))
+        t["cold"].append(cold(bag, tmp / f"cold{k}.rrd"))
+        t["pass"].append(python_c("pass"))
+        t["rerun"].append(python_c("import rerun"))
+        conv = bag_to_rrd(long, tmp / f"long{k}.rrd")
+        t["long"].append(conv.wall_time)
         long_sim = conv.sim_duration
-    f, s, c = float(np.median(fast)), float(np.median(slow)), float(np.median(cold_s))
-    lf, fl = float(np.median(long_fast)), float(np.median(floor))
-    print(f"bag: {bag} ({sim:.2f} s of simulation); long bag: {long_sim:.1f} s of simulation "
-          f"(demo tiled); median of {args.repeats} interleaved rounds")
-    print(f"warm bag_to_rrd (columnar):  {f * 1e3:8.1f} ms  = {sim / f:7.1f}x real time")
-    print(f"warm per-message (baseline): {s * 1e3:8.1f} ms  = {sim / s:7.1f}x real time")
-    print(f"speed-up over the baseline:  {s / f:.1f}x")
-    print(f"cold 'pe-ros replay --to-rrd': {c * 1e3:8.1f} ms  = {sim / c:7.1f}x real time "
-          f"(goal >= 50x); python -c 'import rerun' alone {fl * 1e3:.0f} ms "
-          f"(= {sim / fl:.1f}x at best)")
-    print(f"warm long bag:               {lf * 1e3:8.1f} ms  = {long_sim / lf:7.1f}x real time "
-          "(goal >= 200x)")
+        t["long_ref"].append(bag_to_rrd(long, tmp / f"longref{k}.rrd", columnar=False).wall_time)
+        for f in tmp.glob("*[0-9].rrd"):
+            f.unlink()
+    m = {k: float(np.median(v)) for k, v in t.items()}
+    print(f"bag: {bag} ({sim:.2f} s of simulation); long bag: {long} ({long_sim:.1f} s of "
+          f"simulation, recorded); median of {args.repeats} interleaved rounds")
+    print(f"warm bag_to_rrd (columns):      {m['fast'] * 1e3:8.1f} ms = "
+          f"{sim / m['fast']:7.1f}x real time")
+    print(f"warm columnar=False (typestore): {m['ref'] * 1e3:7.1f} ms = "
+          f"{sim / m['ref']:7.1f}x ({m['ref'] / m['fast']:.2f}x slower)")
+    print(f"warm per-message (baseline):    {m['slow'] * 1e3:8.1f} ms = "
+          f"{sim / m['slow']:7.1f}x ({m['slow'] / m['fast']:.1f}x slower)")
+    print(f"cold 'pe-ros replay --to-rrd':  {m['cold'] * 1e3:8.1f} ms = "
+          f"{sim / m['cold']:7.1f}x real time (goal >= 50x); floors: 'python -c pass' "
+          f"{m['pass'] * 1e3:.0f} ms, 'python -c \"import rerun\"' {m['rerun'] * 1e3:.0f} ms "
+          f"(= {sim / m['rerun']:.1f}x at best)")
+    print(f"warm long bag (columns):        {m['long'] * 1e3:8.1f} ms = "
+          f"{long_sim / m['long']:7.1f}x real time (goal >= 200x)")
+    print(f"warm long bag, columnar=False:  {m['long_ref'] * 1e3:8.1f} ms = "
+          f"{long_sim / m['long_ref']:7.1f}x ({m['long_ref'] / m['long']:.2f}x slower)")
 
 
 if __name__ == "__main__":

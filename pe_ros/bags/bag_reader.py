@@ -21,35 +21,56 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema, Statistics
 from mcap.stream_reader import StreamReader
 from mcap.summary import Summary
-from rosbags.interfaces import Qos
-from rosbags.rosbag2.metadata import parse_qos
 
 from . import BagError
-from .typestore import deserialize, known, same_as_build, typestore, typestore_with
+from .typestore import (
+    deserialize,
+    is_interface,
+    known,
+    parsed,
+    same_as_build,
+    typestore,
+    typestore_with,
+)
+
+if TYPE_CHECKING:
+    from rosbags.interfaces import Qos
 
 
 @dataclass(frozen=True)
 class TopicInfo:
-    """One topic of a bag: ``name``, ``msgtype`` (``pkg/msg/Name``), message ``count``,
-    ``decodable`` (this build knows the type), the publishers' QoS offers (``qos``, parsed from
-    ``qos_text`` on first use) and ``same_definition``."""
+    """One topic of a bag: ``name``, ``msgtype`` (``pkg/msg/Name``), message ``count``, the
+    publishers' QoS offers (``qos``, parsed from ``qos_text`` on first use), ``decodable``
+    (this build knows the type) and ``same_definition`` (the bag's embedded ``definition`` of
+    the type is this build's), both found on first use: they need the typestore, which a
+    conversion that reads a few topics need not build for every other one."""
 
     name: str
     msgtype: str
     count: int
-    decodable: bool
     qos_text: str = field(default="", repr=False)
-    same_definition: bool = True      # the bag's embedded definition is this build's
+    definition: str = field(default="", repr=False)
 
     @cached_property
     def qos(self) -> tuple[Qos, ...]:
+        from rosbags.rosbag2.metadata import parse_qos
+
         return tuple(parse_qos(self.qos_text)) if self.qos_text else ()
+
+    @cached_property
+    def decodable(self) -> bool:
+        return known(self.msgtype)
+
+    @cached_property
+    def same_definition(self) -> bool:
+        return same_as_build(self.msgtype, self.definition)
 
 
 _READ_ERRORS = (McapError, EOFError, ValueError, OSError, struct.error)
@@ -96,6 +117,8 @@ class BagReader:
             summary = self._scan_records(reason)
             self.truncated = True
         self._summary = summary
+        self._stores: dict[str, object] = {}
+        self._light = None
 
     def _scan_records(self, reason: str) -> Summary:
         """Schemas, channels, message counts and times of a summary-less .mcap, from one pass
@@ -154,10 +177,8 @@ class BagReader:
             schema = self._summary.schemas[ch.schema_id]
             msgtype = schema.name
             text = bytes(schema.data).decode("utf-8", "replace") if schema.data else ""
-            same = same_as_build(msgtype, text)
             out[ch.topic] = TopicInfo(ch.topic, msgtype, int(counts.get(cid, 0)),
-                                      known(msgtype),
-                                      ch.metadata.get("offered_qos_profiles", ""), same)
+                                      ch.metadata.get("offered_qos_profiles", ""), text)
         return out
 
     @cached_property
@@ -246,13 +267,18 @@ class BagReader:
             yield topic, msgtype, log_time, payload
 
     def _scan_chunks(self, names: set[str], start: int) -> Iterator[tuple[str, str, int, bytes]]:
-        """Fast path: walk each chunk's records with struct and keep only the wanted
-        channels' messages (the mcap library builds an object for every record)."""
+        """Fast path: read each chunk with struct and keep only the wanted channels' messages
+        (the mcap library builds an object for every record). A chunk without any is not
+        read; the messages of one with message indexes (rosbags and rosbag2 write them) are
+        found through them, without walking the other channels' records."""
         summary = self._summary
         wanted = {cid: (ch.topic, summary.schemas[ch.schema_id].name)
                   for cid, ch in summary.channels.items() if ch.topic in names}
         for index in sorted(summary.chunk_indexes, key=lambda c: c.message_start_time):
             if index.message_end_time < start:
+                continue
+            indexed = index.message_index_offsets
+            if indexed and not wanted.keys() & indexed.keys():
                 continue
             self._file.seek(index.chunk_start_offset + 9)     # opcode + record length
             # chunk: start u64, end u64, uncompressed size u64, crc u32, compression str,
@@ -265,27 +291,93 @@ class BagReader:
                 import zstandard
 
                 data = zstandard.ZstdDecompressor().decompress(data)
-            found = []
-            view, pos, end = memoryview(data), 0, len(data)
-            while pos + 9 <= end:
-                op, length = view[pos], struct.unpack_from("<Q", view, pos + 1)[0]
-                body = pos + 9
-                if op == 0x05:
-                    cid, _, log_time = struct.unpack_from("<HIQ", view, body)
-                    if cid in wanted and log_time >= start:
-                        found.append((log_time, cid, bytes(view[body + 22: body + length])))
-                pos = body + length
+            view = memoryview(data)
+            found = self._indexed_messages(index, wanted, view, start) if indexed else None
+            if found is None:
+                found = _walk_records(view, wanted, start)
             found.sort(key=lambda m: m[0])
             for log_time, cid, payload in found:
                 topic, msgtype = wanted[cid]
                 yield topic, msgtype, log_time, payload
 
+    def _indexed_messages(self, index, wanted: dict, view: memoryview, start: int  # type: ignore[no-untyped-def]
+                          ) -> list[tuple[int, int, bytes]] | None:
+        """The wanted channels' messages of one chunk through its message index records (log
+        time, offset into the chunk's records), in record order; None if an index is not
+        what the MCAP format says it is (the caller then walks the records)."""
+        entries = []
+        for cid in wanted.keys() & index.message_index_offsets.keys():
+            self._file.seek(index.message_index_offsets[cid])
+            head = self._file.read(15)       # opcode, length u64, channel u16, bytes u32
+            if len(head) < 15:
+                return None
+            op, _, channel, nbytes = struct.unpack("<BQHI", head)
+            if op != 0x07 or channel != cid or nbytes % 16:
+                return None
+            for log_time, offset in struct.iter_unpack("<QQ", self._file.read(nbytes)):
+                if log_time >= start:
+                    entries.append((offset, log_time, cid))
+        entries.sort()
+        found = []
+        for offset, log_time, cid in entries:
+            if offset + 31 > len(view) or view[offset] != 0x05:
+                return None
+            length = struct.unpack_from("<Q", view, offset + 1)[0]
+            found.append((log_time, cid, bytes(view[offset + 31: offset + 9 + length])))
+        return found
+
     def decoded(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, int, object]]:
         """(topic, log time [ns], message object) decoded with the rosbags typestore."""
-        store = self._typestore
         for topic, msgtype, stamp, data in self.raw(topics):
-            yield topic, stamp, deserialize(store, data, msgtype)
+            yield topic, stamp, deserialize(self._store_for(msgtype), data, msgtype)
 
     def decode(self, msgtype: str, data: bytes) -> object:
         """One payload of :meth:`raw` decoded as :meth:`decoded` does."""
-        return deserialize(self._typestore, data, msgtype)
+        return deserialize(self._store_for(msgtype), data, msgtype)
+
+    def _store_for(self, msgtype: str):  # type: ignore[no-untyped-def]
+        """This build's typestore for a type the bag defines as this build does (its fields
+        and its dependencies'), else the one with the bag's own definitions: comparing only
+        the types decoded spares a conversion the other topics' definitions."""
+        store = self._stores.get(msgtype)
+        if store is None:
+            infos = [i for i in self._topics.values() if i.msgtype == msgtype]
+            if not all(i.same_definition for i in infos):
+                store = self._typestore
+            elif is_interface(msgtype) and infos and infos[0].definition.strip():
+                store = self._bag_store(msgtype, infos[0].definition)
+            else:
+                store = typestore()
+            self._stores[msgtype] = store
+        return store
+
+    def _bag_store(self, msgtype: str, definition: str):  # type: ignore[no-untyped-def]
+        """A store of the bag's own definitions of the pe_ros_interfaces types decoded (they
+        are this build's: checked by the caller), their dependencies included: decoding a
+        few topics then needs no ROS 2 typestore (see ``typestore.interface_fielddefs``)."""
+        try:
+            theirs = parsed(msgtype, definition)
+            if self._light is None:
+                from rosbags.typesys import Stores, get_typestore
+
+                self._light = get_typestore(Stores.EMPTY)
+            self._light.register({k: v for k, v in theirs.items()
+                                  if k not in self._light.fielddefs})
+        except Exception:  # noqa: BLE001 - rosbags raises several parser and type errors
+            return typestore()
+        return self._light
+
+
+def _walk_records(view: memoryview, wanted: dict, start: int) -> list[tuple[int, int, bytes]]:  # type: ignore[type-arg]
+    """The wanted channels' messages of one chunk's records, walked one record at a time."""
+    found = []
+    pos, end = 0, len(view)
+    while pos + 9 <= end:
+        op, length = view[pos], struct.unpack_from("<Q", view, pos + 1)[0]
+        body = pos + 9
+        if op == 0x05:
+            cid, _, log_time = struct.unpack_from("<HIQ", view, body)
+            if cid in wanted and log_time >= start:
+                found.append((log_time, cid, bytes(view[body + 22: body + length])))
+        pos = body + length
+    return found

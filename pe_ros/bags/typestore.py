@@ -25,20 +25,49 @@ def interface_msg_dir() -> Path:
 
 
 @functools.cache
-def typestore() -> Typestore:
-    """This build's rosbags typestore: ROS 2 Kilted plus pe_ros_interfaces (from
-    :func:`interface_msg_dir`), built once."""
-    store = get_typestore(Stores.ROS2_KILTED)
+def interface_types() -> dict:  # type: ignore[type-arg]
+    """pe_ros_interfaces' types parsed from their .msg files (:func:`interface_msg_dir`)."""
     types = {}
     for path in sorted(interface_msg_dir().glob("*.msg")):
         types.update(get_types_from_msg(path.read_text(), f"{INTERFACES}/msg/{path.stem}"))
-    store.register(types)
+    return types
+
+
+@functools.cache
+def typestore() -> Typestore:
+    """This build's rosbags typestore: ROS 2 Kilted plus pe_ros_interfaces, built once."""
+    store = get_typestore(Stores.ROS2_KILTED)
+    store.register(interface_types())
     return store
+
+
+@functools.cache
+def interface_fielddefs() -> dict:  # type: ignore[type-arg]
+    """pe_ros_interfaces' field definitions as :func:`typestore` holds them, without building
+    it: importing rosbags' ROS 2 stores (each built on the previous distribution's) was about
+    a second of a cold bag conversion."""
+    store = get_typestore(Stores.EMPTY)
+    store.register(interface_types())
+    return dict(store.fielddefs)
+
+
+def is_interface(msgtype: str) -> bool:
+    """Whether ``msgtype`` is one of pe_ros_interfaces' (``pe_ros_interfaces/msg/...``)."""
+    return msgtype.startswith(f"{INTERFACES}/")
 
 
 def known(msgtype: str) -> bool:
     """Whether this build can decode ``msgtype`` (``pkg/msg/Name``)."""
+    if is_interface(msgtype):
+        return msgtype in interface_fielddefs()
     return msgtype in typestore().fielddefs
+
+
+@functools.lru_cache(maxsize=1024)
+def parsed(msgtype: str, definition: str) -> dict:  # type: ignore[type-arg]
+    """A bag's embedded ``definition`` of ``msgtype`` (with its dependencies) parsed by
+    rosbags; cached per (type, text). Raises rosbags' parser errors."""
+    return get_types_from_msg(definition, msgtype)
 
 
 #: bytes past a message's last field that :func:`deserialize` takes as rmw's (see there)
@@ -74,12 +103,14 @@ def same_as_build(msgtype: str, definition: str) -> bool:
     not count). Unknown types, and text that does not parse, count as the same: this
     build's definition is then the only one there is to decode with. Cached per (type,
     text): a bag has one schema per vehicle topic, and parsing them was half of a
-    conversion."""
-    fielddefs = typestore().fielddefs
+    conversion. For a pe_ros_interfaces type only pe_ros_interfaces' types are compared (its
+    dependencies from the ROS distribution - Header, Time, Point, ... - are taken as the
+    distribution defines them): that needs no ROS 2 typestore."""
+    fielddefs = interface_fielddefs() if is_interface(msgtype) else typestore().fielddefs
     if msgtype not in fielddefs or not definition.strip():
         return True
     try:
-        theirs = get_types_from_msg(definition, msgtype)
+        theirs = parsed(msgtype, definition)
     except Exception:  # noqa: BLE001 - rosbags raises several parser errors
         return True
     return all(fielddefs[k] == v for k, v in theirs.items() if k in fielddefs)
@@ -92,8 +123,6 @@ def typestore_with(definitions: dict[str, str]) -> Typestore:
     theirs: dict = {}  # type: ignore[type-arg]
     for name, text in definitions.items():
         theirs.update(get_types_from_msg(text, name))
-    ours = {}
-    for path in sorted(interface_msg_dir().glob("*.msg")):
-        ours.update(get_types_from_msg(path.read_text(), f"{INTERFACES}/msg/{path.stem}"))
+    ours = interface_types()
     store.register({**{k: v for k, v in ours.items() if k not in theirs}, **theirs})
     return store

@@ -118,3 +118,23 @@ def complete_messages(data: bytes) -> bytes | None:
             break                           # end of stream (footer follows) or cut here
         pos = end
     return data[:pos] if pos > _FILE_HEADER else None
+
+
+def entity_rows(path: str | Path, timeline: str = "sim_time"
+                ) -> dict[tuple[str, str], list[tuple[Any, Any]]]:
+    """Every row of every component column of ``path``, by (entity, column): ``(time on
+    ``timeline`` or None for a static row, value)`` in file order; wall-clock timelines and
+    row ids left out. For comparing two conversions of one bag value for value."""
+    out: dict[tuple[str, str], list[tuple[Any, Any]]] = {}
+    with _opened(path) as (reader, _):
+        for chunk in reader.store().stream():
+            batch = chunk.to_record_batch()
+            names = batch.schema.names
+            times = (batch.column(timeline).to_pylist() if timeline in names
+                     else [None] * batch.num_rows)
+            for name in names:
+                if ":" not in name:                  # RowId, log_time, sim_time, ...
+                    continue
+                rows = out.setdefault((chunk.entity_path, name), [])
+                rows.extend(zip(times, batch.column(name).to_pylist()))
+    return out
