@@ -224,8 +224,10 @@ class RerunLogger:
             idx = np.array([i for i, r in enumerate(roles) if r == role], dtype=np.intp)
             if not len(idx):
                 continue
-            cols = np.array([self._vehicle_style([ids[i] for i in idx], [role] * len(idx),
-                                                 captured[k, idx]) for k in range(n)])
+            # one style per distinct captured pattern (it changes at captures only)
+            patterns, row_pattern = np.unique(captured[:, idx], axis=0, return_inverse=True)
+            cols = np.array([self._vehicle_style([ids[i] for i in idx], [role] * len(idx), c)
+                             for c in patterns])[np.reshape(row_pattern, -1)]
             self.rec.log(path, P2.from_fields(labels=[ids[i] for i in idx], radii=radius),
                          static=True)
             self.rec.send_columns(path, indexes=idx_t, columns=P2.columns(
