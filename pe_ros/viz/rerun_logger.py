@@ -265,6 +265,26 @@ class RerunLogger:
         else:
             self.rec.log("/world/flow", rr.Arrows3D(origins=p, vectors=v, colors=[(90, 90, 90)]))
 
+    def log_flow_history(self, times: NDArray[np.float64], points: list[NDArray[np.float64]],
+                         vectors: list[NDArray[np.float64]], *, scale: float = 1.0,
+                         max_arrows: int = 1500) -> None:
+        """Flow grids at ``times`` at once (offline conversion): the arrows :meth:`log_flow`
+        logs for each, sent as columns; colours and radii as one static row."""
+        if not len(times):
+            return
+        steps = [max(1, int(np.ceil(len(p) / max_arrows))) for p in points]
+        origins = [p[::k] for p, k in zip(points, steps)]
+        vecs = [v[::k] * scale for v, k in zip(vectors, steps)]
+        arrows = rr.Arrows2D if points[0].shape[1] == 2 else rr.Arrows3D
+        style = {"radii": 0.02} if arrows is rr.Arrows2D else {}
+        self.rec.log("/world/flow", arrows.from_fields(colors=[(90, 90, 90)], **style),
+                     static=True)
+        self.rec.send_columns(
+            "/world/flow", indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(times, float))],
+            columns=arrows.columns(origins=np.concatenate(origins),
+                                   vectors=np.concatenate(vecs)).partition(
+                                       [len(o) for o in origins]))
+
     def log_assignments(self, t: float, active: dict[str, str],
                         predicted: dict[str, float],
                         points: dict[str, NDArray[np.float64]] | None = None) -> None:
