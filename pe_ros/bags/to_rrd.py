@@ -5,9 +5,10 @@ intercepts) are decoded as columns straight from their CDR bytes (:mod:`.cdr_col
 sent to Rerun as columns, one call per entity, which is what makes the conversion much
 faster than real time; a message those decoders do not expect, and a bag recorded with
 another definition of the type, take the rosbags typestore instead. The sparse topics (flow
-grids, captures, encounters, ZV cells, reachability plans) go through the same
-:class:`MessageSink` as the live bridge, drawn at the vehicles' positions of the last fleet
-state before them. The entities and the default blueprint are those of a live run.
+grids, sent as columns too, captures, encounters, ZV cells, reachability plans) are decoded
+by the typestore and go through the same :class:`MessageSink` as the live bridge, drawn at
+the vehicles' positions of the last fleet state before them. The entities and the default
+blueprint are those of a live run.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from numpy.typing import NDArray
 from .. import conversions as cv
 from ..core.sim.decision import Role
 from ..time_units import NANOS_PER_SEC
-from ..topics import ASSIGNMENTS, FLEET_STATE
+from ..topics import ASSIGNMENTS, FLEET_STATE, FLOW_GRID
 from ..viz.message_sink import TOPICS, MessageSink
 from ..viz.rerun_logger import RerunLogger, default_blueprint
 from .bag_reader import BagReader
@@ -119,12 +120,20 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
                 progress(count, total)
         fleet = _fleet_columns(reader, types.get(FLEET_STATE, ""), states,
                                direct.get(FLEET_STATE, False))
+        flows: tuple[list, list, list] = ([], [], [])  # type: ignore[type-arg]
         for topic, msgtype, data, seen in sparse:
             msg = reader.decode(msgtype, data)
             if fleet is not None and seen:
                 logger.dim = fleet.positions.shape[2]
                 logger.positions.update(zip(fleet.ids, fleet.positions[seen - 1]))
-            sink.handle(topic, msg)
+            if topic == FLOW_GRID:        # as the sink's flow_grid, sent as columns below
+                logger.set_dimension(int(msg.dimension))  # type: ignore[attr-defined]
+                flows[0].append(cv.seconds_from_stamp(msg.header.stamp))  # type: ignore[attr-defined]
+                for arrays, a in zip(flows[1:], cv.flow_grid_arrays(msg)):  # type: ignore[arg-type]
+                    arrays.append(a)
+            else:
+                sink.handle(topic, msg)
+        logger.log_flow_history(np.array(flows[0]), flows[1], flows[2], scale=sink.arrow_scale)
         assignments = _assignment_columns(reader, types.get(ASSIGNMENTS, ""), assignment_msgs,
                                           direct.get(ASSIGNMENTS, False))
     if fleet is not None:

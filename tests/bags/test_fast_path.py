@@ -174,3 +174,42 @@ def test_cold_command_imports_neither_numba_nor_pandas(live_bag: Path, tmp_path:
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "[]"
     assert out.stat().st_size > 0
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_flow_history_shows_what_per_message_flow_logs(tmp_path: Path, dim: int) -> None:
+    """Catches the columnar flow arrows of a conversion differing from what the live bridge's
+    ``log_flow`` draws: another subsampling (grids above ``max_arrows``), scale, partition
+    between grids, or a lost colour / radius (static there, on every row live)."""
+    import rerun as rr
+
+    from pe_ros.viz.rerun_logger import RerunLogger
+
+    rng = np.random.default_rng(dim)
+    times = np.array([0.0, 0.5, 1.0])
+    grids = [rng.normal(size=(n, dim)) for n in (40, 40, 9)]
+    flows = [rng.normal(size=g.shape) for g in grids]
+    rows = {}
+    for how in ("live", "history"):
+        rec = rr.RecordingStream("pe_ros", recording_id=how)
+        rec.save(str(tmp_path / f"{how}.rrd"))
+        logger = RerunLogger(rec)
+        if how == "live":
+            for t, p, v in zip(times, grids, flows):
+                logger.log_flow(float(t), p, v, scale=2.0, max_arrows=15)
+        else:
+            logger.log_flow_history(times, grids, flows, scale=2.0, max_arrows=15)
+        rec.flush()
+        rec.disconnect()
+        rows[how] = {k[1]: v for k, v in entity_rows(tmp_path / f"{how}.rrd").items()
+                     if k[0] == "/world/flow"}
+    live, hist = rows["live"], rows["history"]
+    assert sorted(live) == sorted(hist)
+    for name, values in live.items():
+        static = [v for t, v in hist[name] if t is None]
+        if static:                              # one static row must equal every live row
+            assert len(static) == 1 and all(v == static[0] for _, v in values), name
+        else:
+            assert hist[name] == values, name
+    arrows = "Arrows2D" if dim == 2 else "Arrows3D"
+    assert [len(v) for _, v in live[f"{arrows}:origins"]] == [14, 14, 9]
