@@ -31,6 +31,7 @@ from mcap.summary import Summary
 
 from . import BagError
 from .typestore import (
+    build_type_hash,
     deserialize,
     is_interface,
     known,
@@ -57,6 +58,7 @@ class TopicInfo:
     count: int
     qos_text: str = field(default="", repr=False)
     definition: str = field(default="", repr=False)
+    type_hash: str = ""               # the channel's topic_type_hash (RIHS01), "" if none
 
     @cached_property
     def qos(self) -> tuple[Qos, ...]:
@@ -70,6 +72,11 @@ class TopicInfo:
 
     @cached_property
     def same_definition(self) -> bool:
+        # the type hash the bag's channel carries (rosbag2 and pe_ros write it) against this
+        # build's, both REP 2011 over every field and nested type: no definition to parse
+        ours = build_type_hash(self.msgtype) if self.type_hash else ""
+        if ours:
+            return self.type_hash == ours
         return same_as_build(self.msgtype, self.definition)
 
 
@@ -178,7 +185,8 @@ class BagReader:
             msgtype = schema.name
             text = bytes(schema.data).decode("utf-8", "replace") if schema.data else ""
             out[ch.topic] = TopicInfo(ch.topic, msgtype, int(counts.get(cid, 0)),
-                                      ch.metadata.get("offered_qos_profiles", ""), text)
+                                      ch.metadata.get("offered_qos_profiles", ""), text,
+                                      ch.metadata.get("topic_type_hash", ""))
         return out
 
     @cached_property

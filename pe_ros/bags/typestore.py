@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import sys
 from pathlib import Path
 
@@ -59,8 +60,23 @@ def is_interface(msgtype: str) -> bool:
 def known(msgtype: str) -> bool:
     """Whether this build can decode ``msgtype`` (``pkg/msg/Name``)."""
     if is_interface(msgtype):
-        return msgtype in interface_fielddefs()
+        return (interface_msg_dir() / f"{msgtype.rsplit('/', 1)[-1]}.msg").is_file()
     return msgtype in typestore().fielddefs
+
+
+@functools.cache
+def build_type_hash(msgtype: str) -> str:
+    """The REP 2011 RIHS01 hash of a pe_ros_interfaces type as ROS's own generator wrote it
+    into this build's ``share/pe_ros_interfaces/msg/<Type>.json``; "" where there is none (a
+    source tree without the built interfaces, any other package's type)."""
+    if not is_interface(msgtype):
+        return ""
+    path = Path(sys.prefix) / "share" / INTERFACES / "msg" / f"{msgtype.rsplit('/', 1)[-1]}.json"
+    try:
+        hashes = json.loads(path.read_text())["type_hashes"]
+        return next(str(h["hash_string"]) for h in hashes if h["type_name"] == msgtype)
+    except (OSError, ValueError, KeyError, TypeError, StopIteration):
+        return ""
 
 
 @functools.lru_cache(maxsize=1024)

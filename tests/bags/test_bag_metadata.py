@@ -77,3 +77,33 @@ def test_bag_records_the_distribution_and_rosbag2s_type_hashes(
         assert [(c.topic, t) for c, t, _ in rd.messages()] == [("/chatter", 7)]
     with BagReader(bag) as ours:
         assert [m.data for _, _, m in ours.decoded(["/chatter"])] == ["hello"]  # type: ignore[attr-defined]
+
+
+def test_a_channel_type_hash_decides_the_definition(tmp_path: Path) -> None:
+    """Catches the channel's ``topic_type_hash`` not read from the channel or compared the
+    wrong way round: a bag whose channel carries this build's hash has this build's
+    definition (fast decoders, replayable); one carrying the hash of another definition (an
+    older FlowGrid with one field less) is read with its own embedded definition."""
+    from pe_ros.bags.typestore import build_type_hash, typestore_with
+
+    flow = "pe_ros_interfaces/msg/FlowGrid"
+    ours = typestore().generate_msgdef(flow, ros_version=2)[0]
+    old_text = "\n".join(line for line in ours.split("\n===")[0].splitlines()
+                         if not line.startswith("float64 speed_bound"))
+    assert old_text != ours.split("\n===")[0], "FlowGrid has no speed_bound field any more"
+    old_store = typestore_with({flow: old_text})
+    old_def = old_store.generate_msgdef(flow, ros_version=2)[0]
+    old_hash = old_store.hash_rihs01(flow)
+    assert old_hash != build_type_hash(flow) != ""
+    w = BagWriter(tmp_path / "bag")
+    w.add_topic("/pe/flow/grid", flow)
+    w._connections["/old/flow"] = w._writer.add_connection(
+        "/old/flow", flow, msgdef=old_def, rihs01=old_hash)
+    w.close()
+    with BagReader(tmp_path / "bag") as reader:
+        info = reader.topics()
+        assert info["/pe/flow/grid"].type_hash == build_type_hash(flow)
+        assert info["/pe/flow/grid"].same_definition
+        assert info["/old/flow"].type_hash == old_hash
+        assert not info["/old/flow"].same_definition
+        assert reader.select(None, replay=True) == ["/pe/flow/grid"]
