@@ -86,7 +86,9 @@ class LevelSetSettings:
     @classmethod
     def fast(cls, **kw: object) -> LevelSetSettings:
         """101 nodes per axis, ENO2 + TVD-RK2 on a 6-cell narrow band: receding-horizon
-        replanning (the band agrees with the dense solver within 0.3 cell, benchmark)."""
+        replanning. Its front error shrinks with the grid at first order (0.1-0.2 cell; the
+        re-initialisation every 10 steps is what makes it converge from its 1.5-cell start
+        disk: docs/reachability.md, benchmarks/bench_level_set.py)."""
         return replace(cls(grid_shape=101, scheme="eno2", rk_order=2, cfl=0.6,
                            band_cells=6.0, history_interval=0.1),
                        **kw)  # type: ignore[arg-type]
