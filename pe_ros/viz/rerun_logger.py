@@ -224,10 +224,12 @@ class RerunLogger:
             idx = np.array([i for i, r in enumerate(roles) if r == role], dtype=np.intp)
             if not len(idx):
                 continue
-            # one style per distinct captured pattern (it changes at captures only)
-            patterns, row_pattern = np.unique(captured[:, idx], axis=0, return_inverse=True)
-            cols = np.array([self._vehicle_style([ids[i] for i in idx], [role] * len(idx), c)
-                             for c in patterns])[np.reshape(row_pattern, -1)]
+            # one style per run of equal captured rows (they change at captures only)
+            cap = captured[:, idx]
+            starts = np.flatnonzero(np.r_[True, (cap[1:] != cap[:-1]).any(axis=1)])
+            cols = np.repeat(np.array([self._vehicle_style(
+                [ids[i] for i in idx], [role] * len(idx), cap[k]) for k in starts]),
+                np.diff(np.r_[starts, n]), axis=0)
             self.rec.log(path, P2.from_fields(labels=[ids[i] for i in idx], radii=radius),
                          static=True)
             self.rec.send_columns(path, indexes=idx_t, columns=P2.columns(
