@@ -16,6 +16,7 @@ replayed into the live system, whose subscribers expect this build's layout
 
 from __future__ import annotations
 
+import io
 import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -23,9 +24,10 @@ from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, Message, Schema, Statistics
+from mcap.records import Channel, ChunkIndex, Message, Schema, Statistics
 from mcap.stream_reader import StreamReader
 from mcap.summary import Summary
 
@@ -116,7 +118,7 @@ class BagReader:
         self.truncated = False
         try:
             self._reader = make_reader(self._file)
-            summary = self._reader.get_summary()
+            summary = _read_summary(self._file) or self._reader.get_summary()
             reason = "it has no summary"
         except _READ_ERRORS as exc:
             summary, reason = None, f"its summary is unreadable ({_cause(exc)})"
@@ -389,3 +391,59 @@ def _walk_records(view: memoryview, wanted: dict, start: int) -> list[tuple[int,
                 found.append((log_time, cid, bytes(view[body + 22: body + length])))
         pos = body + length
     return found
+
+
+_MAGIC = b"\x89MCAP0\r\n"
+_FOOTER = struct.Struct("<BQQQI")      # opcode, length, summary start, offset start, crc
+_SUMMARY_RECORDS = {0x03: Schema, 0x04: Channel, 0x0B: Statistics}
+
+
+def _read_summary(f) -> Summary | None:  # type: ignore[no-untyped-def]
+    """The summary section of an .mcap: its chunk indexes parsed with struct, schemas,
+    channels and statistics with the mcap library's record classes. A bag recorded slowly
+    has thousands of chunks (the recorder closes one every ``flush_period`` of wall time),
+    and the mcap library's reader built each index field by field: seconds of a long bag's
+    conversion. None when the file has no footer pointing at a summary (the caller then
+    asks the mcap library, which also reports what is wrong)."""
+    f.seek(0, io.SEEK_END)
+    size = f.tell()
+    if size < len(_MAGIC) * 2 + _FOOTER.size:
+        return None
+    f.seek(size - len(_MAGIC) - _FOOTER.size)
+    tail = f.read(_FOOTER.size + len(_MAGIC))
+    op, length, start, _, _ = _FOOTER.unpack_from(tail)
+    if op != 0x02 or length != 20 or tail[_FOOTER.size:] != _MAGIC or not 0 < start < size:
+        return None
+    f.seek(start)
+    data = f.read(size - len(_MAGIC) - _FOOTER.size - start)
+    summary, view, pos = Summary(), memoryview(data), 0
+    while pos + 9 <= len(data):
+        op, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
+        body = view[pos + 9: pos + 9 + length]
+        if len(body) < length:
+            return None
+        if op == 0x08:
+            summary.chunk_indexes.append(_chunk_index(body))
+        elif op in _SUMMARY_RECORDS:
+            record = _SUMMARY_RECORDS[op].read(ReadDataStream(io.BytesIO(body)))  # type: ignore[attr-defined]
+            if op == 0x0B:
+                summary.statistics = record
+            else:
+                (summary.schemas if op == 0x03 else summary.channels)[record.id] = record
+        pos += 9 + length
+    return summary
+
+
+def _chunk_index(body: memoryview) -> ChunkIndex:
+    """One ChunkIndex record's body (the MCAP format's field order)."""
+    start, end, offset, length, n = struct.unpack_from("<QQQQI", body, 0)
+    offsets = dict(struct.iter_unpack("<HQ", body[36:36 + n]))
+    pos = 36 + n
+    index_length, name_length = struct.unpack_from("<QI", body, pos)
+    pos += 12
+    compression = bytes(body[pos:pos + name_length]).decode()
+    compressed, uncompressed = struct.unpack_from("<QQ", body, pos + name_length)
+    return ChunkIndex(message_start_time=start, message_end_time=end, chunk_start_offset=offset,
+                      chunk_length=length, message_index_offsets=offsets,
+                      message_index_length=index_length, compression=compression,
+                      compressed_size=compressed, uncompressed_size=uncompressed)

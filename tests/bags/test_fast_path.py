@@ -148,7 +148,20 @@ def test_fast_conversion_writes_what_the_typestore_path_writes(live_bag: Path,
 def test_indexed_chunk_reading_equals_the_mcap_library(live_bag: Path) -> None:
     """Catches a message lost, duplicated or out of order when chunks are read through their
     message indexes (and chunks without a wanted channel skipped): the ``mcap`` library's
-    own reader, in log-time order, gives the same messages for every topic and for a few."""
+    own reader, in log-time order, gives the same messages for every topic and for a few;
+    and a field of the summary (chunk indexes parsed with struct) that differs from the
+    mcap library's parse."""
+    from mcap.reader import make_reader
+
+    from pe_ros.bags.bag_reader import _read_summary
+
+    with (live_bag / "bag.mcap").open("rb") as f:
+        ours = _read_summary(f)
+        f.seek(0)
+        theirs = make_reader(f).get_summary()
+    assert ours is not None and theirs is not None and len(theirs.chunk_indexes) > 1
+    assert ours.chunk_indexes == theirs.chunk_indexes and ours.schemas == theirs.schemas
+    assert ours.channels == theirs.channels and ours.statistics == theirs.statistics
     with BagReader(live_bag) as reader:
         for topics in (None, ["/pe/fleet/state", "/pe/flow/grid", "/pe/captures"]):
             names = reader.select(topics)
