@@ -36,6 +36,9 @@ class LaunchOptions:
     * ``wall_timeout``: wall-clock limit of the run [s]; ``progress``: bar on stderr;
       ``log_level``: ROS log level of the nodes.
     * ``record``: bag folder, None = do not record; ``extra``: node -> parameter overrides.
+    * ``namespace``: every node (and the hosted monitor) under ``/namespace``, ``/clock``
+      remapped to ``/namespace/clock`` (:func:`namespace_arguments`); "" = the default ``/``.
+    * ``use_sim_time``: every node but fleet_sim takes its time from ``/clock``.
     """
 
     output_dir: Path
@@ -53,6 +56,15 @@ class LaunchOptions:
     log_level: str = "info"
     record: Path | None = None         # bag folder; None = do not record
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)
+    namespace: str = ""
+    use_sim_time: bool = False
+
+    def __post_init__(self) -> None:
+        ns = self.namespace.strip("/")
+        if ns and not all(part.replace("_", "a").isalnum() and not part[0].isdigit()
+                          for part in ns.split("/")):
+            raise ValueError(f"namespace {self.namespace!r}: expected names of letters, digits "
+                             "and _ separated by /, not starting with a digit")
 
 
 @dataclass(frozen=True)
@@ -65,6 +77,19 @@ class LaunchResult:
     summary_path: Path | None
     rrd_path: Path | None
     message: str
+
+
+def namespace_arguments(namespace: str) -> list[str]:
+    """ROS arguments (after ``--ros-args``) that put a node under ``/namespace``: ``__ns`` and
+    ``/clock`` (ROS time's absolute topic) remapped into it; none for the default namespace."""
+    ns = namespace.strip("/")
+    return ["-r", f"__ns:=/{ns}", "-r", f"/clock:=/{ns}/clock"] if ns else []
+
+
+def sim_time_parameter(node: str, use_sim_time: bool) -> bool:
+    """``use_sim_time`` of ``node`` in a run: fleet_sim makes /clock and keeps the wall clock
+    (its pacing timers would wait for its own clock), every other node follows the run's."""
+    return False if node == "fleet_sim" else use_sim_time
 
 
 def launched_nodes(scenario: Scenario, opts: LaunchOptions) -> list[str]:
@@ -109,6 +134,8 @@ def node_parameters(scenario_file: Path, scenario: Scenario, opts: LaunchOptions
     }
     if opts.real_time_factor is not None:
         params["fleet_sim"]["real_time_factor"] = float(opts.real_time_factor)
+    for node in nodes:
+        params.setdefault(node, {})["use_sim_time"] = sim_time_parameter(node, opts.use_sim_time)
     for node, extra in opts.extra.items():
         params.setdefault(node, {}).update(extra)
     return params
@@ -197,7 +224,8 @@ def _make_monitor(scenario: Scenario, opts: LaunchOptions):  # type: ignore[no-u
             node = RunMonitor(parameter_overrides=[
                 Parameter("output_dir", value=str(opts.output_dir)),
                 Parameter("scenario", value=scenario.name),
-            ])
+                Parameter("use_sim_time", value=opts.use_sim_time),
+            ], **namespace_kwargs(opts.namespace))
     except _rclpy.RCLError as exc:   # SROS2 without security libraries: one line, exit 2
         rclpy.try_shutdown()
         raise ros_start_error(exc) from None
@@ -205,6 +233,14 @@ def _make_monitor(scenario: Scenario, opts: LaunchOptions):  # type: ignore[no-u
                     rclpy.logging.LoggingSeverity.WARN)
     node.get_logger().set_level(level)
     return node
+
+
+def namespace_kwargs(namespace: str) -> dict[str, Any]:
+    """Node constructor arguments for a node in this process under ``/namespace`` (as
+    :func:`namespace_arguments` on a command line)."""
+    ns = namespace.strip("/")
+    return {"namespace": f"/{ns}", "cli_args": ["--ros-args", *namespace_arguments(ns)]} \
+        if ns else {}
 
 
 def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, dict[str, Any]],
@@ -224,7 +260,8 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
     try:
         for name in nodes:
             cmd = [sys.executable, "-m", module_of(name),
-                   *ros_arguments(params.get(name, {}), log_level=opts.log_level)]
+                   *ros_arguments(params.get(name, {}), log_level=opts.log_level),
+                   *namespace_arguments(opts.namespace)]
             log = (log_dir / f"{name}.log").open("w")
             procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
                                            env=dict(os.environ), start_new_session=True)
@@ -281,7 +318,8 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
     try:
         for name in nodes:
             node = node_class(name)(parameter_overrides=[
-                Parameter(k, value=v) for k, v in params.get(name, {}).items()])
+                Parameter(k, value=v) for k, v in params.get(name, {}).items()],
+                **namespace_kwargs(opts.namespace))
             executor.add_node(node)
             created.append(node)
         reason = _monitor_and_wait(scenario, opts, executor, monitor, lambda: None, stop)

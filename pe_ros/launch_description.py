@@ -20,6 +20,7 @@ from typing import Any
 from .core.sim.scenario import Scenario
 from .launch import LaunchOptions, launched_nodes, node_parameters
 from .scenario_file import load, resolve
+from .topics import CLOCK
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,9 @@ LAUNCH_ARGUMENTS: tuple[LaunchArgument, ...] = (
     LaunchArgument("record", "",
                    "record every topic: a bag folder, or true for <output_dir>/bag; "
                    "empty or false: no recording"),
+    LaunchArgument("namespace", "",
+                   "run every node under /<namespace> (/clock remapped into it): two runs in "
+                   "one ROS domain stay apart; empty: the default namespace"),
     LaunchArgument("output_dir", "",
                    "folder of summary.json and the .rrd (empty: runs/<scenario>-<time>, "
                    "as pe-ros launch)"),
@@ -58,12 +62,15 @@ class NodeLaunch:
 
     name: str
     parameters: dict[str, Any]
+    namespace: str = ""                # "" = the default namespace; else without slashes
+    remappings: tuple[tuple[str, str], ...] = ()
 
 
 def monitor_parameters(scenario: Scenario, opts: LaunchOptions) -> dict[str, Any]:
     """Parameters of ``run_monitor`` for a run of ``scenario`` (``pe-ros launch`` sets the same
     on the monitor it hosts)."""
-    return {"output_dir": str(opts.output_dir), "scenario": scenario.name}
+    return {"output_dir": str(opts.output_dir), "scenario": scenario.name,
+            "use_sim_time": opts.use_sim_time}
 
 
 def parse_bool(text: str, name: str) -> bool:
@@ -79,10 +86,11 @@ def parse_bool(text: str, name: str) -> bool:
 
 def launch_plan(scenario_name: str, *, output_dir: str | Path | None = None, rerun: bool = True,
                 record: str | Path | bool | None = None, use_sim_time: bool = False,
-                markers: bool = True) -> list[NodeLaunch]:
+                markers: bool = True, namespace: str = "") -> list[NodeLaunch]:
     """The nodes to start for ``scenario_name`` (bundled name or YAML path): ``run_monitor``
     (``pe-ros launch`` hosts it first), then ``pe-ros launch``'s start order, each with its
-    parameters and ``use_sim_time``. ``output_dir`` None is ``runs/<scenario name>-<time>``
+    parameters, ``use_sim_time`` (fleet_sim: never, it is the clock) and ``namespace``
+    (with ``/clock`` remapped into it). ``output_dir`` None is ``runs/<scenario name>-<time>``
     and ``record`` True is ``<output_dir>/bag``, as in ``pe-ros launch``; None or False
     records nothing. Both are made absolute, so nodes started from another folder agree on
     them. Raises ScenarioError for a bad scenario."""
@@ -96,12 +104,13 @@ def launch_plan(scenario_name: str, *, output_dir: str | Path | None = None, rer
     bag = None if record is None or record is False else \
         out / "bag" if record is True else Path(record).absolute()
     opts = LaunchOptions(output_dir=out, rerun=rerun, markers=markers, record=bag,
-                         progress=False)
+                         progress=False, namespace=namespace, use_sim_time=use_sim_time)
     params = node_parameters(scenario_file, scenario, opts)
-    plan = [NodeLaunch("run_monitor", monitor_parameters(scenario, opts))]
-    plan += [NodeLaunch(n, dict(params.get(n, {}))) for n in launched_nodes(scenario, opts)]
-    for node in plan:
-        node.parameters["use_sim_time"] = use_sim_time
+    ns = opts.namespace.strip("/")
+    remap = ((CLOCK, f"/{ns}{CLOCK}"),) if ns else ()
+    plan = [NodeLaunch("run_monitor", monitor_parameters(scenario, opts), ns, remap)]
+    plan += [NodeLaunch(n, dict(params.get(n, {})), ns, remap)
+             for n in launched_nodes(scenario, opts)]
     return plan
 
 
@@ -119,4 +128,5 @@ def plan_from_arguments(arguments: Mapping[str, str]) -> list[NodeLaunch]:
     return launch_plan(args["scenario"], output_dir=args["output_dir"] or None,
                        rerun=parse_bool(args["rerun"], "rerun"), record=record,
                        markers=parse_bool(args["markers"], "markers"),
-                       use_sim_time=parse_bool(args["use_sim_time"], "use_sim_time"))
+                       use_sim_time=parse_bool(args["use_sim_time"], "use_sim_time"),
+                       namespace=args["namespace"])

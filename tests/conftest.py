@@ -94,8 +94,10 @@ class RosHarness:
 
     @staticmethod
     def endpoints(node, topic: str) -> list:  # type: ignore[type-arg,no-untyped-def]
-        """``node``'s publishers and subscriptions on ``topic``."""
-        return [e for e in (*node.publishers, *node.subscriptions) if e.topic_name == topic]
+        """``node``'s publishers and subscriptions on ``topic`` (relative names resolve in
+        ``node``'s namespace, as the node resolved its own)."""
+        name = node.resolve_topic_name(topic)
+        return [e for e in (*node.publishers, *node.subscriptions) if e.topic_name == name]
 
     def wait_matched(self, *entities, timeout: float = 20.0) -> None:  # type: ignore[no-untyped-def]
         """Every publisher matched to a subscription and every subscription to a publisher

@@ -112,7 +112,7 @@ def test_plan_is_what_pe_ros_launch_starts(scenario: str, rerun: bool, record: b
     file = resolve(scenario).resolve()
     sc = load(str(file))
     opts = pe_launch.LaunchOptions(output_dir=out, rerun=rerun, markers=not record,
-                                   record=out / "bag" if record else None)
+                                   record=out / "bag" if record else None, use_sim_time=True)
     expected_nodes = pe_launch.launched_nodes(sc, opts)
     expected = pe_launch.node_parameters(file, sc, opts)
     names = [n.name for n in plan]
@@ -121,8 +121,10 @@ def test_plan_is_what_pe_ros_launch_starts(scenario: str, rerun: bool, record: b
     assert ("rerun_bridge" in names) == rerun and ("recorder" in names) == record
     assert ("rviz_markers" in names) == (not record)
     assert ("gtddp_controller" in names) == (scenario == "gtddp_pursuit")
-    for node in plan[1:]:
-        assert node.parameters == {**expected.get(node.name, {}), "use_sim_time": True}
+    for node in plan[1:]:     # fleet_sim makes /clock: it keeps the wall clock
+        assert node.parameters == expected[node.name]
+        assert node.parameters["use_sim_time"] == (node.name != "fleet_sim")
+        assert node.namespace == "" and node.remappings == ()
     assert plan[0].parameters == {**monitor_parameters(sc, opts), "use_sim_time": True}
     fleet = next(n for n in plan if n.name == "fleet_sim").parameters
     listeners = set(names) - {"fleet_sim"}
@@ -209,3 +211,22 @@ def test_each_run_is_its_own_rerun_recording(tmp_path: Path) -> None:
     ids = {pe_launch.node_parameters(file, sc, pe_launch.LaunchOptions(output_dir=tmp_path / d)
                                      )["rerun_bridge"]["recording_id"] for d in ("a", "b")}
     assert len(ids) == 2
+
+
+def test_namespace_moves_every_node_and_the_clock(tmp_path: Path) -> None:
+    """Both launchers put a run under ``namespace``: the launch file's nodes get it and the
+    /clock remap, ``pe-ros launch``'s processes the same ROS arguments, nodes in its process
+    the same constructor arguments. Catches a launcher that namespaces the nodes but leaves
+    /clock shared (two runs' sim clocks would mix) or forgets the hosted monitor."""
+    plan = plan_from_arguments({"scenario": "demo", "output_dir": str(tmp_path),
+                                "namespace": "run2"})
+    assert {(n.namespace, n.remappings) for n in plan} == {
+        ("run2", (("/clock", "/run2/clock"),))}
+    assert pe_launch.namespace_arguments("/run2/") == [
+        "-r", "__ns:=/run2", "-r", "/clock:=/run2/clock"]
+    assert pe_launch.namespace_arguments("") == []
+    assert pe_launch.namespace_kwargs("run2") == {
+        "namespace": "/run2", "cli_args": ["--ros-args", "-r", "__ns:=/run2",
+                                           "-r", "/clock:=/run2/clock"]}
+    with pytest.raises(ValueError, match="namespace"):
+        pe_launch.LaunchOptions(output_dir=tmp_path, namespace="run 2")

@@ -17,6 +17,7 @@ from pe_ros.bags.bag_reader import BagReader
 from pe_ros.nodes import common
 from pe_ros.nodes.planner import Planner
 from pe_ros.nodes.replayer import Replayer
+from pe_ros.topics import FLEET_STATE
 from pe_ros.viz.rrd_reader import read_column, read_rrd
 
 pytestmark = pytest.mark.ros
@@ -150,7 +151,7 @@ def _steps_on_disk(mcap: Path) -> list[int]:
             if isinstance(record, Channel):
                 topics[record.id] = record.topic
             elif isinstance(record, Message) and topics.get(record.channel_id) == \
-                    common.FLEET_STATE:
+                    FLEET_STATE:
                 steps.append(store.deserialize_cdr(
                     record.data, "pe_ros_interfaces/msg/FleetState").step)
     except (McapError, EOFError, ValueError, OSError, struct.error):

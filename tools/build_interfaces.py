@@ -1,10 +1,12 @@
-"""Compile and install msg_defs/pe_ros_interfaces into the active virtual environment.
+"""Compile and install msg_defs/pe_ros_interfaces (and the interface packages the wheels lack,
+tools/pip_interfaces/: tf2_msgs) into the active virtual environment.
 
 Used in pip mode only (no ROS distribution, ROS 2 Kilted wheels): runs CMake with the
 environment that ../shared/notes/ros2-from-pypi.md describes and installs into sys.prefix.
-A hash of the interface sources is kept in <venv>/share/pe_ros_interfaces/.source-hash so that
-a second run with unchanged msg_defs/ does not recompile. On a ROS 2 installation build the
-same folder with colcon instead (see README).
+A hash of each package's sources is kept in <venv>/share/<package>/.source-hash so that a
+second run with unchanged sources does not recompile. A package of tools/pip_interfaces/ is
+built only when it is not importable already (a ROS 2 installation has it). On a ROS 2
+installation build msg_defs/ with colcon instead (see README).
 
 Usage: python tools/build_interfaces.py [--force]
 """
@@ -18,28 +20,55 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PKG_DIR = ROOT / "msg_defs" / "pe_ros_interfaces"
 PREFIX = Path(sys.prefix)
-STAMP = PREFIX / "share" / "pe_ros_interfaces" / ".source-hash"
+#: the include-dir fix that every package built against the wheels needs
+CMAKE_DIR = ROOT / "msg_defs" / "pe_ros_interfaces" / "cmake"
 
 
-def source_hash() -> str:
+@dataclass(frozen=True)
+class InterfacePackage:
+    """One interface package: its source folder, an import probe, and whether it is built only
+    when missing (a fallback for a package the wheels lack)."""
+
+    name: str
+    source: Path
+    probe: str
+    only_if_missing: bool = False
+
+    @property
+    def stamp(self) -> Path:
+        return PREFIX / "share" / self.name / ".source-hash"
+
+
+PACKAGES = (
+    InterfacePackage("pe_ros_interfaces", ROOT / "msg_defs" / "pe_ros_interfaces",
+                     "import pe_ros_interfaces.msg as m; m.FleetState()"),
+    InterfacePackage("tf2_msgs", ROOT / "tools" / "pip_interfaces" / "tf2_msgs",
+                     "import tf2_msgs.msg as m; m.TFMessage()", only_if_missing=True),
+)
+
+
+def source_hash(pkg: InterfacePackage) -> str:
     digest = hashlib.sha256()
-    for path in sorted(p for p in PKG_DIR.rglob("*") if p.is_file()):
-        digest.update(str(path.relative_to(PKG_DIR)).encode())
+    files = [p for p in pkg.source.rglob("*") if p.is_file()]
+    if pkg.source != CMAKE_DIR.parent:
+        files += [p for p in CMAKE_DIR.rglob("*") if p.is_file()]
+    for path in sorted(files):
+        digest.update(str(path.relative_to(ROOT)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
-def is_importable() -> bool:
-    probe = "import pe_ros_interfaces.msg as m; m.FleetState()"
-    return subprocess.run([sys.executable, "-c", probe], capture_output=True).returncode == 0
+def is_importable(pkg: InterfacePackage) -> bool:
+    return subprocess.run([sys.executable, "-c", pkg.probe],
+                          capture_output=True).returncode == 0
 
 
-def build(log: Path) -> None:
+def build(pkg: InterfacePackage, log: Path) -> None:
     import ros_wheels_bootstrapper
 
     env = dict(os.environ)
@@ -47,10 +76,11 @@ def build(log: Path) -> None:
     env["CMAKE_PREFIX_PATH"] = str(PREFIX)
     env["LD_LIBRARY_PATH"] = ros_wheels_bootstrapper.get_ros_paths()
     env["PATH"] = f"{PREFIX / 'bin'}{os.pathsep}{env.get('PATH', '')}"
-    build_dir = Path(tempfile.mkdtemp(prefix="pe_ros_interfaces-build-"))
+    build_dir = Path(tempfile.mkdtemp(prefix=f"{pkg.name}-build-"))
     steps = [
         [
-            "cmake", "-S", str(PKG_DIR), "-B", str(build_dir),
+            "cmake", "-S", str(pkg.source), "-B", str(build_dir),
+            f"-DPE_ROS_CMAKE_DIR={CMAKE_DIR}",
             f"-DCMAKE_INSTALL_PREFIX={PREFIX}",
             f"-DPython3_EXECUTABLE={sys.executable}",
             "-DBUILD_TESTING=OFF",
@@ -74,24 +104,33 @@ def build(log: Path) -> None:
         shutil.rmtree(build_dir, ignore_errors=True)
 
 
+def ensure(pkg: InterfacePackage, force: bool) -> None:
+    """Build and install ``pkg`` unless it is up to date (or, for a fallback, present)."""
+    wanted = source_hash(pkg)
+    ours = pkg.stamp.exists()
+    if pkg.only_if_missing and not ours and is_importable(pkg):
+        print(f"{pkg.name}: provided by the installation")
+        return
+    if not force and ours and pkg.stamp.read_text().strip() == wanted and is_importable(pkg):
+        print(f"{pkg.name}: up to date")
+        return
+    log = PREFIX / f"{pkg.name}-build.log"
+    print(f"{pkg.name}: compiling {pkg.source.relative_to(ROOT)} into {PREFIX} (log: {log})",
+          flush=True)
+    build(pkg, log)
+    if not is_importable(pkg):
+        raise SystemExit(f"build_interfaces: built, but '{pkg.probe}' fails; see {log}")
+    pkg.stamp.parent.mkdir(parents=True, exist_ok=True)
+    pkg.stamp.write_text(wanted + "\n")
+    print(f"{pkg.name}: installed")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--force", action="store_true", help="rebuild even if unchanged")
     args = parser.parse_args()
-    wanted = source_hash()
-    if not args.force and STAMP.exists() and STAMP.read_text().strip() == wanted \
-            and is_importable():
-        print("pe_ros_interfaces: up to date")
-        return 0
-    log = PREFIX / "pe_ros_interfaces-build.log"
-    print(f"pe_ros_interfaces: compiling msg_defs/ into {PREFIX} (log: {log})", flush=True)
-    build(log)
-    if not is_importable():
-        raise SystemExit(
-            f"build_interfaces: built, but 'import pe_ros_interfaces' fails; see {log}")
-    STAMP.parent.mkdir(parents=True, exist_ok=True)
-    STAMP.write_text(wanted + "\n")
-    print("pe_ros_interfaces: installed")
+    for pkg in PACKAGES:
+        ensure(pkg, args.force)
     return 0
 
 

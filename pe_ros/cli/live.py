@@ -62,20 +62,16 @@ def launch_scenario(args: argparse.Namespace, scenario: str) -> int:
     """``pe-ros demo`` / ``pe-ros launch <scenario>``: :func:`pe_ros.launch.launch` with the
     command-line options, then print the captures, the final status and where the .rrd is; returns
     the launch's exit status (0: the run finished)."""
-    from ..launch import LaunchOptions, launch
+    from ..launch import launch
     from ..scenario_file import load, resolve
 
     sc = load(str(resolve(scenario)))
     out = args.output or timestamped(sc.name)
-    opts = LaunchOptions(
-        output_dir=out, in_process=args.in_process, rerun=not args.no_rerun,
-        markers=not args.no_markers,
-        spawn_viewer=args.spawn_viewer, serve_viewer=args.serve_viewer,
-        bind_address=args.bind, web_port=args.web_port, grpc_port=args.grpc_port,
-        real_time_factor=args.rtf, wall_timeout=args.timeout, progress=not args.quiet,
-        log_level=args.log_level,
-        record=None if args.record is None else Path(args.record or out / "bag"),
-    )
+    try:
+        opts = _options(args, out)
+    except ValueError as exc:
+        print(f"error: --namespace: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     result = launch(scenario, opts)
     print(result.message)
     if result.summary_path is not None:
@@ -86,3 +82,20 @@ def launch_scenario(args: argparse.Namespace, scenario: str) -> int:
     if result.rrd_path is not None:
         print(f"  rerun recording: {result.rrd_path}  (view: rerun {result.rrd_path})")
     return result.returncode
+
+
+def _options(args: argparse.Namespace, out: Path):  # type: ignore[no-untyped-def]
+    """The :class:`~pe_ros.launch.LaunchOptions` of the live options ``args`` (ValueError for a
+    bad ``--namespace``)."""
+    from ..launch import LaunchOptions
+
+    return LaunchOptions(
+        output_dir=out, in_process=args.in_process, rerun=not args.no_rerun,
+        markers=not args.no_markers,
+        spawn_viewer=args.spawn_viewer, serve_viewer=args.serve_viewer,
+        bind_address=args.bind, web_port=args.web_port, grpc_port=args.grpc_port,
+        real_time_factor=args.rtf, wall_timeout=args.timeout, progress=not args.quiet,
+        log_level=args.log_level,
+        record=None if args.record is None else Path(args.record or out / "bag"),
+        namespace=args.namespace, use_sim_time=args.use_sim_time,
+    )

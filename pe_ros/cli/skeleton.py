@@ -36,6 +36,12 @@ def add_live_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=float, default=600.0, help="wall-clock limit [s]")
     p.add_argument("--record", nargs="?", const="", default=None, metavar="BAG",
                    help="also record every topic (default BAG: <output>/bag)")
+    p.add_argument("--namespace", default="", metavar="NS",
+                   help="run every node under /NS (topics /NS/pe/..., /NS/<id>/cmd_vel, "
+                        "/NS/clock): two runs in one ROS domain stay apart")
+    p.add_argument("--use-sim-time", action="store_true",
+                   help="every node but fleet_sim (the clock's source) takes its time from "
+                        "/clock")
 
 
 def timestamped(name: str) -> Path:

@@ -16,9 +16,11 @@ from rclpy.node import Node
 from ..bags import BagError
 from ..bags.bag_writer import BagWriter
 from ..bags.typestore import known
+from ..topics import strip_namespace
 from . import common
 from .bag_qos import for_recording, to_rosbags
 from .parameters import parameters_of
+from .wall_timers import wall_timer
 
 IGNORED = ("/rosout", "/parameter_events")
 
@@ -35,19 +37,28 @@ class Recorder(Node):
         super().__init__("recorder", **kwargs)
         p = parameters_of(self).declare
         self.output = p("output", "pe_ros_bag", "bag folder to create")
-        self.topics = [t for t in p("topics", [""], "topics to record; empty = all") if t]
+        # relative names resolve in the recorder's namespace, as the nodes resolve theirs
+        self.topics = [self.resolve_topic_name(t) for t in p(
+            "topics", [""], "topics to record (relative: in the recorder's namespace); empty = "
+            "all of its namespace") if t]
         discovery = p("discovery_period", 0.25, "wall seconds between topic discoveries")
         flush = p("flush_period", 1.0, "wall seconds between chunk flushes")
         self.writer = BagWriter(self.output)
         self.subs: dict[str, object] = {}
         self.skipped: set[str] = set()
         self.discover()
-        self.create_timer(discovery, self.discover)
-        self.create_timer(flush, self.writer.flush)
+        wall_timer(self, discovery, self.discover)
+        wall_timer(self, flush, self.writer.flush)
         self.get_logger().info(f"recording to {self.output}")
 
     def wanted(self, topic: str) -> bool:
-        return topic in self.topics if self.topics else topic not in IGNORED
+        """``topics`` if given, else every topic but the ROS ones (:data:`IGNORED`) of the
+        recorder's namespace: a recorder under /run2 keeps /run2/... only, so two runs in one
+        domain record apart (in the default namespace it keeps everything)."""
+        if self.topics:
+            return topic in self.topics
+        return topic not in IGNORED and \
+            strip_namespace(topic, self.get_namespace()) not in (None, *IGNORED)
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():

@@ -31,6 +31,7 @@ from ..viz.rerun_logger import RerunLogger, default_blueprint
 from ..viz.rerun_sinks import SinkSettings, open_recording, stop_server
 from . import common
 from .parameters import parameters_of
+from .wall_timers import wall_timer
 
 
 class RerunBridge(Node):
@@ -81,13 +82,13 @@ class RerunBridge(Node):
         ):
             self.create_subscription(msgtype, topic,
                                      lambda msg, topic=topic: self._handle(topic, msg), qos)
-        self._wait_timer = self.create_timer(0.05, self._maybe_take_states)
+        self._wait_timer = wall_timer(self, 0.05, self._maybe_take_states)
         self._maybe_take_states()
         self.get_logger().info(f"logging to {self.settings}")
 
     def _handle(self, topic: str, msg: object) -> None:
         self.has_flow |= topic == common.FLOW_GRID
-        self.sink.handle(topic, msg)
+        self.sink.handle("/" + topic, msg)     # the sink knows the default-namespace names
         if self.has_flow:
             self._maybe_take_states()
 
@@ -102,7 +103,7 @@ class RerunBridge(Node):
                                       "fleet states without it")
         self.state_sub = self.create_subscription(
             FleetState, common.FLEET_STATE,
-            lambda msg: self.sink.handle(common.FLEET_STATE, msg), common.RELIABLE)
+            lambda msg: self.sink.handle("/" + common.FLEET_STATE, msg), common.RELIABLE)
         self._wait_timer.cancel()
 
     def close(self) -> None:

@@ -32,6 +32,7 @@ from ..core.sim.decision import AssignmentLog
 from . import common
 from .command_guard import CommandGuard
 from .parameters import parameters_of
+from .wall_timers import wall_timer
 
 #: wall seconds a message of a sender the ROS graph does not name yet is held
 HOLD_SECONDS = 5.0
@@ -77,7 +78,7 @@ class RunMonitor(Node):
                 (AssignmentArray, common.ASSIGNMENTS, self._on_assignments, common.LATCHED_LOG),
                 (FleetState, common.FLEET_STATE, self._on_state, common.RELIABLE)):
             self.create_subscription(msg_type, topic, self._from_publisher(topic, handler), qos)
-        self.create_timer(0.1, self._release_held)
+        wall_timer(self, 0.1, self._release_held)
 
     def _from_publisher(self, topic: str, handler: Callable):  # type: ignore[no-untyped-def,type-arg]
         """``handler`` for the messages of ``topic``'s assigned publishers only."""
@@ -149,7 +150,7 @@ class RunMonitor(Node):
         # Captures and the last assignments travel on other topics and may still be in
         # flight: write the summary a moment later.
         self.pending = msg
-        self.write_timer = self.create_timer(0.5, self._write_summary)
+        self.write_timer = wall_timer(self, 0.5, self._write_summary)
 
     def _write_summary(self) -> None:
         self.write_timer.cancel()

@@ -35,7 +35,7 @@ from ..viz.marker_scene import Layer, MarkerScene
 from . import common
 from .parameters import parameters_of
 
-MARKERS = "/pe/markers"
+MARKERS = "pe/markers"
 
 _KIND = {"points": Marker.POINTS, "line_list": Marker.LINE_LIST,
          "line_strip": Marker.LINE_STRIP}

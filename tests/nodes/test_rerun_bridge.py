@@ -16,7 +16,7 @@ from pe_ros_interfaces.msg import (
 from rclpy.parameter import Parameter
 
 from pe_ros import conversions as cv
-from pe_ros import scenario_file
+from pe_ros import scenario_file, topics
 from pe_ros.core.capture_game.front_snapshots import front_snapshots
 from pe_ros.core.capture_game.problem import problem_from_arrays
 from pe_ros.core.capture_game.solve import solve_capture_game
@@ -74,11 +74,11 @@ def test_a_new_plan_clears_the_entities_the_old_one_had(game, tmp_path) -> None:
     rrd = tmp_path / "plans.rrd"
     rec, _ = open_recording("pe_ros_test", "plans", SinkSettings(rrd_path=str(rrd)))
     sink = MessageSink(RerunLogger(rec))
-    sink.handle(common.REACHABILITY_PLAN, cv.reachability_plan_msg(res, "E", 0.0, snaps))
+    sink.handle(topics.REACHABILITY_PLAN, cv.reachability_plan_msg(res, "E", 0.0, snaps))
     # a replan whose evader path is no longer unique (eq. 103): its old path must go
     assert "E" in res.paths
     later = replace(res, paths={"P1": res.paths["P1"]})
-    sink.handle(common.REACHABILITY_PLAN, cv.reachability_plan_msg(later, "E", 0.5, snaps))
+    sink.handle(topics.REACHABILITY_PLAN, cv.reachability_plan_msg(later, "E", 0.5, snaps))
     rec.flush()
     rec.disconnect()
     contents = read_rrd(rrd)
@@ -217,12 +217,12 @@ def test_guards_and_redundant_pursuers_are_labelled_and_logged(tmp_path) -> None
     def assign(t, roles):  # type: ignore[no-untyped-def]
         dec = Decision(t, tuple(Assignment(p, "E", Role(r), 1.0, nan3)
                                 for p, r in roles.items()), {}, ("E",))
-        sink.handle(common.ASSIGNMENTS, cv.assignment_array_msg(
+        sink.handle(topics.ASSIGNMENTS, cv.assignment_array_msg(
             dec, cv.stamp_from_seconds(t), "reachability"))
 
     ids = [v.id for v in sc.pursuers]
     assign(0.0, dict(zip(ids, ["active", "guard", "redundant"])))
-    sink.handle(common.FLEET_STATE, cv.fleet_state_msg(fleet.snapshot()))
+    sink.handle(topics.FLEET_STATE, cv.fleet_state_msg(fleet.snapshot()))
     assign(0.5, dict(zip(ids, ["active", "active", "redundant"])))
     rec.flush()
     rec.disconnect()

@@ -114,6 +114,6 @@ def test_the_shipped_rviz_config_shows_the_markers() -> None:
     assert root["Global Options"]["Fixed Frame"] == "world"
     display = next(d for d in root["Displays"]
                    if d["Class"] == "rviz_default_plugins/MarkerArray")
-    assert display["Topic"]["Value"] == MARKERS
+    assert display["Topic"]["Value"] == "/" + MARKERS     # resolved in /
     assert display["Topic"]["Durability Policy"] == "Transient Local"
     assert set(display["Namespaces"]) == {la.ns for la in MarkerScene().layers()} | {"trails"}
