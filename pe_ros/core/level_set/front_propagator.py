@@ -29,7 +29,7 @@ from .hamiltonian import HAMILTONIAN_CODE, numerical_hamiltonian, rhs_2d
 from .initial_front import disk_sdf
 from .kernels_3d import UNCLAMPED, rate_3d, stage_3d
 from .narrow_band import Band, band_rate, band_stage, copy_band, copy_clamp
-from .narrow_band_3d import Band3D
+from .narrow_band_3d import Band3D, rebuild_bands
 from .obstacles import apply_obstacles
 from .reinitialization import reinit_2d, reinitialize
 from .reinitialization_3d import reinit_3d
@@ -295,7 +295,8 @@ class FrontPropagator:
                     p = np.clip(p, -beta, beta)
                     b.scratch[...] = p
                     phis[i] = p
-                b.rebuild(p)
+            rebuild_bands(bands, phis, self._threads())
+            for p, b in zip(phis, bands):
                 b.last = p
             if not self.flow.is_steady and s.flow_on_band:
                 union = np.zeros(int(np.prod(shape)), bool)
@@ -327,9 +328,9 @@ class FrontPropagator:
                 return
             # the kernel releases the GIL: equal parts of the nodes in threads at once
             cuts = [n * q // parts for q in range(parts + 1)]
-            if self._pool is None:
-                self._pool = ThreadPoolExecutor(max_workers=s.threads - 1)
-            jobs = [self._pool.submit(stage_3d, cur, base, a, dt, u, w, h, scheme, ham, bc,
+            pool = self._threads()
+            assert pool is not None
+            jobs = [pool.submit(stage_3d, cur, base, a, dt, u, w, h, scheme, ham, bc,
                                       beta, idx, cuts[q], cuts[q + 1], dst)
                     for q in range(1, parts)]
             stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, idx, 0, cuts[1], dst)
@@ -352,7 +353,7 @@ class FrontPropagator:
                     stage(s2, p, 1.0 / 3.0, ws[2], u, run, new)
             else:
                 b = bands[f]
-                new = p.copy()
+                new = b.output(p)      # = p off the band (a recycled array, not a copy)
                 if s.rk_order == 1:
                     stage(p, p, 0.0, ws[0], u, run, new)
                 elif s.rk_order == 2:
@@ -366,6 +367,7 @@ class FrontPropagator:
                     new, b.scratch = b.scratch, new
                     b.copy_to(new, b.scratch)
                 b.last = new
+                b.returned(new)
             out.append(new)
         self.steps += 1
         do_reinit = s.reinit_every > 0 and self.steps % s.reinit_every == 0
@@ -382,6 +384,15 @@ class FrontPropagator:
                 if bands is not None:
                     bands[f].last = None   # changed off the band too: resynchronise
         return out, dt
+
+    def _threads(self) -> ThreadPoolExecutor | None:
+        """The pool of the 3D kernels' extra threads (``settings.threads - 1``), or
+        ``None`` with one thread."""
+        if self.settings.threads <= 1:
+            return None
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=self.settings.threads - 1)
+        return self._pool
 
     def sign_change_box(self, k: int) -> tuple[slice, ...] | None:
         """Nodes of front ``k`` that can have become ``phi <= 0`` in the last :meth:`step`

@@ -17,6 +17,9 @@ rebuild costs that box, not the grid.
 
 from __future__ import annotations
 
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
@@ -24,7 +27,7 @@ from numpy.typing import NDArray
 _BIG = 1 << 30
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _interface(phi, i, j, k, nx, ny, nz):  # pragma: no cover - compiled
     """Whether the sign of ``phi > 0`` at (i, j, k) differs from a 6-neighbour's."""
     f = phi[i, j, k] > 0.0
@@ -36,7 +39,7 @@ def _interface(phi, i, j, k, nx, ny, nz):  # pragma: no cover - compiled
             (k < nz - 1 and (phi[i, j, k + 1] > 0.0) != f))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def build_band_3d(phi, kc, box, flags):  # pragma: no cover - compiled
     """Flat C-order indices (ascending) of the nodes within Chebyshev distance ``kc`` of
     an interface node of ``phi``.
@@ -145,8 +148,15 @@ class Band3D:
     """The band of one 3D front: flat indices, search box and scratch (reused every step).
 
     ``scratch`` equals the last returned phi (``last``) off the band, so a stage needs no
-    copy of the whole grid (as :class:`.narrow_band.Band`).
+    copy of the whole grid (as :class:`.narrow_band.Band`). The output of a step is a
+    recycled grid array as well (:meth:`output`): the array returned three steps ago, once
+    nobody but the band holds it, brought up to date on the nodes the two steps since
+    wrote (their bands), so a step costs its band's nodes, not the grid's.
     """
+
+    #: steps between a returned array and its reuse as an output: the caller may still
+    #: hold the previous step's arrays (a game keeps ``prev`` for the capture test)
+    RECYCLE_AFTER = 3
 
     def __init__(self, shape: tuple[int, ...], k: int) -> None:
         self.k = k
@@ -157,11 +167,19 @@ class Band3D:
         self.n = 0
         self.scratch = np.empty(self.shape)
         self.last: NDArray[np.float64] | None = None
+        # arrays returned by the last steps (oldest first) and the band each step wrote
+        self._returned: list[NDArray[np.float64]] = []
+        self._written: list[NDArray[np.int64]] = []
+        #: outputs that were recycled arrays (not copies), for the tests and benchmarks
+        self.recycled = 0
 
     def rebuild(self, phi: NDArray[np.float64]) -> int:
         """Find the band of ``phi`` again (a front moves < 1 cell per step: the search
         box is the previous band's grown by 2 cells, the whole grid the first time)."""
         b = self.box
+        if phi is not self.last:      # not a continuation: nothing returned can be reused
+            self._returned.clear()
+            self._written.clear()
         if b[1] > b[0]:
             b[0::2] -= 2
             b[1::2] += 2
@@ -171,6 +189,50 @@ class Band3D:
         self.n = len(self.idx)
         return self.n
 
+    def output(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A grid array equal to ``p`` (this band's ``last``) off the band, for the step's
+        stages to write the band into: the array returned :data:`RECYCLE_AFTER` steps ago
+        if only this band still refers to it (``sys.getrefcount``: the list, the local
+        name and the call's argument), updated from ``p`` on the nodes the steps since
+        wrote; otherwise ``p.copy()``."""
+        if len(self._returned) == self.RECYCLE_AFTER and p is self.last:
+            old = self._returned.pop(0)
+            if sys.getrefcount(old) == 2:        # the name ``old`` and the argument
+                for idx in self._written:
+                    _copy_nodes(p.reshape(-1), old.reshape(-1), idx)
+                self.recycled += 1
+                return old
+        return p.copy()
+
+    def returned(self, new: NDArray[np.float64]) -> None:
+        """Record ``new`` as this step's result (written on :attr:`idx`)."""
+        self._returned.append(new)
+        self._written.append(self.idx)
+        del self._returned[:-self.RECYCLE_AFTER]
+        del self._written[:-(self.RECYCLE_AFTER - 1)]
+
     def copy_to(self, src: NDArray[np.float64], dst: NDArray[np.float64]) -> None:
         """``dst <- src`` on the band's nodes."""
-        dst.reshape(-1)[self.idx] = src.reshape(-1)[self.idx]
+        _copy_nodes(src.reshape(-1), dst.reshape(-1), self.idx)
+
+
+@nb.njit(cache=True, nogil=True)
+def _copy_nodes(src, dst, idx):  # pragma: no cover - compiled
+    """``dst[idx] = src[idx]`` on flat arrays (no temporary, GIL released)."""
+    for m in range(idx.shape[0]):
+        q = idx[m]
+        dst[q] = src[q]
+
+
+def rebuild_bands(bands: list[Band3D], phis: list[NDArray[np.float64]],
+                  pool: ThreadPoolExecutor | None) -> None:
+    """:meth:`Band3D.rebuild` of every front, in ``pool``'s threads if one is given (the
+    compiled build releases the GIL; each front has its own band and scratch)."""
+    if pool is None or len(bands) < 2:
+        for b, p in zip(bands, phis):
+            b.rebuild(p)
+        return
+    jobs = [pool.submit(b.rebuild, p) for b, p in zip(bands[1:], phis[1:])]
+    bands[0].rebuild(phis[0])
+    for job in jobs:
+        job.result()

@@ -249,6 +249,61 @@ def test_band_front_stays_on_the_dense_front_over_a_solve() -> None:
     assert np.all(np.sign(banded[far]) == np.sign(dense[far]))
 
 
+def _band_run(settings: LevelSetSettings, keep: bool) -> tuple[list, list, int]:
+    """Two fronts in the hurricane on the band (re-initialised steps: the resynchronised
+    steps too): the fields after every step (copies), the arrays returned (if ``keep``:
+    all of them held, else only the current ones) and how many outputs were recycled
+    arrays."""
+    g = Grid.from_box(D128, 25)
+    prop = FrontPropagator(g, HURRICANE, settings)
+    phis = [prop.initial(np.array([60.0, 20.0, 30.0]), 9.0),
+            prop.initial(np.array([50.0, 50.0, 40.0]), 7.0)]
+    speeds = [prop.speed_field(30.0), prop.speed_field(20.0)]
+    fields, held = [], []
+    t = 0.1
+    for _ in range(14):
+        phis, dt = prop.step(phis, speeds, t, 2.0)
+        t += dt
+        fields.append([p.copy() for p in phis])
+        if keep:
+            held.append(phis)
+    return fields, held, sum(b.recycled for b in prop._bands3)
+
+
+@pytest.mark.parametrize("rk", [2, 3])
+def test_recycled_band_outputs_equal_fresh_copies_every_step(rk, monkeypatch) -> None:
+    """A band step writes into the array it returned three steps before (brought up to
+    date on the two bands written since) instead of a copy of the whole grid: every step's
+    fields equal those of the copying step bit for bit (RK2 and RK3, with re-initialised
+    steps in between), and arrays are reused. Catches a recycled array left stale on a
+    node that an earlier band wrote and the present band does not (a front out of step by
+    a cell there), and a swap of the RK3 buffers that breaks ``scratch == last``."""
+    from pe_ros.core.level_set.narrow_band_3d import Band3D
+
+    s = LevelSetSettings(grid_shape=25, band_cells=5.0, rk_order=rk, reinit_every=6)
+    recycled, _, n_recycled = _band_run(s, keep=False)
+    monkeypatch.setattr(Band3D, "RECYCLE_AFTER", 10 ** 9)
+    copied, _, n_copied = _band_run(s, keep=False)
+    assert n_recycled >= 10 and n_copied == 0
+    for a, b in zip(recycled, copied):
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_band_outputs_a_caller_holds_are_never_reused() -> None:
+    """A caller that keeps every returned field (as a game keeps ``prev``, a history or a
+    plan) must find them unchanged: the band reuses an array only when nobody else refers
+    to it. Catches recycling by age alone, which would overwrite the fields of three steps
+    before under the caller."""
+    s = LevelSetSettings(grid_shape=25, band_cells=5.0, reinit_every=0)
+    fields, held, n_recycled = _band_run(s, keep=True)
+    assert n_recycled == 0
+    assert len({id(p) for arrays in held for p in arrays}) == 2 * len(held)
+    for snap, arrays in zip(fields, held):
+        for x, y in zip(snap, arrays):
+            np.testing.assert_array_equal(x, y)
+
+
 def test_sign_change_box_keeps_arrival_times_exact() -> None:
     """The capture game records first-arrival times only inside
     :meth:`~FrontPropagator.sign_change_box`: in 3D they must equal the times recorded on
