@@ -46,7 +46,7 @@ from .problem import (
     FlowFasterThanVehicleWarning,
     Progress,
 )
-from .usable_set import usable_margin, usable_margin_subcell
+from .usable_set import POLISH_WINDOW_CELLS, usable_margin, usable_margin_subcell
 
 EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node in 2D;
 #                                  scaled by sqrt(d / 2) in d dimensions (0.92 > sqrt(3) / 2)
@@ -115,7 +115,26 @@ def ellipse_level(points: NDArray[np.float64], c: NDArray[np.float64],
     ``F / |grad F|`` with ``F = |M^-1 (X - c)| - rho``, zero on the ellipse with unit
     gradient there (a signed distance to first order near it)."""
     Minv = np.linalg.inv(M)
-    y = (np.asarray(points, float) - c) @ Minv.T
+    pts = np.asarray(points, float)
+    if pts.shape[-1] == 3 and pts.size > 3 * ELLIPSE_ROWS:
+        # a 3D grid: the same expression on blocks of rows (row by row the same
+        # arithmetic), so its temporaries stay in the cache and off the peak memory
+        rows = pts.reshape(-1, 3)
+        out = np.empty(len(rows))
+        for a in range(0, len(rows), ELLIPSE_ROWS):
+            out[a:a + ELLIPSE_ROWS] = _ellipse_rows(rows[a:a + ELLIPSE_ROWS], c, Minv, rho)
+        return out.reshape(pts.shape[:-1])
+    return _ellipse_rows(pts, c, Minv, rho)
+
+
+#: rows per block of :func:`ellipse_level` on a 3D grid
+ELLIPSE_ROWS = 16384
+
+
+def _ellipse_rows(pts: NDArray[np.float64], c: NDArray[np.float64],
+                  Minv: NDArray[np.floating], rho: float) -> NDArray[np.float64]:
+    """:func:`ellipse_level` at ``pts`` (shape ``(..., d)``) with ``Minv = M^-1``."""
+    y = (pts - c) @ Minv.T
     ny = np.linalg.norm(y, axis=-1)
     e1 = np.eye(len(c))[0]             # any unit direction at the centre (a cone tip)
     yhat = np.where(ny[..., None] > 0, y / np.maximum(ny, 1e-300)[..., None], e1)
@@ -185,6 +204,32 @@ def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> 
             warnings.warn(f"the flow is faster than {', '.join(everywhere)} everywhere in "
                           "the domain: their reachable sets drift away from their starts",
                           FlowFasterThanVehicleWarning, stacklevel=3)
+
+
+def _nearest_node(grid: Grid, x: NDArray[np.float64]) -> int:
+    """Flat C-order index of the grid node nearest to ``x``."""
+    ijk = np.rint((np.asarray(x, float) - np.asarray(grid.lower, float))
+                  / np.asarray(grid.spacing, float)).astype(np.int64)
+    ijk = np.clip(ijk, 0, np.array(grid.shape) - 1)
+    return int(np.ravel_multi_index(tuple(ijk), grid.shape))
+
+
+def _uncaught_at(node: int, phi_e: NDArray[np.float64], phi_ps: list[NDArray[np.float64]],
+                 r: float, h: float) -> bool:
+    """Whether node ``node`` (flat index; ``< 0``: none) proves that the capture test of
+    this step returns a margin ``< 0`` without running it.
+
+    Both tests return at most the lattice minimum of ``psi = max(phi_E, r - min_i
+    phi_P^i)`` (:func:`~.usable_set.usable_margin`; the sub-cell one refines only a value
+    above ``-POLISH_WINDOW_CELLS h`` and returns the unpolished value otherwise), and that
+    minimum is at most ``psi`` at any node. So ``psi(node) <= -POLISH_WINDOW_CELLS h``
+    means the test would return a value ``<= psi(node) < 0``: no capture at this step, and
+    the test's value is not needed (at a capture the previous step's test is run again).
+    ``psi`` here is the same expression, node by node, as the tests' own."""
+    if node < 0:
+        return False
+    cover = min(float(p.reshape(-1)[node]) for p in phi_ps)
+    return max(float(phi_e.reshape(-1)[node]), r - cover) <= -POLISH_WINDOW_CELLS * h
 
 
 def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_stop: float,
@@ -275,6 +320,11 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     if m_prev >= 0.0:
         return GameRun(CAPTURED, t_init, x_prev, t_init, t_init, 0, phis, history, arrival, grid,
                     prop)
+    # 3D: a node of the usable set (the last minimiser's) is a certificate that the next
+    # test cannot capture - see _uncaught_at - so the whole-grid test is skipped while it
+    # holds; the 2D games test every step as before
+    witness = _nearest_node(grid, x_prev) if grid.dimension == 3 else -1
+    have_prev = True                     # m_prev, x_prev are the last step's test
     prev = phis
     last_report = -1.0
     while t < t_stop - 1e-12:
@@ -301,12 +351,18 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
         for idx, k in enumerate(order):
             arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(idx))
         c2 = tick()
-        m, x = margin(phis)
+        tested = not _uncaught_at(witness, phis[ev.id], [phis[i] for i in pids], r,
+                                  grid.min_spacing)
+        if tested:
+            m, x = margin(phis)
+            witness = _nearest_node(grid, x) if witness >= 0 else -1
         c3 = tick()
         clock["steps_secs"] += c1 - c0
         clock["arrival_secs"] += c2 - c1
         clock["capture_test_secs"] += c3 - c2
-        if m >= 0.0:
+        if tested and m >= 0.0:
+            if not have_prev:            # the last step's test was skipped: the same call
+                m_prev, x_prev = margin(prev)
             X_f = x_prev
             if subcell:
                 # the sub-cell margin is minus the inradius of the usable set before T and
@@ -325,7 +381,10 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
                 history.append(T, fields_T)
             return GameRun(CAPTURED, T, X_f, t_init, t_new, prop.steps, fields_T, history,
                         arrival, grid, prop)
-        m_prev, x_prev, t = m, x, t_new
+        if tested:
+            m_prev, x_prev = m, x
+        have_prev = tested
+        t = t_new
         if progress is not None and (t - t0) / (t_stop - t0) - last_report >= 0.05:
             last_report = (t - t0) / (t_stop - t0)
             progress(lo + (hi - lo) * last_report, f"fronts at t={t:.3f} s")

@@ -159,3 +159,45 @@ def test_a_game_decided_before_its_fronts_start_is_flagged() -> None:
     game = res.games["E1"]
     assert game is not None and res.capture_times["E1"] == game.t_init == 2.5
     assert "refine" in res.message
+
+
+# the eq. (97) game ends against a wall of this small box (the warning says so): the test
+# compares two runs of the same game, not the game with open water
+@pytest.mark.filterwarnings("ignore::pe_ros.core.capture_game.problem."
+                            "CaptureOnDomainBoundaryWarning")
+@pytest.mark.parametrize("v_e", [1.0, 1.9])
+def test_skipped_capture_tests_leave_the_game_unchanged(v_e, monkeypatch) -> None:
+    """In 3D the whole-grid capture test is skipped at the steps where a node of the
+    usable set proves it cannot capture (:func:`~.propagation._uncaught_at`): T, X_f and
+    the steps equal those of the game that tests every step, bit for bit, with most tests
+    skipped - under Prop. 4.1 (sub-cell test) and for an evader faster than a pursuer (eq.
+    97, lattice test, whose previous value the secant needs), with 40-50 % of the tests
+    skipped here (more on finer grids, where the usable set is many cells deep). Catches a
+    certificate that skips a step where the test would capture (a late T), and a secant
+    fed the value of an older test than the previous step's."""
+    from pe_ros.core.capture_game import propagation
+    from pe_ros.core.capture_game.solve import solve_capture_game
+
+    prob = TeamGameProblem(UniformFlow(W), BOX, PURSUERS, [("E1", (4.0, 4.0, 4.0), v_e)],
+                           horizon=8.0).subgame("E1", ("P1", "P3"))
+    assert prob.prop_4_1 == (v_e < 1.8)
+    calls = {"n": 0}
+    for name in ("usable_margin", "usable_margin_subcell"):
+        real = getattr(propagation, name)
+
+        def counted(*a, real=real, **k):  # type: ignore[no-untyped-def]
+            calls["n"] += 1
+            return real(*a, **k)
+        monkeypatch.setattr(propagation, name, counted)
+    runs = []
+    for skip in (True, False):
+        if not skip:
+            monkeypatch.setattr(propagation, "_uncaught_at", lambda *a: False)
+        calls["n"] = 0
+        res = solve_capture_game(prob, COARSE, classify=False, paths=False)
+        assert res.captured
+        runs.append((res.capture_time, tuple(res.capture_point), res.steps, calls["n"]))
+    (T, X, steps, n_skip), (T0, X0, steps0, n_all) = runs
+    print(f"v_e={v_e}: T={T:.4f} s, {steps} steps, {n_skip} tests against {n_all}")
+    assert (T, X, steps) == (T0, X0, steps0)
+    assert n_all >= steps and n_skip <= n_all - 10     # the skip did happen
