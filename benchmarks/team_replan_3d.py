@@ -13,7 +13,13 @@ compiled 3D kernels buy), and the goal of the issue, one replan per 0.5 s of sim
 (printed as the ratio replan / 0.5 s; the live run's real-time factor is 0 in lockstep, so
 this is the rate at which the planner keeps up with a 1x real-time simulation).
 
-Usage: ``python benchmarks/team_replan_3d.py [--grids 33 49 64] [--repeats 5]``
+Where the time goes is printed per grid from the solver's own timings (summed over the
+teams): the front steps, the capture test, the arrival times, re-initialisation at T,
+classification and paths. ``--band`` / ``--threads`` override the preset's band and threads
+(the live planner's own settings are the preset's, see ``TeamPlanner``).
+
+Usage: ``python benchmarks/team_replan_3d.py [--grids 33 49 64] [--repeats 5] [--band 5]
+[--threads 2]``
 """
 
 from __future__ import annotations
@@ -42,12 +48,20 @@ def _problem(name: str) -> TeamGameProblem:
                            horizon=sc.simulation.t_max)
 
 
+PHASES = ("steps_secs", "capture_test_secs", "arrival_secs", "reinit_secs",
+          "classification_secs", "paths_secs", "total_secs")
+
+
 def _replan(problem: TeamGameProblem, teams: dict[str, tuple[str, ...]],
-            settings: LevelSetSettings) -> dict[str, float]:
+            settings: LevelSetSettings, phases: dict[str, float] | None = None
+            ) -> dict[str, float]:
     out = {}
     for ev, team in teams.items():
         res = solve_capture_game(problem.subgame(ev, team), settings)
         out[ev] = res.capture_time
+        if phases is not None:
+            for k in PHASES:
+                phases[k] = phases.get(k, 0.0) + res.timings.get(k, 0.0)
     return out
 
 
@@ -67,16 +81,24 @@ def main() -> None:
     parser.add_argument("--grids", type=int, nargs="+", default=[33, 49, 64])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--preset", default="fast", choices=["fast", "default", "accurate"])
+    parser.add_argument("--band", type=float, default=0.0,
+                        help="band half width in cells (0: the preset's)")
+    parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     problem = _problem(args.scenario)
     preset = getattr(LevelSetSettings, args.preset)
     lo, hi = problem.domain.lower, problem.domain.upper
 
     def settings(n: int, **kw) -> LevelSetSettings:
-        return replace(preset(), grid_shape=grid_shape(lo, hi, n), **kw)
+        s = replace(preset(), grid_shape=grid_shape(lo, hi, n), threads=args.threads)
+        if args.band:
+            s = replace(s, band_cells=args.band)
+        return replace(s, **kw)
 
     coarse = min(args.grids)
     teams = assign_teams(problem, settings(coarse)).teams
+    print(f"preset {args.preset}, band {settings(coarse).band_cells:g} cells, "
+          f"{args.threads} thread(s)")
     print(f"teams (Prop. 5.1 at {coarse}^3): "
           + "; ".join(f"{', '.join(t)} -> {e}" for e, t in teams.items()))
     numpy_path = settings(coarse, use_numba=False, band_cells=float("inf"))  # dense: no band
@@ -88,11 +110,14 @@ def main() -> None:
     for n in args.grids:
         s = settings(n)
         med, best = _median_s(lambda s=s: _replan(problem, teams, s), args.repeats)
-        T = _replan(problem, teams, s)
+        phases: dict[str, float] = {}
+        T = _replan(problem, teams, s, phases)
         ratio = f"{med / base:>8.3f}" if n == coarse else f"{'':>8}"
         print(f"{n:>4}^3 {'compiled':<8} {med:>9.2f} {best:>7.2f} {ratio} "
               f"{med / BUDGET_S:>8.1f}  "
-              + ", ".join(f"{e} {t:.3f}" for e, t in T.items()))
+              + ", ".join(f"{e} {t:.4f}" for e, t in T.items()))
+        print("       one replan: " + ", ".join(f"{k.removesuffix('_secs')} {v:.2f}"
+                                                for k, v in phases.items()) + " s")
 
 
 if __name__ == "__main__":
