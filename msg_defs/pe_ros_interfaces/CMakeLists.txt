@@ -23,6 +23,7 @@ set(msg_files
   "msg/EncounterArray.msg"
   "msg/ZermeloVoronoiCells.msg"
   "msg/ReachabilityPlan.msg"
+  "msg/FleetCommand.msg"
 )
 set(srv_files
   "srv/QueryFlow.srv"

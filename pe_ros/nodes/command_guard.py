@@ -1,4 +1,5 @@
-"""fleet_sim's guards on ``/<id>/cmd_vel``: who may command a vehicle, and who went silent.
+"""fleet_sim's guards on ``/<id>/cmd_vel`` and the fleet-wide ``/pe/fleet/command``: who may
+command a vehicle, and who went silent.
 
 **Assigned commanders** (:func:`assigned_commanders`). The run decides who steers each
 vehicle, exactly as ``pe-ros launch`` starts the nodes:
@@ -19,7 +20,10 @@ one in ``/ns``.
 ``MessageInfo``) and the ROS graph (``get_publishers_info_by_topic``: GID -> node). This keeps
 out a process that publishes on the topic by mistake or by a naive attack (zero commands from
 a stranger node froze every pursuer); node names are not authenticated, so a process that
-names itself ``planner`` is not kept out: that takes SROS2 (docs/threat_model.md).
+names itself ``planner`` is not kept out: that takes SROS2 (docs/threat_model.md). A
+fleet-wide command (``pe_ros_interfaces/FleetCommand``, one message for many vehicles) is
+checked the same way, vehicle by vehicle (:meth:`CommandGuard.may_command`): from its sender
+only the rows of the vehicles that sender is assigned to are taken.
 
 **Stall** (:class:`StallWatch`): a commanded vehicle that has not answered the states
 published for ``stall_timeout`` wall seconds ends the run with the status ``stalled`` naming
@@ -151,6 +155,28 @@ class CommandGuard:
         if ANYONE in allowed:
             return bool(pubs)
         return any(_node_of(p.node_namespace, p.node_name) in allowed for p in pubs)
+
+    def may_command(self, sender: str | None, vehicle_ids: Sequence[str]) -> list[bool]:
+        """For a fleet-wide command (``/pe/fleet/command``) from ``sender`` (:meth:`sender`
+        of the topic; None: unidentified): whether it may command each of ``vehicle_ids``.
+        The same rule as :meth:`verdict`, per vehicle of the message: a vehicle that accepts
+        anyone (``"*"``) takes it even from an unidentified sender."""
+        out = []
+        for vid in vehicle_ids:
+            allowed = self.commanders.get(vid, frozenset())
+            out.append(ANYONE in allowed or (sender is not None and sender in allowed))
+        return out
+
+    def publishers(self, topic: str) -> frozenset[str]:
+        """``/ns/name`` of every node with a publisher on ``topic``."""
+        return frozenset(_node_of(p.node_namespace, p.node_name)
+                         for p in self.node.get_publishers_info_by_topic(topic))
+
+    def present_among(self, vehicle_id: str, publishers: frozenset[str]) -> bool:
+        """:meth:`present` for a set of publishing nodes already looked up (one graph query
+        for a fleet-wide topic instead of one per vehicle)."""
+        allowed = self.commanders.get(vehicle_id, frozenset())
+        return bool(publishers) and (ANYONE in allowed or bool(allowed & publishers))
 
     def report(self) -> str:
         """One line on the commands refused so far (empty if none)."""

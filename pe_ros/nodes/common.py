@@ -15,6 +15,7 @@ from rclpy.executors import (
     ExternalShutdownException,
     MultiThreadedExecutor,
     ShutdownException,
+    SingleThreadedExecutor,
     TimeoutException,
 )
 from rclpy.node import Node
@@ -41,6 +42,9 @@ FLOW_QUERY = _topics.relative(_topics.FLOW_QUERY)
 REACHABILITY_PLAN = _topics.relative(_topics.REACHABILITY_PLAN)
 RUN_STATUS = _topics.relative(_topics.RUN_STATUS)
 ZVD_CELLS = _topics.relative(_topics.ZVD_CELLS)
+#: fleet-wide velocity commands (pe_ros_interfaces/FleetCommand) beside the fleet state:
+#: ``pe/fleet/command`` (``/pe/fleet/command`` in the default namespace)
+FLEET_COMMAND = _topics.relative(_topics.FLEET_STATE.rsplit("/", 1)[0] + "/command")
 
 
 def cmd_vel_topic(vehicle_id: str) -> str:
@@ -56,6 +60,29 @@ def odom_topic(vehicle_id: str) -> str:
 def flow_topic(vehicle_id: str) -> str:
     """``<id>/flow`` (relative; :func:`pe_ros.topics.flow_topic`)."""
     return _topics.relative(_topics.flow_topic(vehicle_id))
+
+
+def vehicle_publisher(node: Node, msg_type: type, topic: str, qos: QoSProfile):  # type: ignore[no-untyped-def]
+    """A publisher for one of many per-vehicle topics, without rclpy's default QoS-event
+    handlers (incompatible QoS / type warnings): each is a waitable that every executor spin
+    rebuilds into its wait set, and 1000 vehicles' handlers were most of a spin (issue 17).
+    The fleet-wide topics keep them."""
+    from rclpy.event_handler import PublisherEventCallbacks
+
+    return node.create_publisher(
+        msg_type, topic, qos,
+        event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
+def vehicle_subscription(node: Node, msg_type: type, topic: str, callback: Callable,  # type: ignore[type-arg]
+                         qos: QoSProfile):  # type: ignore[no-untyped-def]
+    """A subscription to one of many per-vehicle topics, without the default QoS-event
+    handlers (see :func:`vehicle_publisher`)."""
+    from rclpy.event_handler import SubscriptionEventCallbacks
+
+    return node.create_subscription(
+        msg_type, topic, callback, qos,
+        event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
 
 #: every step matters (lockstep, summaries): reliable, deep queue
@@ -364,8 +391,12 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
                 print(f"error: {exc}", file=sys.stderr)
                 return 2
             # two threads: a node's own callbacks stay mutually exclusive (default group); a
-            # reentrant group (the planner's action server) can run beside them
-            executor = MultiThreadedExecutor(num_threads=2)
+            # reentrant group (the planner's action server) can run beside them. A node that
+            # needs no concurrency says executor_threads = 1: rclpy's multi-threaded executor
+            # rebuilds its wait set per callback, twice the cost of a delivery (issue 17)
+            threads = int(getattr(node, "executor_threads", 2))
+            executor = (SingleThreadedExecutor() if threads == 1
+                        else MultiThreadedExecutor(num_threads=threads))
             executor.add_node(node)
             failed = Rejections(node, level="error")
             while not stop and rclpy.ok() and not getattr(node, "finished", False):

@@ -1,10 +1,14 @@
 """fleet_sim: the simulated fleet and the owner of simulation time.
 
 Steps :class:`pe_ros.core.sim.fleet.Fleet`, publishes ``/clock``, the fleet state, per-vehicle
-``/<id>/odom``, captures and the run status, and takes ``/<id>/cmd_vel`` (geometry_msgs/Twist,
-velocity relative to the flow) for pursuers and ``external`` evaders. When to step (start-up,
-``real_time_factor``, ``lockstep``: a live run that follows the offline closed loop step for
-step) is decided by :class:`pe_ros.core.sim.pacing.Pacer`.
+``/<id>/odom`` (to the vehicles whose odometry somebody subscribes to), captures and the run
+status, and takes the fleet-wide ``/pe/fleet/command`` (FleetCommand: ids and one array of
+velocities relative to the flow, the planner's) and, with ``vehicle_commands`` (default
+true), ``/<id>/cmd_vel`` (geometry_msgs/Twist) for pursuers and ``external`` evaders. The
+fleet state goes out as CDR bytes written by :class:`.fleet_arrays.FleetStateLayout` (the
+same FleetState message, without 4000 message objects per step at 1000 vehicles). When to
+step (start-up, ``real_time_factor``, ``lockstep``: a live run that follows the offline closed
+loop step for step) is decided by :class:`pe_ros.core.sim.pacing.Pacer`.
 
 Commands are taken only from the node the run assigned to each vehicle (the planner, the
 GT-DDP controller; ``pursuer_commanders`` / ``evader_commanders`` name others), and a run
@@ -20,7 +24,7 @@ import time
 import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from pe_ros_interfaces.msg import CaptureEvent, FleetState, RunStatus
+from pe_ros_interfaces.msg import CaptureEvent, FleetCommand, FleetState, RunStatus
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -31,6 +35,7 @@ from ..core.sim.pacing import FINISH, RESEND, START, STEP, Pacer, PacingSettings
 from ..core.sim.scenario import Scenario
 from . import common
 from .command_guard import CommandGuard, StallWatch, assigned_commanders, stall_reason
+from .fleet_arrays import FleetStateLayout, command_arrays
 from .parameters import at_least, parameters_of
 
 
@@ -38,11 +43,17 @@ class FleetSim(Node):
     """Node ``fleet_sim``: steps the fleet of the scenario and owns simulation time.
 
     Publishes ``/clock``, ``/pe/fleet/state`` (FleetState), ``/<id>/odom``, ``/pe/captures`` and
-    ``/pe/run/status`` (latched); subscribes to ``/<id>/cmd_vel`` (Twist, relative to the flow
-    [m/s]) of pursuers and ``external`` evaders, from their assigned commanders only; serves
+    ``/pe/run/status`` (latched); subscribes to ``/pe/fleet/command`` (FleetCommand) and, with
+    ``vehicle_commands``, ``/<id>/cmd_vel`` (Twist, relative to the flow [m/s]) of pursuers
+    and ``external`` evaders, from their assigned commanders only; serves
     ``~/reset`` (with ``allow_reset``). Step 0 waits for the listeners named in
     ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
     """
+
+    #: no callback needs another beside it (:func:`.common.run_node`)
+    executor_threads = 1
+    #: wall seconds between looking up which odometry topics have subscribers
+    ODOM_LISTENERS_PERIOD = 0.5
 
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("fleet_sim", **kwargs)
@@ -84,6 +95,9 @@ class FleetSim(Node):
         self.stall_timeout = p(
             "stall_timeout", 120.0, "wall seconds a commanded vehicle may leave the published "
             "states unanswered before the run ends 'stalled'; 0 = never", check=at_least(0.0))
+        self.vehicle_commands = bool(p(
+            "vehicle_commands", True, "also take /<id>/cmd_vel (Twist) per vehicle; the "
+            "fleet-wide /pe/fleet/command (FleetCommand) is always taken"))
         self.clock_pub = self.create_publisher(Clock, common.CLOCK, common.SENSOR)
         self.state_pub = self.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
         self.capture_pub = self.create_publisher(CaptureEvent, common.CAPTURES,
@@ -92,6 +106,10 @@ class FleetSim(Node):
         common.serve_reset(self, self._reset)
         self.odom_pubs: dict[str, object] = {}
         self.cmd_subs: list[object] = []
+        self.create_subscription(FleetCommand, common.FLEET_COMMAND, self._on_fleet_cmd,
+                                 common.RELIABLE)
+        self._odom_listened: list[tuple[int, str]] = []
+        self._odom_lookup = -np.inf
         self._load(scenario)
         self.timer = self.create_timer(0.005, self._tick)
 
@@ -107,11 +125,11 @@ class FleetSim(Node):
         self.cmd_subs = []
         for vid, ext in zip(self.fleet.ids, self.fleet.external):
             if vid not in self.odom_pubs:
-                self.odom_pubs[vid] = self.create_publisher(
-                    Odometry, common.odom_topic(vid), common.SENSOR)
-            if ext:
-                self.cmd_subs.append(self.create_subscription(
-                    Twist, common.cmd_vel_topic(vid),
+                self.odom_pubs[vid] = common.vehicle_publisher(
+                    self, Odometry, common.odom_topic(vid), common.SENSOR)
+            if ext and self.vehicle_commands:
+                self.cmd_subs.append(common.vehicle_subscription(
+                    self, Twist, common.cmd_vel_topic(vid),
                     lambda msg, info, vid=vid: self._on_cmd(vid, msg, info), common.RELIABLE))
         # a vehicle nobody may command moves with u = 0 (as offline): lockstep does not wait
         commanded = [v for v, names in commanders.items() if names]
@@ -119,6 +137,9 @@ class FleetSim(Node):
             self.get_logger().warning(
                 f"{vid} is external but no node is assigned to command it: it moves with "
                 "u = 0 (set evader_commanders to the node that steers it)")
+        self.layout = FleetStateLayout(fleet.ids, fleet.roles, self.frame_id,
+                                       scenario.dimension)
+        self._odom_lookup = -np.inf
         pacing = PacingSettings.of(sim, real_time_factor=self.rtf,
                                    lockstep=self.lockstep_override, start_delay=self.start_delay)
         self.pacer = Pacer(pacing, commanded)
@@ -147,6 +168,37 @@ class FleetSim(Node):
             self.get_logger().debug(f"{vid}: command clamped to max speed")
         self.stall.command(vid)
         if self.pacer.command(vid):
+            self._tick()
+
+    def _on_fleet_cmd(self, msg: FleetCommand, info) -> None:  # type: ignore[no-untyped-def]
+        """A fleet-wide command: the rows of the vehicles its sender commands are taken (as
+        many ``cmd_vel``), the others refused and counted like a stranger's ``cmd_vel``."""
+        try:
+            ids, u = command_arrays(msg, self.scenario.dimension)
+            rows = self.fleet.index_of(ids)
+        except cv.MalformedMessage as exc:
+            self.rejected(f"fleet command {exc.cause}", f"fleet command rejected: {exc}")
+            return
+        except KeyError as exc:
+            self.rejected("fleet command id", "fleet command rejected: unknown vehicle "
+                          f"{common.short(str(exc.args[0]) if exc.args else '?')}")
+            return
+        sender = self.guard.sender(common.FLEET_COMMAND, info)
+        may = np.array(self.guard.may_command(sender, ids), dtype=bool)
+        for k in np.flatnonzero(~may):
+            why = self.guard.refuse(ids[k], sender)
+            self.rejected("cmd_vel not from the assigned commander", why)
+        rows_ok, u_ok = rows[may], u[may]
+        took = self.fleet.set_commands(rows_ok, u_ok)
+        if not took.all():
+            k = int(np.flatnonzero(~took)[0])
+            vid = self.fleet.ids[rows_ok[k]]
+            self.rejected(f"cmd_vel of {vid}", f"rejected command: command for {vid} is not "
+                          f"finite: {u_ok[k].tolist()}")
+        taken = [self.fleet.ids[r] for r in rows_ok[took]]
+        for vid in taken:
+            self.stall.command(vid)
+        if taken and self.pacer.commands(taken):
             self._tick()
 
     def _tick(self) -> None:
@@ -187,9 +239,14 @@ class FleetSim(Node):
     def _everyone_there(self) -> bool:
         """Subscribers (so many, and the named nodes) and, in lockstep, a publisher of an
         assigned commander on every commanded cmd_vel topic (a stranger's does not count)."""
-        return all(there() for there in self.listeners_there) and (
-            not self.pacer.settings.lockstep or all(
-                self.guard.present(v, common.cmd_vel_topic(v)) for v in self.pacer.commanded))
+        if not all(there() for there in self.listeners_there):
+            return False
+        if not self.pacer.settings.lockstep:
+            return True
+        fleet_pubs = self.guard.publishers(common.FLEET_COMMAND)
+        return all(self.guard.present_among(v, fleet_pubs) or (
+            self.vehicle_commands and self.guard.present(v, common.cmd_vel_topic(v)))
+            for v in self.pacer.commanded)
 
     def _publish(self, captures) -> None:  # type: ignore[no-untyped-def]
         snap = self.fleet.snapshot()
@@ -201,10 +258,22 @@ class FleetSim(Node):
             self.capture_pub.publish(cv.capture_msg(c, self.frame_id))
             self.get_logger().info(
                 f"capture: {c.pursuer_id} caught {c.evader_id} at t={c.time:.3f} s")
-        for i, vid in enumerate(snap.ids):
+        for i, vid in self._odom_listeners(now):
             odom = cv.odometry_msg(snap, i, self.frame_id, self.base_frame)
             self.odom_pubs[vid].publish(odom)  # type: ignore[attr-defined]
-        self.state_pub.publish(cv.fleet_state_msg(snap, self.frame_id))
+        self.state_pub.publish(self.layout.encode(snap))
+
+    def _odom_listeners(self, now: float) -> list[tuple[int, str]]:
+        """(row, id) of the vehicles whose ``/<id>/odom`` has a subscriber, looked up at most
+        every ``ODOM_LISTENERS_PERIOD`` wall seconds: odometry nobody reads is not built (it
+        was 450 ms per step at 1000 vehicles); RViz, a recorder or a test that subscribes
+        gets it from the next lookup on."""
+        if now - self._odom_lookup >= self.ODOM_LISTENERS_PERIOD:
+            self._odom_lookup = now
+            self._odom_listened = [
+                (i, vid) for i, vid in enumerate(self.fleet.ids)
+                if self.odom_pubs[vid].get_subscription_count() > 0]  # type: ignore[attr-defined]
+        return self._odom_listened
 
     def _publish_status(self, finished: bool, reason: str) -> None:
         self.status_pub.publish(cv.run_status_msg(

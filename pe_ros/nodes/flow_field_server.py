@@ -2,13 +2,17 @@
 
 Publishes the field sampled on the scenario grid on ``/pe/flow/grid`` (latched), again
 every ``publish_period`` of simulation time when the field varies in time (time from
-``/clock``); publishes the flow felt by each vehicle on ``/<id>/flow`` (TwistStamped);
+``/clock``); publishes the flow felt by each vehicle on ``/<id>/flow`` (TwistStamped) for the
+vehicles whose topic has a subscriber (nobody reads 1000 of them per step: the fleet state
+was read and 1000 messages sent for nothing);
 answers ``/pe/flow/query`` (points + time -> velocities, optional Jacobians, status).
 For a stochastic flow (eq. 126) the velocities are the drift F (the mean field) and the
 grid and the query also carry the diffusion G (``noise_dimension``, ``diffusion``).
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
@@ -22,6 +26,7 @@ from ..core.flow.flow_field import FlowField
 from ..core.flow.flow_grid import grid_axes, sample_on_grid
 from ..core.sim.scenario import Scenario
 from . import common
+from .fleet_arrays import FleetStateLayout, header_and_step, snapshot_from_cdr
 
 #: the most points one ``/pe/flow/query`` may ask for (10^6 points took 29 s of the server)
 MAX_QUERY_POINTS = 100_000
@@ -35,14 +40,23 @@ class FlowFieldServer(Node):
     ``/pe/flow/query`` (QueryFlow) and ``~/reset``.
     """
 
+    #: no callback needs another beside it (:func:`.common.run_node`)
+    executor_threads = 1
+    #: wall seconds between looking up which ``/<id>/flow`` topics have subscribers
+    LISTENERS_PERIOD = 0.5
+
     def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
         super().__init__("flow_field_server", **kwargs)
+        self.layout: FleetStateLayout | None = None
+        self._listened: frozenset[str] = frozenset()
+        self._lookup = -np.inf
         self.scenario = common.declare_scenario(self)
         self.grid_pub = self.create_publisher(FlowGrid, common.FLOW_GRID, common.LATCHED)
         self.vehicle_pubs: dict[str, object] = {}
         self.rejected = common.Rejections(self)
         self.create_subscription(Clock, common.CLOCK, self._on_clock, common.SENSOR)
-        self.create_subscription(FleetState, common.FLEET_STATE, self._on_fleet, common.RELIABLE)
+        self.create_subscription(FleetState, common.FLEET_STATE, self._on_fleet, common.RELIABLE,
+                                 raw=True)
         self.create_service(QueryFlow, common.FLOW_QUERY, self._on_query)
         common.serve_reset(self, self._reset)
         self._load(self.scenario)
@@ -54,6 +68,7 @@ class FlowFieldServer(Node):
         for v in scenario.vehicles:     # created up front so recorders see them at once
             self._vehicle_pub(v.id)
         self.next_publish = 0.0
+        self.layout, self._lookup = None, -np.inf
         self._publish_grid(0.0)
         self.get_logger().info(
             f"serving {self.flow.name} flow of scenario '{scenario.name}' "
@@ -91,29 +106,47 @@ class FlowFieldServer(Node):
                 self.rejected("clock", f"no flow grid at /clock t = {t}: "
                               f"{type(exc).__name__}: {common.short(str(exc), 300)}")
 
-    def _on_fleet(self, msg: FleetState) -> None:
+    def _listeners(self) -> frozenset[str]:
+        """Ids whose ``/<id>/flow`` has a subscriber, looked up at most every
+        ``LISTENERS_PERIOD`` wall seconds."""
+        now = time.monotonic()
+        if now - self._lookup >= self.LISTENERS_PERIOD:
+            self._lookup = now
+            self._listened = frozenset(vid for vid, pub in self.vehicle_pubs.items()
+                                       if pub.get_subscription_count() > 0)  # type: ignore[attr-defined]
+        return self._listened
+
+    def _on_fleet(self, data: bytes) -> None:
+        listened = self._listeners()
+        if not listened:
+            return
+        header, step = header_and_step(data)
         try:
             # an unknown role raised here and stopped the node; an id outside the scenario
             # got a publisher of its own (``bad id!``: InvalidTopicNameException, the end)
-            snap = cv.checked_snapshot(msg, self.scenario.dimension, self.roles)
+            snap = snapshot_from_cdr(data, self.scenario.dimension, self.roles, self.layout)
         except cv.MalformedMessage as exc:
-            self.rejected(exc.cause, f"rejected fleet state {msg.step}: {exc}")
+            self.rejected(exc.cause, f"rejected fleet state {step}: {exc}")
             return
+        if self.layout is None:
+            self.layout = FleetStateLayout(snap.ids, snap.roles, header.frame_id,
+                                           self.scenario.dimension)
         if not len(snap.ids):
             return
         try:
             w = self.flow.velocity(snap.positions, snap.time)
         except Exception as exc:  # noqa: BLE001 - a bad state must never stop the server
-            self.rejected("flow", f"no flow at fleet state {msg.step}: "
+            self.rejected("flow", f"no flow at fleet state {step}: "
                           f"{type(exc).__name__}: {common.short(str(exc), 300)}")
             return
         for vid, wi in zip(snap.ids, w):
-            self._vehicle_pub(vid).publish(cv.flow_twist_msg(msg.header, wi))  # type: ignore[attr-defined]
+            if vid in listened:
+                self._vehicle_pub(vid).publish(cv.flow_twist_msg(header, wi))  # type: ignore[attr-defined]
 
     def _vehicle_pub(self, vid: str):  # type: ignore[no-untyped-def]
         if vid not in self.vehicle_pubs:
-            self.vehicle_pubs[vid] = self.create_publisher(
-                TwistStamped, common.flow_topic(vid), common.SENSOR)
+            self.vehicle_pubs[vid] = common.vehicle_publisher(
+                self, TwistStamped, common.flow_topic(vid), common.SENSOR)
         return self.vehicle_pubs[vid]
 
     def _on_query(self, req: QueryFlow.Request, res: QueryFlow.Response) -> QueryFlow.Response:

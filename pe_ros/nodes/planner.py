@@ -2,8 +2,10 @@
 
 For every fleet state it asks the planner of its mode (:mod:`pe_ros.core.planners`:
 ``relay``, ``zvd``, ``reachability``) for a :class:`~pe_ros.core.sim.decision.Decision` and
-publishes what the decision holds: a ``/<id>/cmd_vel`` for every pursuer (unless a
-controller steers), ``/pe/assignments`` stamped with that state's time, and the payloads
+publishes what the decision holds: one ``/pe/fleet/command`` (FleetCommand: every pursuer's
+velocity in one array) unless a controller steers - and with ``vehicle_commands`` also a
+``/<id>/cmd_vel`` per pursuer, for a simulator that takes no FleetCommand -,
+``/pe/assignments`` stamped with that state's time, and the payloads
 present - Zermelo-Voronoi cells (``diagram``) every ``cells_period``, a new capture-game
 plan (``plan``, ``new_plan``) - plus the decision's notes and error as log lines.
 
@@ -14,9 +16,11 @@ Chapter 3 live check (:mod:`.encounter_service`): ``~/assess_encounter`` judges 
 
 from __future__ import annotations
 
+import numpy as np
 from geometry_msgs.msg import Twist
 from pe_ros_interfaces.msg import (
     AssignmentArray,
+    FleetCommand,
     FleetState,
     ReachabilityPlan,
     ZermeloVoronoiCells,
@@ -36,6 +40,13 @@ from ..viz.front_meshes import front_meshes
 from . import common
 from .capture_game_action import CaptureGameAction
 from .encounter_service import EncounterService
+from .fleet_arrays import (
+    FleetStateLayout,
+    assignment_array_cdr,
+    fleet_command_msg,
+    header_and_step,
+    snapshot_from_cdr,
+)
 from .parameters import at_least, parameters_of
 from .reach_parameters import ReachParameters
 
@@ -43,8 +54,10 @@ from .reach_parameters import ReachParameters
 class Planner(CaptureGameAction, EncounterService, Node):
     """Node ``planner``: assignments and pursuit commands for every fleet state.
 
-    Mode ``relay`` | ``zvd`` | ``reachability``. Subscribes to ``/pe/fleet/state``; publishes
-    ``/pe/assignments`` (latched history), ``/<id>/cmd_vel`` (unless a controller steers),
+    Mode ``relay`` | ``zvd`` | ``reachability``. Subscribes to ``/pe/fleet/state`` (read from its
+    CDR bytes, :mod:`.fleet_arrays`); publishes ``/pe/assignments`` (latched history),
+    ``/pe/fleet/command`` (unless a controller steers; per pursuer ``/<id>/cmd_vel`` too with
+    ``vehicle_commands``),
     ``/pe/zvd/cells``, ``/pe/reachability/plan`` and, with ``assess_pairs``, ``/pe/encounters``;
     serves ``~/reset`` (refused unless ``allow_reset`` is true at start), ``~/assess_encounter``
     and the action ``~/solve_capture_game`` (bad requests logged once per cause, then
@@ -70,11 +83,17 @@ class Planner(CaptureGameAction, EncounterService, Node):
             "front_snapshots", 5, "reachability: number of predicted times (evenly from the "
             "fronts' start to capture) at which the plan carries every front and the usable "
             "set", check=at_least(1), live=True)
+        self.vehicle_commands = bool(params.declare(
+            "vehicle_commands", False, "also publish each pursuer's command on /<id>/cmd_vel "
+            "(Twist), for a simulator that takes no /pe/fleet/command"))
         self.next_assessment = self.next_cells = 0.0
         self.rejected = common.Rejections(self)
         self.last_snapshot = None
         self.last_step = -1
         self.cmd_pubs: dict[str, object] = {}
+        self.layout: FleetStateLayout | None = None
+        self.command_pub = self.create_publisher(FleetCommand, common.FLEET_COMMAND,
+                                                 common.RELIABLE)
         self.cells_pub = self.create_publisher(ZermeloVoronoiCells, common.ZVD_CELLS,
                                                common.RELIABLE)
         # one plan per team (chapter 5) may go out at one state: keep one per evader
@@ -88,7 +107,7 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.assign_pub = self.create_publisher(AssignmentArray, common.ASSIGNMENTS,
                                                 common.LATCHED_LOG)
         self.create_subscription(FleetState, common.FLEET_STATE, self._on_state,
-                                 common.RELIABLE)
+                                 common.RELIABLE, raw=True)
         common.serve_reset(self, self._reset)
         self._load(scenario)
         self.start_capture_game_action()
@@ -113,14 +132,15 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.roles = {v.id: v.role for v in scenario.vehicles}
         self.reach_settings, self.policy = settings, policy
         self.last_step, self.next_cells = -1, 0.0
+        self.layout = None
         self.reach.report(settings)
         note = stochastic_note(scenario, mode, confidence=settings.confidence)
         if note:     # only a mode that plays Prop. 6.1's game gets here with a noisy flow
             self.get_logger().info(note)
-        for v in scenario.pursuers:
+        for v in scenario.pursuers if self.vehicle_commands else ():
             if v.id not in self.cmd_pubs:
-                self.cmd_pubs[v.id] = self.create_publisher(
-                    Twist, common.cmd_vel_topic(v.id), common.RELIABLE)
+                self.cmd_pubs[v.id] = common.vehicle_publisher(
+                    self, Twist, common.cmd_vel_topic(v.id), common.RELIABLE)
         # Prop. 2.3 / Cor. 2.3: capture is guaranteed iff q_bar < u_bar - w_bar (eq. 32)
         guarantee = check_scenario(scenario, scenario.flow)
         if not guarantee.guaranteed:
@@ -145,24 +165,28 @@ class Planner(CaptureGameAction, EncounterService, Node):
         return f"planning for {scenario.name}"
 
     # -- decisions ---------------------------------------------------------------------
-    def _on_state(self, msg: FleetState) -> None:
+    def _on_state(self, data: bytes) -> None:
+        header, step = header_and_step(data)
         # fleet_sim re-sends state 0 until someone answers: answer each step only once
-        if msg.step == self.last_step and msg.step == 0:
+        if step == self.last_step and step == 0:
             return
         try:
-            snap = cv.checked_snapshot(msg, self.scenario.dimension, self.roles)
+            snap = snapshot_from_cdr(data, self.scenario.dimension, self.roles, self.layout)
         except cv.MalformedMessage as exc:
             # refused before planning, and the node keeps running (an exception here would
             # stop it: a NaN position made the relay planner raise)
-            self.rejected(exc.cause, f"rejected fleet state {msg.step}: {exc}")
+            self.rejected(exc.cause, f"rejected fleet state {step}: {exc}")
             return
+        if self.layout is None:       # the scenario's fleet, checked: later states read fast
+            self.layout = FleetStateLayout(snap.ids, snap.roles, header.frame_id,
+                                           self.scenario.dimension)
         try:
             decision = self.policy.plan(snap, self.flow)
         except Exception as exc:  # noqa: BLE001 - a state the checks let through must not stop us
-            self.rejected("planning", f"fleet state {msg.step} not planned: "
+            self.rejected("planning", f"fleet state {step} not planned: "
                           f"{type(exc).__name__}: {common.short(str(exc), 300)}")
             return
-        self.last_step = msg.step
+        self.last_step = step
         log = self.get_logger()
         for note in decision.notes:
             log.warning(f"{self.mode}: {note}", throttle_duration_sec=10.0)
@@ -170,11 +194,8 @@ class Planner(CaptureGameAction, EncounterService, Node):
             log.warning(f"{self.mode} replan failed, pursuers intercept: {decision.error}",
                         throttle_duration_sec=5.0)
         if self.scenario.planner.commands:          # else a controller node steers
-            for vid, role in zip(snap.ids, snap.roles):
-                if role == PURSUER and vid in self.cmd_pubs and vid in decision.controls:
-                    self.cmd_pubs[vid].publish(  # type: ignore[attr-defined]
-                        cv.twist_msg(decision.controls[vid]))
-        self.assign_pub.publish(cv.assignment_array_msg(decision, msg.header.stamp, self.mode))
+            self._publish_commands(snap, decision, header, step)
+        self.assign_pub.publish(assignment_array_cdr(decision, header.stamp, self.mode))
         self.last_snapshot = snap
         if decision.new_plan and decision.plan is not None:
             # a team plan (chapter 5) holds one plan per team; 3D fronts go out as meshes
@@ -186,11 +207,27 @@ class Planner(CaptureGameAction, EncounterService, Node):
             self.next_cells = snap.time + self.cells_period
             where = dict(zip(snap.ids, snap.positions))
             self.cells_pub.publish(cv.zvd_cells_msg(
-                self._in_domain(decision.diagram), msg.header,
+                self._in_domain(decision.diagram), header,
                 {t: where[t] for t in decision.target_ids}))
         if self.assess_pairs and snap.time >= self.next_assessment - 1e-9:
             self.next_assessment = snap.time + self.assess_period
-            self._publish_encounters(snap, decision.active_pursuer_of(), msg.header)
+            self._publish_encounters(snap, decision.active_pursuer_of(), header)
+
+    def _publish_commands(self, snap, decision, header, step: int) -> None:  # type: ignore[no-untyped-def]
+        """Every pursuer's command of ``decision`` in one FleetCommand (u = 0 where the
+        decision holds None), and per pursuer on ``/<id>/cmd_vel`` with ``vehicle_commands``."""
+        d = snap.positions.shape[1]
+        ids = [vid for vid, role in zip(snap.ids, snap.roles)
+               if role == PURSUER and vid in decision.controls]
+        u = np.zeros((len(ids), d))
+        for k, vid in enumerate(ids):
+            if decision.controls[vid] is not None:
+                u[k] = np.asarray(decision.controls[vid], dtype=float)[:d]
+        self.command_pub.publish(fleet_command_msg(ids, u, header.stamp, step))
+        for vid in ids:
+            if vid in self.cmd_pubs:
+                self.cmd_pubs[vid].publish(  # type: ignore[attr-defined]
+                    cv.twist_msg(decision.controls[vid]))
 
     @staticmethod
     def _plan_msg(p, fronts):  # type: ignore[no-untyped-def]

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from pe_ros_interfaces.msg import FleetState, RunStatus
+from pe_ros_interfaces.msg import FleetCommand, FleetState, RunStatus
 from pe_ros_interfaces.srv import ResetScenario
 from rclpy.parameter import Parameter
 
@@ -51,12 +51,19 @@ class Flood:
     can stop, docs/threat_model.md; this is the issue's stranger sending valid commands.)"""
 
     def __init__(self, ros, topics: list[str], u: tuple[float, float],  # type: ignore[no-untyped-def]
-                 period: float = 0.01) -> None:
+                 period: float = 0.01, fleet_ids: tuple[str, ...] = ()) -> None:
         self.period = period
         self.node = ros.node("stranger")
-        self.pubs = [self.node.create_publisher(Twist, t, common.RELIABLE) for t in topics]
-        self.msg = Twist()
-        self.msg.linear.x, self.msg.linear.y = u
+        self.msg: Twist | FleetCommand
+        if fleet_ids:     # one FleetCommand for these vehicles on /pe/fleet/command instead
+            self.pubs = [self.node.create_publisher(FleetCommand, common.FLEET_COMMAND,
+                                                    common.RELIABLE)]
+            self.msg = FleetCommand(dimension=2, ids=list(fleet_ids),
+                                    velocities=[float(c) for _ in fleet_ids for c in u])
+        else:
+            self.pubs = [self.node.create_publisher(Twist, t, common.RELIABLE) for t in topics]
+            self.msg = Twist()
+            self.msg.linear.x, self.msg.linear.y = u
         self.sent = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -77,7 +84,8 @@ class Flood:
         self._thread.join(timeout=5)
 
 
-def test_a_strangers_zero_commands_no_longer_change_the_result(ros, tmp_path) -> None:
+@pytest.mark.parametrize("path", ["cmd_vel", "fleet_command"])
+def test_a_strangers_zero_commands_no_longer_change_the_result(ros, tmp_path, path) -> None:
     """The issue's finding: valid zero commands from another node to every pursuer gave 0
     captures and status time_limit. At twice real time a step is 25 ms of wall time and the
     stranger sends a zero to each pursuer every 10 ms, so with the old fleet_sim the command
@@ -85,7 +93,10 @@ def test_a_strangers_zero_commands_no_longer_change_the_result(ros, tmp_path) ->
     With the stranger on from before step 0 to the end, the live run must end all_captured
     with the offline closed loop's capture (same pursuer, within one step) in summary.json,
     and the stranger's commands must have reached fleet_sim and been counted as ignored (so
-    they were really there)."""
+    they were really there). ``fleet_command``: the stranger sends the zeros as one
+    FleetCommand for both pursuers (the planner's own path): catches a fleet-wide command
+    path that bypasses the guard."""
+    fleet_ids = ("p1", "p2") if path == "fleet_command" else ()
     path = tmp_path / "guarded.yaml"
     path.write_text(SCENARIO.replace("real_time_factor: 0.0", "real_time_factor: 2.0"))
     sc = scenario_file.load(str(path))
@@ -102,9 +113,10 @@ def test_a_strangers_zero_commands_no_longer_change_the_result(ros, tmp_path) ->
         Parameter("scenario", value=str(path)), Parameter("wait_for_subscribers", value=3),
         Parameter("wait_for_nodes", value=["planner", "run_monitor", "starter"])]))
     with Flood(ros, [common.cmd_vel_topic("p1"), common.cmd_vel_topic("p2")],
-               (0.0, 0.0)) as flood:
-        ros.wait_matched(*flood.pubs, *ros.endpoints(sim, common.cmd_vel_topic("p1")),
-                         *ros.endpoints(sim, common.cmd_vel_topic("p2")))
+               (0.0, 0.0), fleet_ids=fleet_ids) as flood:
+        topics = ([common.FLEET_COMMAND] if fleet_ids
+                  else [common.cmd_vel_topic("p1"), common.cmd_vel_topic("p2")])
+        ros.wait_matched(*flood.pubs, *(e for t in topics for e in ros.endpoints(sim, t)))
         ros.node("starter").create_subscription(FleetState, common.FLEET_STATE,
                                                 lambda m: None, common.RELIABLE)
         ros.wait_for(lambda: monitor.written, timeout=60, what="summary.json")

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from geometry_msgs.msg import Twist
-from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetState
+from pe_ros_interfaces.msg import Assignment, AssignmentArray, FleetCommand, FleetState
 from rclpy.parameter import Parameter
 
 from pe_ros import scenario_file
@@ -19,8 +19,12 @@ pytestmark = pytest.mark.ros
 
 
 def test_relay_commands_and_assignments(ros) -> None:
+    """The relay decision goes out as one FleetCommand and, with ``vehicle_commands``, as the
+    same commands per pursuer on ``cmd_vel``. Catches a fleet command whose rows are not its
+    ids' (ids and velocities built in different orders) or that differs from the Twists."""
     planner = ros.add(Planner(context=ros.context, parameter_overrides=[
-        Parameter("scenario", value="chapter2_one_target")]))
+        Parameter("scenario", value="chapter2_one_target"),
+        Parameter("vehicle_commands", value=True)]))
     sc = scenario_file.load("chapter2_one_target")
     flow = sc.flow
     snap = Fleet(sc).snapshot()
@@ -29,6 +33,9 @@ def test_relay_commands_and_assignments(ros) -> None:
     node = ros.node("planner_client")
     cmds: dict[str, Twist] = {}
     assignments: list[AssignmentArray] = []
+    fleet_cmds: list[FleetCommand] = []
+    node.create_subscription(FleetCommand, common.FLEET_COMMAND, fleet_cmds.append,
+                             common.RELIABLE)
     for v in sc.pursuers:
         node.create_subscription(Twist, common.cmd_vel_topic(v.id),
                                  lambda m, vid=v.id: cmds.__setitem__(vid, m), common.RELIABLE)
@@ -38,9 +45,12 @@ def test_relay_commands_and_assignments(ros) -> None:
     ros.wait_matched(pub, *ros.endpoints(planner, common.FLEET_STATE),
                      *(e for v in sc.pursuers for n in (node, planner)
                        for e in ros.endpoints(n, common.cmd_vel_topic(v.id))),
-                     *ros.endpoints(node, common.ASSIGNMENTS))
+                     *ros.endpoints(node, common.ASSIGNMENTS),
+                     *ros.endpoints(node, common.FLEET_COMMAND),
+                     *ros.endpoints(planner, common.FLEET_COMMAND))
     pub.publish(fleet_state_msg(snap))
-    ros.wait_for(lambda: assignments and len(cmds) == len(sc.pursuers), what="planner reply")
+    ros.wait_for(lambda: assignments and fleet_cmds and len(cmds) == len(sc.pursuers),
+                 what="planner reply")
 
     active = [a for a in assignments[0].assignments if a.role == Assignment.ROLE_ACTIVE]
     assert [(a.pursuer_id, a.target_id) for a in active] == [("p4", "e1")]
@@ -49,6 +59,12 @@ def test_relay_commands_and_assignments(ros) -> None:
     for pid, u in expected.controls.items():
         np.testing.assert_allclose([cmds[pid].linear.x, cmds[pid].linear.y], u, atol=1e-12)
     assert np.hypot(cmds["p4"].linear.x, cmds["p4"].linear.y) == pytest.approx(1.2)
+    fc = fleet_cmds[0]
+    assert fc.step == snap.step and fc.dimension == 2
+    assert list(fc.ids) == [v.id for v in sc.pursuers]
+    rows = np.asarray(fc.velocities).reshape(-1, 2)
+    for pid, u in zip(fc.ids, rows):
+        assert u.tolist() == [cmds[pid].linear.x, cmds[pid].linear.y], pid
 
 
 def test_assess_encounter_service_and_published_encounters(ros) -> None:

@@ -191,6 +191,37 @@ class Fleet:
         self.command_time[i] = self.time
         return vec
 
+    def index_of(self, vehicle_ids: tuple[str, ...] | list[str]) -> NDArray[np.intp]:
+        """Row of each id (KeyError for an unknown one)."""
+        return np.fromiter((self._index[v] for v in vehicle_ids), dtype=np.intp,
+                           count=len(vehicle_ids))
+
+    def set_commands(self, rows: NDArray[np.intp], u: NDArray[np.float64]
+                     ) -> NDArray[np.bool_]:
+        """:meth:`set_command` for many vehicles at once: ``rows`` (k,) from :meth:`index_of`,
+        ``u`` (k, d). Rows whose command is not finite are left as they were; returns which
+        rows were taken. Every stored command equals what :meth:`set_command` stores for it,
+        bit for bit: a command well inside its max speed is kept as is (``clamp_speed``
+        returns it unchanged), any other goes through ``clamp_speed`` itself."""
+        u = np.asarray(u, dtype=float)
+        d = self.scenario.dimension
+        if u.size != len(rows) * d:
+            raise ValueError(f"{len(rows)} commands of {d} components, got {u.size} numbers")
+        u = u.reshape(len(rows), d)
+        ok: NDArray[np.bool_] = np.asarray(np.isfinite(u).all(axis=1), dtype=bool)
+        rows, u = rows[ok], u[ok]
+        limit = self.max_speeds[rows]
+        # |u|^2 below (limit (1 - 1e-9))^2 with |u| < 1e150: |u| <= limit whatever the
+        # rounding of the norm, so clamp_speed would return u itself
+        inside = (np.abs(u).max(axis=1, initial=0.0) < _SQUARE_SAFE) & (
+            np.einsum("ij,ij->i", u, u) < (limit * (1.0 - 1e-9)) ** 2)
+        out = u.copy()
+        for k in np.flatnonzero(~inside):
+            out[k] = clamp_speed(u[k], float(limit[k]))
+        self.commands[rows] = out
+        self.command_time[rows] = self.time
+        return ok
+
     def controls(self) -> NDArray[np.float64]:
         """u for every vehicle over the coming step (n, d)."""
         stale = (self.time - self.command_time) > self.sim.command_timeout + 1e-12

@@ -83,6 +83,11 @@ class Pacer:
         self.fresh.add(vehicle_id)
         return self.started and self.settings.real_time_factor == 0.0
 
+    def commands(self, vehicle_ids: Iterable[str]) -> bool:
+        """:meth:`command` for several vehicles at once (one fleet-wide command message)."""
+        self.fresh.update(vehicle_ids)
+        return self.started and self.settings.real_time_factor == 0.0
+
     def published(self, now: float) -> None:
         """A state was published at wall time ``now``: wait for fresh answers to it."""
         self.fresh = set()
