@@ -152,12 +152,17 @@ def hj_fair(level: str, grid: Grid, phi0: np.ndarray) -> Callable[[], np.ndarray
 
 
 def time_at(points: list[tuple[float, float]], target: float) -> tuple[float, str]:
-    """Time to reach ``target`` error from (error, time) points ordered by grid:
-    log-log interpolation between the two grids that bracket it; ``(t, "<=")`` if the
-    coarsest grid is already below it, ``(nan, "")`` if no grid reaches it."""
-    if points[0][0] <= target:
-        return points[0][1], "<="
-    for (e0, t0), (e1, t1) in zip(points, points[1:]):
+    """Time to reach ``target`` error from (error, time) points ordered by grid, coarse to
+    fine. The errors are first replaced by their envelope ``max(e[i:])`` (a grid counts as
+    reaching the target only if every finer grid does too: a lucky cancellation on one
+    coarse grid does not count); then log-log interpolation between the two grids that
+    bracket the target. ``(t, "<=")`` if the coarsest grid is already below it,
+    ``(nan, "")`` if no grid reaches it."""
+    env = [max(e for e, _ in points[i:]) for i in range(len(points))]
+    pts = [(e, t) for e, (_, t) in zip(env, points)]
+    if pts[0][0] <= target:
+        return pts[0][1], "<="
+    for (e0, t0), (e1, t1) in zip(pts, pts[1:]):
         if e0 >= target >= e1 and e1 < e0:
             f = math.log(e0 / target) / math.log(e0 / e1)
             return math.exp(math.log(t0) + f * math.log(t1 / t0)), ""
