@@ -5,12 +5,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 
 def solve(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "pe_ros.cli", "solve", *args],
                           capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_relay_predictive_reports_intercepts_fallbacks_and_the_relay(tmp_path: Path) -> None:
     """The predictive relay on section 2.7's one-target scenario. Catches: the option not
     reaching the planner (same capture as the relay), a fallback count off by one (the
@@ -37,6 +40,7 @@ def test_relay_predictive_reports_intercepts_fallbacks_and_the_relay(tmp_path: P
     assert (tmp_path / "p.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_zvd_predictive_and_a_refused_law() -> None:
     """Method II on predicted intercepts captures every target and reports the eq. (7) run;
     the ROLS law cannot be combined with it: one error line, exit 2, no traceback."""
