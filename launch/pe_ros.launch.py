@@ -3,9 +3,9 @@
     ros2 launch pe_ros pe_ros.launch.py scenario:=demo rerun:=false record:=true
 
 Arguments (``ros2 launch pe_ros pe_ros.launch.py --show-args``): ``scenario``, ``use_sim_time``,
-``rerun``, ``markers``, ``record``, ``namespace``, ``output_dir``. The nodes and their parameters
-are those of ``pe-ros launch`` (pe_ros.launch_description.plan_from_arguments computes them with
-the same functions);
+``rerun``, ``markers``, ``record``, ``namespace``, ``params_file``, ``output_dir``. The nodes and
+their parameters are those of ``pe-ros launch`` (pe_ros.launch_description.plan_from_arguments
+computes them with the same functions);
 fleet_sim waits for every listener by name, so none misses step 0. The launch ends when
 run_monitor exits, i.e. when the run has finished and summary.json is written.
 """
@@ -27,7 +27,8 @@ def _start_nodes(context):
     for planned in plan_from_arguments(texts):
         node = Node(package="pe_ros", executable=planned.name, name=planned.name,
                     namespace=planned.namespace, remappings=list(planned.remappings),
-                    parameters=[planned.parameters], output="screen")
+                    parameters=[*planned.parameter_files, planned.parameters],
+                    output="screen")
         actions.append(node)
         if planned.name == "run_monitor":
             actions.append(RegisterEventHandler(OnProcessExit(

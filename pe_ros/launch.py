@@ -39,6 +39,8 @@ class LaunchOptions:
     * ``namespace``: every node (and the hosted monitor) under ``/namespace``, ``/clock``
       remapped to ``/namespace/clock`` (:func:`namespace_arguments`); "" = the default ``/``.
     * ``use_sim_time``: every node but fleet_sim takes its time from ``/clock``.
+    * ``params_file``: a ROS parameter file (``--params-file``) for every node; the run's own
+      parameters (scenario, listeners, paths) still win.
     """
 
     output_dir: Path
@@ -58,6 +60,7 @@ class LaunchOptions:
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)
     namespace: str = ""
     use_sim_time: bool = False
+    params_file: Path | None = None
 
     def __post_init__(self) -> None:
         ns = self.namespace.strip("/")
@@ -243,6 +246,10 @@ def namespace_kwargs(namespace: str) -> dict[str, Any]:
         if ns else {}
 
 
+def _params_file_arguments(opts: LaunchOptions) -> list[str]:
+    return [] if opts.params_file is None else ["--params-file", str(opts.params_file)]
+
+
 def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, dict[str, Any]],
                       opts: LaunchOptions, stop) -> LaunchResult:  # type: ignore[no-untyped-def]
     import rclpy
@@ -261,7 +268,7 @@ def _launch_processes(scenario: Scenario, nodes: list[str], params: dict[str, di
         for name in nodes:
             cmd = [sys.executable, "-m", module_of(name),
                    *ros_arguments(params.get(name, {}), log_level=opts.log_level),
-                   *namespace_arguments(opts.namespace)]
+                   *namespace_arguments(opts.namespace), *_params_file_arguments(opts)]
             log = (log_dir / f"{name}.log").open("w")
             procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
                                            env=dict(os.environ), start_new_session=True)
@@ -317,9 +324,12 @@ def _launch_in_process(scenario: Scenario, nodes: list[str], params: dict[str, d
     created = []
     try:
         for name in nodes:
+            kwargs = namespace_kwargs(opts.namespace)
+            if opts.params_file is not None:
+                kwargs["cli_args"] = [*kwargs.get("cli_args", ["--ros-args"]),
+                                      *_params_file_arguments(opts)]
             node = node_class(name)(parameter_overrides=[
-                Parameter(k, value=v) for k, v in params.get(name, {}).items()],
-                **namespace_kwargs(opts.namespace))
+                Parameter(k, value=v) for k, v in params.get(name, {}).items()], **kwargs)
             executor.add_node(node)
             created.append(node)
         reason = _monitor_and_wait(scenario, opts, executor, monitor, lambda: None, stop)

@@ -46,6 +46,9 @@ LAUNCH_ARGUMENTS: tuple[LaunchArgument, ...] = (
     LaunchArgument("namespace", "",
                    "run every node under /<namespace> (/clock remapped into it): two runs in "
                    "one ROS domain stay apart; empty: the default namespace"),
+    LaunchArgument("params_file", "",
+                   "ROS parameter file for every node (e.g. a copy of config/params/"
+                   "pe_ros.yaml); the run's own parameters still win"),
     LaunchArgument("output_dir", "",
                    "folder of summary.json and the .rrd (empty: runs/<scenario>-<time>, "
                    "as pe-ros launch)"),
@@ -64,6 +67,7 @@ class NodeLaunch:
     parameters: dict[str, Any]
     namespace: str = ""                # "" = the default namespace; else without slashes
     remappings: tuple[tuple[str, str], ...] = ()
+    parameter_files: tuple[str, ...] = ()     # before ``parameters`` (which win)
 
 
 def monitor_parameters(scenario: Scenario, opts: LaunchOptions) -> dict[str, Any]:
@@ -86,7 +90,8 @@ def parse_bool(text: str, name: str) -> bool:
 
 def launch_plan(scenario_name: str, *, output_dir: str | Path | None = None, rerun: bool = True,
                 record: str | Path | bool | None = None, use_sim_time: bool = False,
-                markers: bool = True, namespace: str = "") -> list[NodeLaunch]:
+                markers: bool = True, namespace: str = "",
+                params_file: str | Path | None = None) -> list[NodeLaunch]:
     """The nodes to start for ``scenario_name`` (bundled name or YAML path): ``run_monitor``
     (``pe-ros launch`` hosts it first), then ``pe-ros launch``'s start order, each with its
     parameters, ``use_sim_time`` (fleet_sim: never, it is the clock) and ``namespace``
@@ -108,8 +113,9 @@ def launch_plan(scenario_name: str, *, output_dir: str | Path | None = None, rer
     params = node_parameters(scenario_file, scenario, opts)
     ns = opts.namespace.strip("/")
     remap = ((CLOCK, f"/{ns}{CLOCK}"),) if ns else ()
-    plan = [NodeLaunch("run_monitor", monitor_parameters(scenario, opts), ns, remap)]
-    plan += [NodeLaunch(n, dict(params.get(n, {})), ns, remap)
+    files = (str(Path(params_file).absolute()),) if params_file else ()
+    plan = [NodeLaunch("run_monitor", monitor_parameters(scenario, opts), ns, remap, files)]
+    plan += [NodeLaunch(n, dict(params.get(n, {})), ns, remap, files)
              for n in launched_nodes(scenario, opts)]
     return plan
 
@@ -129,4 +135,4 @@ def plan_from_arguments(arguments: Mapping[str, str]) -> list[NodeLaunch]:
                        rerun=parse_bool(args["rerun"], "rerun"), record=record,
                        markers=parse_bool(args["markers"], "markers"),
                        use_sim_time=parse_bool(args["use_sim_time"], "use_sim_time"),
-                       namespace=args["namespace"])
+                       namespace=args["namespace"], params_file=args["params_file"] or None)

@@ -218,10 +218,11 @@ def test_namespace_moves_every_node_and_the_clock(tmp_path: Path) -> None:
     /clock remap, ``pe-ros launch``'s processes the same ROS arguments, nodes in its process
     the same constructor arguments. Catches a launcher that namespaces the nodes but leaves
     /clock shared (two runs' sim clocks would mix) or forgets the hosted monitor."""
+    params = tmp_path / "p.yaml"
     plan = plan_from_arguments({"scenario": "demo", "output_dir": str(tmp_path),
-                                "namespace": "run2"})
-    assert {(n.namespace, n.remappings) for n in plan} == {
-        ("run2", (("/clock", "/run2/clock"),))}
+                                "namespace": "run2", "params_file": str(params)})
+    assert {(n.namespace, n.remappings, n.parameter_files) for n in plan} == {
+        ("run2", (("/clock", "/run2/clock"),), (str(params),))}
     assert pe_launch.namespace_arguments("/run2/") == [
         "-r", "__ns:=/run2", "-r", "/clock:=/run2/clock"]
     assert pe_launch.namespace_arguments("") == []

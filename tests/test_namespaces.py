@@ -1,5 +1,5 @@
 """Namespaces (issue 16): two runs of one scenario in one ROS domain under different
-namespaces do not see each other, and ``use_sim_time`` runs; remapping works on the nodes'
+namespaces do not see each other, ``use_sim_time`` and ``--params-file`` runs; remapping works on the nodes'
 relative names (the flow felt by a vehicle as UUV Simulator's ``current_velocity``)."""
 
 import json
@@ -41,7 +41,9 @@ def test_two_runs_in_one_domain_stay_apart(tmp_path: Path) -> None:
     both runs' states (steps twice) and the captures would differ from the offline solve."""
     sc = scenario_file.load(SCENARIO)
     ref = simulate(sc, planner=planner_for(sc))
-    runs = {"run_a": (), "run_b": ("--use-sim-time",)}
+    params = tmp_path / "params.yaml"           # run_b also takes a parameter file
+    params.write_text("/**/fleet_sim:\n  ros__parameters:\n    frame_id: map\n")
+    runs = {"run_a": (), "run_b": ("--use-sim-time", "--params-file", str(params))}
     procs: dict[str, subprocess.CompletedProcess] = {}
     threads = [threading.Thread(target=lambda ns=ns, extra=extra: procs.__setitem__(
         ns, _launch(tmp_path / ns, ns, *extra))) for ns, extra in runs.items()]
@@ -64,8 +66,10 @@ def test_two_runs_in_one_domain_stay_apart(tmp_path: Path) -> None:
         state = topics.in_namespace(topics.FLEET_STATE, ns)
         assert state in names and f"/{ns}/clock" in names
         assert f"/{ns}/p1/cmd_vel" in names
-        steps = [m.step for _, _, m in reader.decoded([state])]
+        states = [m for _, _, m in reader.decoded([state])]
+        steps = [m.step for m in states]
         assert steps == sorted(set(steps)) and len(steps) >= ref.steps
+        assert {m.header.frame_id for m in states} == {"map" if ns == "run_b" else "world"}
 
 
 def test_bad_namespace_is_refused(tmp_path: Path) -> None:

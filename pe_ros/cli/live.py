@@ -72,6 +72,9 @@ def launch_scenario(args: argparse.Namespace, scenario: str) -> int:
     except ValueError as exc:
         print(f"error: --namespace: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if opts.params_file is not None and not opts.params_file.is_file():
+        print(f"error: --params-file: {opts.params_file}: no such file", file=sys.stderr)
+        return EXIT_BAD_INPUT
     result = launch(scenario, opts)
     print(result.message)
     if result.summary_path is not None:
@@ -98,4 +101,5 @@ def _options(args: argparse.Namespace, out: Path):  # type: ignore[no-untyped-de
         log_level=args.log_level,
         record=None if args.record is None else Path(args.record or out / "bag"),
         namespace=args.namespace, use_sim_time=args.use_sim_time,
+        params_file=None if args.params_file is None else args.params_file.absolute(),
     )

@@ -39,6 +39,9 @@ def add_live_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--namespace", default="", metavar="NS",
                    help="run every node under /NS (topics /NS/pe/..., /NS/<id>/cmd_vel, "
                         "/NS/clock): two runs in one ROS domain stay apart")
+    p.add_argument("--params-file", type=Path, default=None, metavar="YAML",
+                   help="ROS parameter file for every node (e.g. a copy of "
+                        "config/params/pe_ros.yaml)")
     p.add_argument("--use-sim-time", action="store_true",
                    help="every node but fleet_sim (the clock's source) takes its time from "
                         "/clock")

@@ -4,12 +4,17 @@ One :class:`Parameters` per node (``parameters_of(node)``; ``common.declare_scen
 the same one) declares each parameter with a descriptor and, optionally, a check, and
 answers every ``ros2 param set`` (one on-set-parameters callback for the node):
 
-- a parameter declared ``live=False`` (the default: read at start) is refused with the
-  reason ``"<name> is read at start only (<restart hint>)"``;
+- a parameter declared ``live=False`` (the default: read at start) is ``read_only`` in its
+  descriptor, whose ``additional_constraints`` say ``"read at start only (<restart hint>)"``;
+  rclpy refuses a change (``"Trying to set a read-only parameter: <name>."``);
 - a ``live=True`` one whose ``check`` fails is refused with ``"<name> <reason>"``;
 - otherwise the node's ``apply`` hook (if any) gets the whole batch of live changes and may
   still refuse it with a reason (then it must have changed nothing); on success rclpy stores
   the new values.
+
+A :func:`greater_than` / :func:`at_least` check also puts its bound into the descriptor as an
+``IntegerRange`` / ``FloatingPointRange`` (what ``ros2 param describe`` and rqt show; rclpy
+then enforces it too), a :func:`one_of` check its choices into ``additional_constraints``.
 
 Parameters not declared here (``use_sim_time``, ones a node declares by hand) are left to
 rclpy and to the node's own callbacks. A value given at start (``-p name:=value``,
@@ -36,10 +41,19 @@ and to report values in force without going through the hooks (after ``~/reset``
 
 from __future__ import annotations
 
+import copy
+import math
+import sys
 from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -53,20 +67,65 @@ Apply = Callable[[dict[str, Any]], "str | None"]
 _ATTRIBUTE = "_pe_parameters"
 
 
+@dataclass(frozen=True)
+class Bound:
+    """A :data:`Check` with a lower bound (``strict``: > bound, else >= bound) that the
+    descriptor shows as a range."""
+
+    bound: float
+    strict: bool
+
+    def __call__(self, v: Any) -> str | None:
+        ok = v > self.bound if self.strict else v >= self.bound
+        return None if ok else f"must be {self.text}, got {v}"
+
+    @property
+    def text(self) -> str:
+        return f"{'>' if self.strict else '>='} {self.bound:g}"
+
+    def describe(self, descriptor: ParameterDescriptor, kind: type) -> None:
+        """Put the bound into ``descriptor`` as the range of a ``kind`` (int or float)
+        parameter (ROS ranges are closed: a strict float bound is shown as its closure and
+        refused by the check)."""
+        if kind is int:
+            low = math.floor(self.bound) + 1 if self.strict else math.ceil(self.bound)
+            descriptor.integer_range = [IntegerRange(from_value=int(low),
+                                                     to_value=sys.maxsize, step=0)]
+        elif kind is float:
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(self.bound), to_value=math.inf, step=0.0)]
+
+
+@dataclass(frozen=True)
+class Choices:
+    """A :data:`Check` refusing values not in ``choices``."""
+
+    choices: tuple[object, ...]
+
+    def __call__(self, v: Any) -> str | None:
+        return None if v in self.choices else f"must be {self.text}, got {v!r}"
+
+    @property
+    def text(self) -> str:
+        return "one of " + " | ".join(str(c) for c in self.choices)
+
+
 def greater_than(bound: float) -> Check:
-    """A :data:`Check` refusing values <= ``bound`` ("must be > 0, got -1.0")."""
-    return lambda v: None if v > bound else f"must be > {bound:g}, got {v}"
+    """A :data:`Check` refusing values <= ``bound`` ("must be > 0, got -1.0"); a range in
+    the descriptor."""
+    return Bound(bound, strict=True)
 
 
 def at_least(bound: float) -> Check:
-    """A :data:`Check` refusing values < ``bound`` ("must be >= 1, got 0")."""
-    return lambda v: None if v >= bound else f"must be >= {bound:g}, got {v}"
+    """A :data:`Check` refusing values < ``bound`` ("must be >= 1, got 0"); a range in the
+    descriptor."""
+    return Bound(bound, strict=False)
 
 
 def one_of(*choices: object) -> Check:
-    """A :data:`Check` refusing values not in ``choices`` ("must be one of a | b, got 'c'")."""
-    names = " | ".join(str(c) for c in choices)
-    return lambda v: None if v in choices else f"must be one of {names}, got {v!r}"
+    """A :data:`Check` refusing values not in ``choices`` ("must be one of a | b, got 'c'");
+    the choices in the descriptor's constraints."""
+    return Choices(tuple(choices))
 
 
 class Parameters:
@@ -88,23 +147,37 @@ class Parameters:
         parameter without one, whose value is then None unless given) and return its value
         at start, converted to the default's type (bool, int, float, str). Raises
         ValueError if that value fails ``check``."""
-        constraints = "" if live else "read at start only"
-        descriptor = ParameterDescriptor(description=description,
-                                         additional_constraints=constraints)
-        value = self.node.declare_parameter(name, default, descriptor).value
+        # declared plain first: a bad value given at start gets our one-line reason, not
+        # rclpy's range exception; then the full descriptor (range, read_only)
+        value = self.node.declare_parameter(
+            name, default, ParameterDescriptor(description=description)).value
         if type(default) in (bool, int, float, str) and value is not None:
             value = type(default)(value)          # (a Parameter.Type is an int too)
         reason = check(value) if check is not None and value is not None else None
         if reason:
             raise ValueError(f"{name} {reason}")
+        texts = [check.text] if isinstance(check, (Bound, Choices)) else []
+        if not live:
+            texts.append(f"read at start only ({self.restart_hint})")
+        descriptor = copy.deepcopy(self.node.describe_parameter(name))   # the declared type
+        descriptor.read_only = not live
+        descriptor.additional_constraints = "; ".join(texts)
+        if isinstance(check, Bound):
+            check.describe(descriptor, type(default))
+        if value is not None:
+            self.node.set_descriptor(name, descriptor)
         self.checks[name] = check
         if live:
             self.live.add(name)
         return value
 
     def report(self, values: Mapping[str, Any]) -> None:
-        """Set parameters to the values in force (so ``ros2 param get`` shows them) without
-        the checks or the ``apply`` hook; only the ones that differ are set."""
+        """Set live parameters to the values in force (so ``ros2 param get`` shows them)
+        without the checks or the ``apply`` hook; only the ones that differ are set (a
+        read-at-start one is read_only: ValueError)."""
+        fixed = sorted(set(values) - self.live)
+        if fixed:
+            raise ValueError(f"read-only parameters cannot be reported: {', '.join(fixed)}")
         changed = [Parameter(k, value=v) for k, v in values.items()
                    if self.node.get_parameter(k).value != v]
         if not changed:
@@ -122,7 +195,7 @@ class Parameters:
         for prm in params:
             if prm.name not in self.checks:
                 continue                      # not ours: rclpy's or the node's own
-            if prm.name not in self.live:
+            if prm.name not in self.live:     # read_only: rclpy refuses before us
                 return _refuse(f"{prm.name} is read at start only ({self.restart_hint})")
             check = self.checks[prm.name]
             reason = check(prm.value) if check is not None else None

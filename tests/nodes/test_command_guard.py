@@ -186,7 +186,7 @@ def test_reset_is_refused_unless_enabled_at_start(ros, tmp_path) -> None:
     setp = node.create_client(SetParameters, "/fleet_sim/set_parameters")
     (res,) = ros.call(setp, SetParameters.Request(parameters=[
         Parameter("allow_reset", value=True).to_parameter_msg()])).results
-    assert not res.successful and "read at start only" in res.reason
+    assert not res.successful and "read-only" in res.reason
     assert not ros.call(reset, ResetScenario.Request(scenario_yaml=other)).success
     n = len(states)
     ros.wait_for(lambda: len(states) > n + 3, what="states after the refused resets")

@@ -1,6 +1,9 @@
 """The parameter helper over the real ``set_parameters`` service: read-at-start parameters
-are refused live with the reason, live ones are checked, applied in batches, and refused by
-the node's hook without a change; a bad start value is one ValueError."""
+are read_only (refused live, the restart hint in the descriptor), live ones are checked
+(bounds also as descriptor ranges), applied in batches, and refused by the node's hook
+without a change; a bad start value is one ValueError."""
+
+import math
 
 import pytest
 from rcl_interfaces.msg import ParameterType
@@ -45,8 +48,10 @@ def test_live_changes_are_checked_applied_or_refused_with_the_reason(ros) -> Non
     setter = ros.node("setter").create_client(SetParameters, "/tunable/set_parameters")
 
     (r,) = _set(ros, setter, fixed=4)
-    assert not r.successful and r.reason == "fixed is read at start only (restart tunable)"
-    (r,) = _set(ros, setter, rate=0.0)
+    assert not r.successful and r.reason == "Trying to set a read-only parameter: fixed."
+    (r,) = _set(ros, setter, rate=-1.0)                # below the descriptor's range
+    assert not r.successful and "rate" in r.reason
+    (r,) = _set(ros, setter, rate=0.0)                 # in the closed range, > 0 refuses
     assert not r.successful and r.reason == "rate must be > 0, got 0.0"
     (r,) = _set(ros, setter, mode="z")
     assert not r.successful and r.reason == "mode must be one of a | b | c, got 'z'"
@@ -66,15 +71,22 @@ def test_live_changes_are_checked_applied_or_refused_with_the_reason(ros) -> Non
     assert node.get_parameter("rate").value == 7.0 and node.applied == [{"rate": 2.5}]
 
 
-def test_descriptors_carry_the_description_and_the_start_only_note(ros) -> None:
+def test_descriptors_carry_the_description_range_and_the_start_only_note(ros) -> None:
+    """Catches descriptors without read_only / ranges (what ``ros2 param describe`` and
+    rqt_reconfigure show) and a restart hint that got lost."""
     ros.add(Tunable(context=ros.context))
     client = ros.node("describer").create_client(DescribeParameters,
                                                  "/tunable/describe_parameters")
-    (fixed, rate) = ros.call(client, DescribeParameters.Request(names=["fixed", "rate"])
-                             ).descriptors
+    (fixed, rate, mode) = ros.call(client, DescribeParameters.Request(
+        names=["fixed", "rate", "mode"])).descriptors
     assert fixed.description == "read at start" and fixed.type == ParameterType.PARAMETER_INTEGER
-    assert fixed.additional_constraints == "read at start only"
-    assert rate.description == "a live rate" and rate.additional_constraints == ""
+    assert fixed.read_only and fixed.additional_constraints == \
+        "read at start only (restart tunable)"
+    assert rate.description == "a live rate" and not rate.read_only
+    assert rate.additional_constraints == "> 0"
+    (rng,) = rate.floating_point_range
+    assert rng.from_value == 0.0 and rng.to_value == math.inf and not rate.integer_range
+    assert mode.additional_constraints == "one of a | b | c" and not mode.read_only
 
 
 def test_a_bad_start_value_is_one_value_error(ros) -> None:
@@ -89,4 +101,4 @@ def test_a_node_refuses_live_changes_of_what_it_reads_at_start(ros, tmp_path) ->
     setter = ros.node("setter").create_client(SetParameters, "/fleet_sim/set_parameters")
     for name, value in (("real_time_factor", 3.0), ("scenario", "demo")):
         (r,) = _set(ros, setter, **{name: value})
-        assert not r.successful and "read at start only" in r.reason
+        assert not r.successful and "read-only" in r.reason

@@ -128,7 +128,7 @@ def test_parameters_follow_the_scenario_unless_overridden_and_can_be_set(ros) ->
     (r,) = _set(ros, setter, front_snapshots=0)
     assert not r.successful and "front_snapshots" in r.reason
     (r,) = _set(ros, setter, mode="relay")
-    assert not r.successful and "read at start only" in r.reason
+    assert not r.successful and "read-only" in r.reason
     assert planner.policy is before and remote()["replan_period"] == 0.2
     # a good one makes a new planner (the next state replans) with the new setting
     (r,) = _set(ros, setter, guards_join=True)
