@@ -19,7 +19,7 @@ from ..bags.typestore import known
 from ..topics import strip_namespace
 from . import common
 from .bag_qos import for_recording, to_rosbags
-from .parameters import parameters_of
+from .parameters import greater_than, parameters_of
 from .wall_timers import wall_timer
 
 IGNORED = ("/rosout", "/parameter_events")
@@ -41,8 +41,10 @@ class Recorder(Node):
         self.topics = [self.resolve_topic_name(t) for t in p(
             "topics", [""], "topics to record (relative: in the recorder's namespace); empty = "
             "all of its namespace") if t]
-        discovery = p("discovery_period", 0.25, "wall seconds between topic discoveries")
-        flush = p("flush_period", 1.0, "wall seconds between chunk flushes")
+        discovery = p("discovery_period", 0.25, "wall seconds between topic discoveries",
+                      check=greater_than(0))
+        flush = p("flush_period", 1.0, "wall seconds between chunk flushes",
+                  check=greater_than(0))
         self.writer = BagWriter(self.output)
         self.subs: dict[str, object] = {}
         self.skipped: set[str] = set()

@@ -25,7 +25,7 @@ from ..bags import BagError
 from ..bags.bag_reader import BagReader
 from . import common
 from .bag_qos import for_replay
-from .parameters import greater_than, parameters_of
+from .parameters import at_least, greater_than, parameters_of
 
 
 def _message_class(msgtype: str):  # type: ignore[no-untyped-def]
@@ -49,7 +49,8 @@ class Replayer(Node):
         self.rate = p("rate", 1.0, "playback speed factor", check=greater_than(0))
         self.loop = p("loop", False, "start again at the end")
         topics = [t for t in p("topics", [""], "topics to replay; empty = all") if t]
-        self.start_offset = p("start_offset", 0.0, "seconds of the bag to skip")
+        self.start_offset = p("start_offset", 0.0, "seconds of the bag to skip",
+                              check=at_least(0))
         self.paused = p("start_paused", False, "start paused (~/resume, ~/play_next)")
         self.start_delay = p("start_delay", 0.3, "wall seconds to let discovery match the "
                              "replayed topics' subscribers")

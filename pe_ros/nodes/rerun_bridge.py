@@ -30,7 +30,7 @@ from ..viz.message_sink import MessageSink
 from ..viz.rerun_logger import RerunLogger, default_blueprint
 from ..viz.rerun_sinks import SinkSettings, open_recording, stop_server
 from . import common
-from .parameters import parameters_of
+from .parameters import at_least, greater_than, parameters_of
 from .wall_timers import wall_timer
 
 
@@ -56,19 +56,23 @@ class RerunBridge(Node):
             serve=p("serve", d.serve, "serve a headless web viewer"),
             bind_address=p("bind_address", d.bind_address,
                            "address the served viewer binds (default loopback)"),
-            grpc_port=p("grpc_port", d.grpc_port, "gRPC port of the served viewer"),
-            web_port=p("web_port", d.web_port, "HTTP port of the served web viewer"),
+            grpc_port=p("grpc_port", d.grpc_port, "gRPC port of the served viewer",
+                        check=at_least(1)),
+            web_port=p("web_port", d.web_port, "HTTP port of the served web viewer",
+                       check=at_least(1)),
         )
         app_id = p("application_id", "pe_ros", "Rerun application id")
         rec_id = p("recording_id", "live", "Rerun recording id")
-        scale = p("flow_arrow_scale", 1.0, "arrow length per m/s of flow [m]")
+        scale = p("flow_arrow_scale", 1.0, "arrow length per m/s of flow [m]",
+                  check=greater_than(0))
         self.rec, self.server = open_recording(app_id, rec_id, self.settings,
                                                default_blueprint())
         self.logger = RerunLogger(self.rec, trail_every=p(
-            "trail_every", 1, "log a trail point every this many fleet states"))
+            "trail_every", 1, "log a trail point every this many fleet states",
+            check=at_least(1)))
         self.sink = MessageSink(self.logger, flow_arrow_scale=scale)
         self.flow_wait = p("flow_wait", 5.0, "wall seconds to wait for the flow grid before "
-                           "taking fleet states (0: do not wait)")
+                           "taking fleet states (0: do not wait)", check=at_least(0))
         self.state_sub = None
         self.has_flow = False
         self._started = time.monotonic()     # wall time: /clock may not tick yet

@@ -33,7 +33,7 @@ from .. import conversions as cv
 from ..core.sim.scenario import EVADER
 from ..viz.marker_scene import Layer, MarkerScene
 from . import common
-from .parameters import parameters_of
+from .parameters import at_least, greater_than, parameters_of
 
 MARKERS = "pe/markers"
 
@@ -49,12 +49,14 @@ class RvizMarkers(Node):
         super().__init__("rviz_markers", **kwargs)
         p = parameters_of(self).declare
         self.frame_id = p("frame_id", "world", "frame of the markers (pe_ros's world frame)")
-        self.every = max(1, p("every", 1, "publish every this many fleet states"))
-        self.width = p("line_width", 0.05, "line and point size [m]")
+        self.every = p("every", 1, "publish every this many fleet states", check=at_least(1))
+        self.width = p("line_width", 0.05, "line and point size [m]", check=greater_than(0))
         self.scene = MarkerScene(
-            trail_length=p("trail_length", 200, "trail points kept per vehicle"),
-            max_arrows=p("max_arrows", 400, "flow arrows at most"),
-            arrow_scale=p("flow_arrow_scale", 1.0, "arrow length per m/s of flow [m]"))
+            trail_length=p("trail_length", 200, "trail points kept per vehicle",
+                           check=at_least(0)),
+            max_arrows=p("max_arrows", 400, "flow arrows at most", check=at_least(0)),
+            arrow_scale=p("flow_arrow_scale", 1.0, "arrow length per m/s of flow [m]",
+                          check=greater_than(0)))
         self.rejected = common.Rejections(self)
         self.count = 0
         self.published = 0
