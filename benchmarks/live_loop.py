@@ -1,6 +1,7 @@
 """The live loop over real DDS: lockstep steps per wall second and the loop latency.
 
-For each fleet size N a relay scenario with N pursuers and max(3, N // 4) evaders is written
+For each fleet size N a relay scenario with N pursuers and max(3, N // 4) evaders (``--evaders``)
+is written
 (uniform time-varying wind of chapter 2, evaders fleeing 60 m away so that nobody is caught
 during the measurement), and ``fleet_sim``, ``flow_field_server`` and ``planner`` are started
 as separate processes (``python -m pe_ros.nodes.<node>``) on their own ROS_DOMAIN_ID with
@@ -47,11 +48,12 @@ ROOT = Path(__file__).resolve().parents[1]
 NODES = ("flow_field_server", "planner", "fleet_sim")
 
 
-def scenario_yaml(n: int) -> str:
+def scenario_yaml(n: int, evaders: int | None = None) -> str:
     """A relay scenario: ``n`` pursuers on a square lattice (1.5 m) about the origin and
-    max(3, n // 4) evaders on a line 60 m away, fleeing along +x at 0.5 m/s (pursuers 1.2
-    m/s, wind |w| <= 0.5: capture guaranteed, eq. 32, but not within the measurement)."""
-    m = max(3, n // 4)
+    ``evaders`` (default max(3, n // 4)) evaders on a line 60 m away, fleeing along +x at
+    0.5 m/s (pursuers 1.2 m/s, wind |w| <= 0.5: capture guaranteed, eq. 32, but not within
+    the measurement)."""
+    m = max(3, n // 4) if evaders is None else evaders
     side = int(np.ceil(np.sqrt(n)))
     lines = [
         f"name: live_loop_{n}",
@@ -100,11 +102,11 @@ def measure(n: int, src: Path, args: argparse.Namespace, domain: int, workdir: P
     from pe_ros.nodes import common
 
     scen = workdir / f"live_loop_{n}.yaml"
-    scen.write_text(scenario_yaml(n))
+    scen.write_text(scenario_yaml(n, args.evaders))
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                PYTHONPATH=str(src), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
+    rclpy.init(args=[], context=ctx, domain_id=domain)
     node = rclpy.create_node("live_loop_probe", context=ctx)
     stamps: list[float] = []
     status: list[str] = []
@@ -227,6 +229,8 @@ def summary(runs: list[Run]) -> tuple[float, float, float, float, float, int, st
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[12, 100, 1000])
+    ap.add_argument("--evaders", type=int, default=None,
+                    help="evaders per scenario (default max(3, N // 4))")
     ap.add_argument("--windows", type=int, default=5, help="windows per run (median of these)")
     ap.add_argument("--window-steps", type=int, default=40)
     ap.add_argument("--warmup", type=int, default=20, help="steps skipped first")

@@ -195,11 +195,15 @@ class StallWatch:
         self.timeout = timeout
         self.vehicles = tuple(vehicles)
         self.waiting: dict[str, float] = {}        # vehicle -> first unanswered publish
+        # at most the earliest time in ``waiting``: silent() asked at every timer tick walks
+        # the vehicles only once one may be silent (1000 vehicles, 200 ticks a second)
+        self._oldest = float("inf")
 
     def published(self, now: float) -> None:
         """A state went out at ``now``: every vehicle not already waiting waits from now."""
         for v in self.vehicles:
             self.waiting.setdefault(v, now)
+        self._oldest = min(self._oldest, now)
 
     def command(self, vehicle_id: str) -> None:
         """``vehicle_id`` answered."""
@@ -207,8 +211,9 @@ class StallWatch:
 
     def silent(self, now: float) -> tuple[str, ...]:
         """The vehicles silent for at least ``timeout`` at ``now``, sorted."""
-        if self.timeout <= 0:
+        if self.timeout <= 0 or now - self._oldest < self.timeout:
             return ()
+        self._oldest = min(self.waiting.values(), default=float("inf"))
         return tuple(sorted(v for v, t in self.waiting.items() if now - t >= self.timeout))
 
 

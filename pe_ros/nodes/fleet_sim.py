@@ -33,6 +33,7 @@ from .. import conversions as cv
 from ..core.sim.fleet import Fleet
 from ..core.sim.pacing import FINISH, RESEND, START, STEP, Pacer, PacingSettings
 from ..core.sim.scenario import Scenario
+from ..time_units import nanos_from_seconds
 from . import common
 from .command_guard import CommandGuard, StallWatch, assigned_commanders, stall_reason
 from .fleet_arrays import FleetStateLayout, command_arrays
@@ -110,8 +111,8 @@ class FleetSim(Node):
                                  common.RELIABLE)
         self._odom_listened: list[tuple[int, str]] = []
         self._odom_lookup = -np.inf
+        self.timer = None
         self._load(scenario)
-        self.timer = self.create_timer(0.005, self._tick)
 
     def _load(self, scenario: Scenario) -> None:
         fleet = Fleet(scenario)           # first: a scenario it refuses changes nothing
@@ -143,6 +144,14 @@ class FleetSim(Node):
         pacing = PacingSettings.of(sim, real_time_factor=self.rtf,
                                    lockstep=self.lockstep_override, start_delay=self.start_delay)
         self.pacer = Pacer(pacing, commanded)
+        # lockstep with commanders steps on their commands: the timer only starts, re-sends
+        # and times out, and every tick walks the executor's wait set (and rclpy inspects
+        # the callback's signature); else it paces the steps
+        period = 0.02 if pacing.lockstep and commanded else 0.005
+        if self.timer is None or self.timer.timer_period_ns != nanos_from_seconds(period):
+            if self.timer is not None:
+                self.destroy_timer(self.timer)
+            self.timer = self.create_timer(period, self._tick)
         self.stall = StallWatch(self.stall_timeout, commanded)
         self.ended = False
         self.get_logger().info(

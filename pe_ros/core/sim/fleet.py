@@ -117,6 +117,9 @@ class Fleet:
             len(specs), scenario.dimension
         )
         self._index = {vid: i for i, vid in enumerate(self.ids)}
+        self._evader = np.array([r == EVADER for r in self.roles], dtype=bool)
+        self._pursuers = np.array([i for i, r in enumerate(self.roles) if r == PURSUER],
+                                  dtype=np.intp)
         self.stochastic = bool(self.flow.is_stochastic)
         self.em_substeps = max(1, int(np.ceil(self.sim.dt / EM_SUBSTEP - 1e-9)))
         self.reset()
@@ -163,7 +166,7 @@ class Fleet:
 
     @property
     def evaders_left(self) -> int:
-        return sum(1 for i, r in enumerate(self.roles) if r == EVADER and not self.captured[i])
+        return int(np.count_nonzero(self._evader & ~self.captured))
 
     @property
     def done(self) -> bool:
@@ -293,20 +296,24 @@ class Fleet:
         return self._detect_captures()
 
     def _detect_captures(self) -> list[Capture]:
-        pursuers = [i for i, r in enumerate(self.roles) if r == PURSUER]
+        """Every free evader within the capture radius of its nearest pursuer (the first of
+        equally near ones) is captured, in declaration order. All evader-pursuer distances at
+        once: the same ``np.linalg.norm(..., axis=-1)`` per pair as one evader at a time (a
+        Python loop over 250 evaders was a tenth of fleet_sim's time at 1000 vehicles)."""
+        pursuers = self._pursuers
         found: list[Capture] = []
-        if not pursuers:
+        free = np.flatnonzero(self._evader & ~self.captured)
+        if not len(pursuers) or not len(free):
             return found
         P = self.positions[pursuers]
-        for i, role in enumerate(self.roles):
-            if role != EVADER or self.captured[i]:
-                continue
-            dist = np.linalg.norm(P - self.positions[i], axis=-1)
-            k = int(np.argmin(dist))
-            if dist[k] < self.sim.capture_radius:
-                self.captured[i] = True
-                found.append(Capture(self.time, self.step_index, self.ids[pursuers[k]],
-                                     self.ids[i], tuple(self.positions[i].tolist()),
-                                     float(dist[k])))
+        dist = np.linalg.norm(P[None, :, :] - self.positions[free][:, None, :], axis=-1)
+        nearest = np.argmin(dist, axis=1)
+        closest = dist[np.arange(len(free)), nearest]
+        for j in np.flatnonzero(closest < self.sim.capture_radius):
+            i, k = int(free[j]), int(nearest[j])
+            self.captured[i] = True
+            found.append(Capture(self.time, self.step_index, self.ids[pursuers[k]],
+                                 self.ids[i], tuple(self.positions[i].tolist()),
+                                 float(closest[j])))
         self.captures.extend(found)
         return found
