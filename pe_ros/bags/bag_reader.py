@@ -33,11 +33,11 @@ from mcap.summary import Summary
 
 from . import BagError
 from .typestore import (
+    bag_typestore,
     build_type_hash,
     deserialize,
     is_interface,
     known,
-    parsed,
     same_as_build,
     typestore,
     typestore_with,
@@ -127,7 +127,6 @@ class BagReader:
             self.truncated = True
         self._summary = summary
         self._stores: dict[str, object] = {}
-        self._light = None
 
     def _scan_records(self, reason: str) -> Summary:
         """Schemas, channels, message counts and times of a summary-less .mcap, from one pass
@@ -366,16 +365,9 @@ class BagReader:
         are this build's: checked by the caller), their dependencies included: decoding a
         few topics then needs no ROS 2 typestore (see ``typestore.interface_fielddefs``)."""
         try:
-            theirs = parsed(msgtype, definition)
-            if self._light is None:
-                from rosbags.typesys import Stores, get_typestore
-
-                self._light = get_typestore(Stores.EMPTY)
-            self._light.register({k: v for k, v in theirs.items()
-                                  if k not in self._light.fielddefs})
+            return bag_typestore(msgtype, definition)
         except Exception:  # noqa: BLE001 - rosbags raises several parser and type errors
             return typestore()
-        return self._light
 
 
 def _walk_records(view: memoryview, wanted: dict, start: int) -> list[tuple[int, int, bytes]]:  # type: ignore[type-arg]

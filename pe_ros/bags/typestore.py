@@ -86,6 +86,28 @@ def parsed(msgtype: str, definition: str) -> dict:  # type: ignore[type-arg]
     return get_types_from_msg(definition, msgtype)
 
 
+_BAG_STORES: list[Typestore] = []
+
+
+def bag_typestore(msgtype: str, definition: str) -> Typestore:
+    """A store holding a bag's embedded ``definition`` of ``msgtype`` with its dependencies
+    (rosbags registered), shared by every bag whose definitions agree with it: registering
+    a type compiles its decoder, a tenth of a second per conversion if every reader built
+    its own. Raises rosbags' parser and type errors."""
+    theirs = parsed(msgtype, definition)
+    for store in _BAG_STORES:
+        have = store.fielddefs
+        if all(have.get(k, v) == v for k, v in theirs.items()):
+            missing = {k: v for k, v in theirs.items() if k not in have}
+            if missing:
+                store.register(missing)
+            return store
+    store = get_typestore(Stores.EMPTY)
+    store.register(dict(theirs))
+    _BAG_STORES.append(store)
+    return store
+
+
 #: bytes past a message's last field that :func:`deserialize` takes as rmw's (see there)
 END_SLACK = 16
 
