@@ -16,6 +16,7 @@ FleetState - only the nodes of the loop write and read its bytes directly:
 - :func:`assignment_array_cdr` writes an AssignmentArray with ``struct`` (one pass, no message
   objects): what rclpy serialises for :func:`pe_ros.conversions.assignment_array_msg`.
 - :func:`fleet_command_msg` / :func:`command_arrays`: FleetCommand to and from ``(ids, (n, d))``.
+- :class:`TransformsLayout`: the fleet's ``/tf`` (tf2_msgs/TFMessage) as bytes, the same way.
 """
 
 from __future__ import annotations
@@ -278,3 +279,48 @@ def command_arrays(msg: FleetCommand, dimension: int) -> tuple[tuple[str, ...],
     u = np.asarray(msg.velocities, dtype=float)
     return tuple(msg.ids), u.reshape(n, dimension)
 
+
+
+class TransformsLayout:
+    """The CDR of tf2_msgs/TFMessage on ``/tf`` for one fleet: one TransformStamped per
+    vehicle, ``parent`` -> ``children[i]``, all stamped with the step's time; the translation
+    is the position, the rotation the heading along the horizontal ground velocity (0 when
+    still), as in the vehicle's odometry (:func:`pe_ros.conversions.odometry_msg`)."""
+
+    def __init__(self, parent: str, children: Sequence[str]) -> None:
+        w = _Writer()
+        w.u32(len(children))
+        stamps, floats = [], []
+        for child in children:
+            w.pad(4)
+            stamps.append(len(w.buf) // 4)
+            w.buf += b"\x00" * 8              # stamp: sec, nanosec
+            w.string(parent)
+            w.string(child)
+            w.pad(8)
+            floats.append(len(w.buf) // 8)
+            w.buf += b"\x00" * 56             # translation xyz, rotation xyzw
+        self.count = len(children)
+        self._template = bytearray(w.done())
+        self._stamps = np.array(stamps, dtype=np.intp)
+        self._floats = (np.array(floats, dtype=np.intp)[:, None]
+                        + np.arange(7, dtype=np.intp)[None, :])
+
+    def encode(self, snap: FleetSnapshot) -> bytes:
+        """The serialized TFMessage of ``snap`` (its vehicles in this layout's order)."""
+        buf = bytearray(self._template)
+        stamp = cv.stamp_from_seconds(snap.time)
+        words = np.frombuffer(buf, dtype="<u4", offset=4, count=(len(buf) - 4) // 4)
+        words[self._stamps] = stamp.sec
+        words[self._stamps + 1] = stamp.nanosec
+        n, d = self.count, snap.positions.shape[1]
+        vel = np.asarray(snap.velocities, dtype=float)
+        moving = np.hypot(vel[:, 0], vel[:, 1]) > 0
+        yaw = np.where(moving, np.arctan2(vel[:, 1], vel[:, 0]), 0.0)
+        vals = np.zeros((n, 7))
+        vals[:, 0:d] = snap.positions
+        vals[:, 5] = np.sin(yaw / 2)
+        vals[:, 6] = np.cos(yaw / 2)
+        body = np.frombuffer(buf, dtype="<f8", offset=4, count=(len(buf) - 4) // 8)
+        body[self._floats] = vals
+        return bytes(buf)

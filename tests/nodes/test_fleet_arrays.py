@@ -158,3 +158,29 @@ def test_fleet_command_round_trip_and_refusals() -> None:
     with pytest.raises(cv.MalformedMessage) as exc:
         fa.command_arrays(msg, 3)
     assert exc.value.cause == "dimension"
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_tf_bytes_are_the_vehicles_odometry_poses(d) -> None:
+    """Each transform of the encoded TFMessage is frame_id -> <id>/base_link with the pose of
+    that vehicle's odometry (odometry_msg: position, heading along the ground velocity, 0 when
+    still), stamped with the step's time: catches a vehicle's pose under another's child
+    frame, a heading from the flow-relative control instead of the ground velocity, or a
+    still vehicle with a NaN rotation."""
+    from tf2_msgs.msg import TFMessage
+
+    snap = _snapshot(7, d)
+    vel = snap.velocities.copy()
+    vel[2] = 0.0                                       # a vehicle at rest: yaw 0
+    snap = FleetSnapshot(**{**snap.__dict__, "velocities": vel})
+    children = [cv.BASE_FRAME.replace("{id}", vid) for vid in snap.ids]
+    msg = deserialize_message(fa.TransformsLayout("world", children).encode(snap), TFMessage)
+    assert len(msg.transforms) == len(snap.ids)
+    for i, tf in enumerate(msg.transforms):
+        odom = cv.odometry_msg(snap, i, "world", cv.BASE_FRAME)
+        assert (tf.header, tf.child_frame_id) == (odom.header, odom.child_frame_id)
+        p, q = odom.pose.pose.position, odom.pose.pose.orientation
+        t, r = tf.transform.translation, tf.transform.rotation
+        assert (t.x, t.y, t.z) == (p.x, p.y, p.z)
+        np.testing.assert_allclose([r.x, r.y, r.z, r.w], [q.x, q.y, q.z, q.w], rtol=0,
+                                   atol=1e-15)
