@@ -19,6 +19,9 @@ ZVD_CELLS = "/pe/zvd/cells"
 REACHABILITY_PLAN = "/pe/reachability/plan"
 FLOW_QUERY = "/pe/flow/query"
 CLOCK = "/clock"
+#: tf2's transforms (tf2_msgs/TFMessage); relative in the nodes like the others, so a
+#: namespaced run has its own ``/<ns>/tf`` (navigation2's multi-robot convention)
+TF = "/tf"
 
 
 def cmd_vel_topic(vehicle_id: str) -> str:

@@ -16,7 +16,8 @@
     lockstep: scenario             # true | false | scenario
     start_delay: 0.5               # wall s between "every listener is there" and step 0
     frame_id: world                # frame of positions (REP 105 world/map)
-    base_frame: "{id}/base_link"   # child frame of each vehicle's odometry
+    base_frame: "{id}/base_link"   # child frame of each vehicle's odometry and /tf
+    publish_tf: true               # world -> <id>/base_link on /tf while it has a subscriber
     stall_timeout: 120.0           # wall s a commanded vehicle may stay unanswered
 
 /**/flow_field_server:

@@ -42,6 +42,7 @@ FLOW_QUERY = _topics.relative(_topics.FLOW_QUERY)
 REACHABILITY_PLAN = _topics.relative(_topics.REACHABILITY_PLAN)
 RUN_STATUS = _topics.relative(_topics.RUN_STATUS)
 ZVD_CELLS = _topics.relative(_topics.ZVD_CELLS)
+TF = _topics.relative(_topics.TF)
 #: fleet-wide velocity commands (pe_ros_interfaces/FleetCommand) beside the fleet state:
 #: ``pe/fleet/command`` (``/pe/fleet/command`` in the default namespace)
 FLEET_COMMAND = _topics.relative(_topics.FLEET_STATE.rsplit("/", 1)[0] + "/command")

@@ -43,8 +43,8 @@ from .parameters import at_least, parameters_of
 class FleetSim(Node):
     """Node ``fleet_sim``: steps the fleet of the scenario and owns simulation time.
 
-    Publishes ``/clock``, ``/pe/fleet/state`` (FleetState), ``/<id>/odom``, ``/pe/captures`` and
-    ``/pe/run/status`` (latched); subscribes to ``/pe/fleet/command`` (FleetCommand) and, with
+    Publishes ``/clock``, ``/pe/fleet/state`` (FleetState), ``/<id>/odom``, ``/tf``
+    (``publish_tf``), ``/pe/captures`` and ``/pe/run/status`` (latched); subscribes to ``/pe/fleet/command`` (FleetCommand) and, with
     ``vehicle_commands``, ``/<id>/cmd_vel`` (Twist, relative to the flow [m/s]) of pursuers
     and ``external`` evaders, from their assigned commanders only; serves
     ``~/reset`` (with ``allow_reset``). Step 0 waits for the listeners named in
@@ -85,6 +85,9 @@ class FleetSim(Node):
         self.frame_id = p("frame_id", "world", "frame of the published positions")
         self.base_frame = p("base_frame", cv.BASE_FRAME, "each vehicle's body frame, the "
                             "child_frame_id of its odometry ({id}: the vehicle id)")
+        self.publish_tf = bool(p("publish_tf", True, "frame_id -> base_frame of every vehicle "
+                                 "on /tf (tf2_msgs/TFMessage, one per step) while /tf has a "
+                                 "subscriber"))
         self.commander_overrides = tuple(
             tuple(common.node_names(p(name, Parameter.Type.STRING_ARRAY, text)))
             for name, text in (
@@ -104,6 +107,12 @@ class FleetSim(Node):
         self.capture_pub = self.create_publisher(CaptureEvent, common.CAPTURES,
                                                  common.LATCHED_LOG)
         self.status_pub = self.create_publisher(RunStatus, common.RUN_STATUS, common.LATCHED)
+        self.tf_pub = None
+        if self.publish_tf:
+            from tf2_msgs.msg import TFMessage
+
+            self.tf_pub = self.create_publisher(TFMessage, common.TF, common.SENSOR)
+        self._tf_listened = False
         common.serve_reset(self, self._reset)
         self.odom_pubs: dict[str, object] = {}
         self.cmd_subs: list[object] = []
@@ -270,6 +279,9 @@ class FleetSim(Node):
         for i, vid in self._odom_listeners(now):
             odom = cv.odometry_msg(snap, i, self.frame_id, self.base_frame)
             self.odom_pubs[vid].publish(odom)  # type: ignore[attr-defined]
+        if self._tf_listened:          # (looked up with the odometry listeners)
+            self.tf_pub.publish(  # type: ignore[union-attr]
+                cv.tf_message(snap, self.frame_id, self.base_frame))
         self.state_pub.publish(self.layout.encode(snap))
 
     def _odom_listeners(self, now: float) -> list[tuple[int, str]]:
@@ -279,6 +291,8 @@ class FleetSim(Node):
         gets it from the next lookup on."""
         if now - self._odom_lookup >= self.ODOM_LISTENERS_PERIOD:
             self._odom_lookup = now
+            self._tf_listened = self.tf_pub is not None and \
+                self.tf_pub.get_subscription_count() > 0
             self._odom_listened = [
                 (i, vid) for i, vid in enumerate(self.fleet.ids)
                 if self.odom_pubs[vid].get_subscription_count() > 0]  # type: ignore[attr-defined]

@@ -159,3 +159,35 @@ def test_reset_with_a_bad_scenario_keeps_the_old_one(ros, tmp_path) -> None:
     assert steps == list(range(steps[0], steps[0] + len(steps)))    # no restart, no gap
     assert len(old) > n + 3
     assert states[first_new].step == 0 and seconds_from_stamp(states[first_new].header.stamp) == 0
+
+
+def test_tf_carries_every_vehicle_at_the_state_positions(ros, tmp_path) -> None:
+    """/tf (issue 16): one TFMessage per step with ``frame_id`` -> ``{id}/base_link`` for every
+    vehicle, stamped like the fleet state of that step, translated to its positions. Catches a
+    vehicle left out, the bare id as child frame, a stamp or position of another step, and a
+    /tf that starts only for subscribers present at step 0 (this one joins late)."""
+    from tf2_msgs.msg import TFMessage
+
+    from pe_ros.conversions import snapshot_from_msg, stamp_nanos
+
+    _start(ros, tmp_path)
+    node = ros.node("tf_listener")
+    states: dict[int, FleetState] = {}
+    tfs: list[TFMessage] = []
+    node.create_subscription(FleetState, common.FLEET_STATE,
+                             lambda m: states.__setitem__(stamp_nanos(m.header.stamp), m),
+                             common.RELIABLE)
+    ros.wait_for(lambda: len(states) > 2, what="fleet state")
+    node.create_subscription(TFMessage, "/tf", tfs.append, common.SENSOR)
+    ros.wait_for(lambda: any(stamp_nanos(t.transforms[0].header.stamp) in states
+                             for t in tfs), what="/tf matching a fleet state")
+    tf = next(t for t in tfs if stamp_nanos(t.transforms[0].header.stamp) in states)
+    snap = snapshot_from_msg(states[stamp_nanos(tf.transforms[0].header.stamp)])
+    assert [t.child_frame_id for t in tf.transforms] == [f"{v}/base_link" for v in snap.ids]
+    assert {t.header.frame_id for t in tf.transforms} == {"world"}
+    got = np.array([[t.transform.translation.x, t.transform.translation.y]
+                    for t in tf.transforms])
+    assert np.array_equal(got, np.asarray(snap.positions, float))
+    for t in tf.transforms:
+        q = t.transform.rotation
+        assert math.isclose(q.x**2 + q.y**2 + q.z**2 + q.w**2, 1.0)
