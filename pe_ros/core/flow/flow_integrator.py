@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
 
 from .flow_field import FlowField
 
@@ -41,6 +40,10 @@ def advance(
     if flow.is_uniform:
         out[mask] += flow.displacement(t, t + dt)
         return out
+    # imported here: scipy.integrate costs ~1 s cold, and the bag tools that import this
+    # module through core.sim never integrate (issue 17's cold `replay --to-rrd`)
+    from scipy.integrate import solve_ivp
+
     sub_x, sub_u = x0[mask], u[mask]
 
     def rhs(s: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
