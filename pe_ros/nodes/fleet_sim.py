@@ -44,10 +44,10 @@ class FleetSim(Node):
     """Node ``fleet_sim``: steps the fleet of the scenario and owns simulation time.
 
     Publishes ``/clock``, ``/pe/fleet/state`` (FleetState), ``/<id>/odom``, ``/tf``
-    (``publish_tf``), ``/pe/captures`` and ``/pe/run/status`` (latched); subscribes to ``/pe/fleet/command`` (FleetCommand) and, with
-    ``vehicle_commands``, ``/<id>/cmd_vel`` (Twist, relative to the flow [m/s]) of pursuers
-    and ``external`` evaders, from their assigned commanders only; serves
-    ``~/reset`` (with ``allow_reset``). Step 0 waits for the listeners named in
+    (``publish_tf``), ``/pe/captures`` and ``/pe/run/status`` (latched); subscribes to
+    ``/pe/fleet/command`` (FleetCommand) and, with ``vehicle_commands``, ``/<id>/cmd_vel``
+    (Twist, relative to the flow [m/s]) of pursuers and ``external`` evaders, from their
+    assigned commanders only; serves ``~/reset`` (with ``allow_reset``). Step 0 waits for the listeners named in
     ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
     """
 
