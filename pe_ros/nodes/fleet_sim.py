@@ -47,8 +47,8 @@ class FleetSim(Node):
     (``publish_tf``), ``/pe/captures`` and ``/pe/run/status`` (latched); subscribes to
     ``/pe/fleet/command`` (FleetCommand) and, with ``vehicle_commands``, ``/<id>/cmd_vel``
     (Twist, relative to the flow [m/s]) of pursuers and ``external`` evaders, from their
-    assigned commanders only; serves ``~/reset`` (with ``allow_reset``). Step 0 waits for the listeners named in
-    ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
+    assigned commanders only; serves ``~/reset`` (with ``allow_reset``). Step 0 waits for the
+    listeners named in ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
     """
 
     #: no callback needs another beside it (:func:`.common.run_node`)
