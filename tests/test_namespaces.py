@@ -1,6 +1,7 @@
 """Namespaces (issue 16): two runs of one scenario in one ROS domain under different
-namespaces do not see each other, ``use_sim_time`` and ``--params-file`` runs; remapping works on the nodes'
-relative names (the flow felt by a vehicle as UUV Simulator's ``current_velocity``)."""
+namespaces do not see each other, ``use_sim_time`` and ``--params-file`` runs; remapping works
+on the nodes' relative names (the flow felt by a vehicle as UUV Simulator's
+``current_velocity``)."""
 
 import json
 import subprocess

@@ -201,6 +201,13 @@ class FleetSim(Node):
             self.rejected("fleet command id", "fleet command rejected: unknown vehicle "
                           f"{common.short(str(exc.args[0]) if exc.args else '?')}")
             return
+        if self.pacer.settings.lockstep and int(msg.step) != self.fleet.step_index:
+            # an answer to an older state (state 0's answer sent again, or one delayed past a
+            # lockstep timeout): counting it would step the fleet with stale commands and every
+            # later answer one step late
+            self.get_logger().debug(f"fleet command for step {msg.step} ignored at step "
+                                    f"{self.fleet.step_index}")
+            return
         sender = self.guard.sender(common.FLEET_COMMAND, info)
         may = np.array(self.guard.may_command(sender, ids), dtype=bool)
         for k in np.flatnonzero(~may):

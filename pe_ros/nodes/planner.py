@@ -90,6 +90,7 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.rejected = common.Rejections(self)
         self.last_snapshot = None
         self.last_step = -1
+        self._commands0 = None     # state 0's FleetCommand, sent again if state 0 is re-sent
         self.cmd_pubs: dict[str, object] = {}
         self.layout: FleetStateLayout | None = None
         self.command_pub = self.create_publisher(FleetCommand, common.FLEET_COMMAND,
@@ -167,8 +168,12 @@ class Planner(CaptureGameAction, EncounterService, Node):
     # -- decisions ---------------------------------------------------------------------
     def _on_state(self, data: bytes) -> None:
         header, step = header_and_step(data)
-        # fleet_sim re-sends state 0 until someone answers: answer each step only once
+        # fleet_sim re-sends state 0 until someone answers: plan each step only once, but send
+        # the commands of state 0 again - a re-sent state 0 means they did not arrive (a
+        # publisher matched after its first message; seen in-process under load)
         if step == self.last_step and step == 0:
+            if self._commands0 is not None:
+                self.command_pub.publish(self._commands0)
             return
         try:
             snap = snapshot_from_cdr(data, self.scenario.dimension, self.roles, self.layout)
@@ -223,7 +228,9 @@ class Planner(CaptureGameAction, EncounterService, Node):
         for k, vid in enumerate(ids):
             if decision.controls[vid] is not None:
                 u[k] = np.asarray(decision.controls[vid], dtype=float)[:d]
-        self.command_pub.publish(fleet_command_msg(ids, u, header.stamp, step))
+        msg = fleet_command_msg(ids, u, header.stamp, step)
+        self._commands0 = msg if step == 0 else None
+        self.command_pub.publish(msg)
         for vid in ids:
             if vid in self.cmd_pubs:
                 self.cmd_pubs[vid].publish(  # type: ignore[attr-defined]

@@ -13,6 +13,9 @@ never reads a clock.
   last state was published, or ``lockstep_timeout`` wall seconds passed (``STEP`` with the
   vehicles that did not answer in ``missing``). State 0 is sent again (``RESEND``) every
   ``resend_after`` wall seconds while nobody has answered it.
+- A tick that comes more than ``starved_after`` wall seconds after the previous one (the node's
+  executor was blocked: in one process, by a planner's long first decision) does not time
+  out: it waits once, so that the answers queued behind the block are taken first.
 - End: once the fleet is done, ``FINISH`` once, then ``WAIT`` for ever.
 """
 
@@ -44,6 +47,7 @@ class PacingSettings:
     lockstep_timeout: float         # wall s
     start_delay: float              # wall s between "everyone is there" and step 0
     resend_after: float = 0.5       # wall s without an answer to state 0 -> send it again
+    starved_after: float = 0.25     # wall s between ticks that mean a blocked executor
 
     @classmethod
     def of(cls, simulation: SimulationSettings, *, real_time_factor: float = -1.0,
@@ -76,6 +80,7 @@ class Pacer:
         self.ready_since: float | None = None
         self.last_publish = 0.0
         self.next_step = 0.0
+        self.last_tick: float | None = None
 
     def command(self, vehicle_id: str) -> bool:
         """A command from ``vehicle_id`` arrived; True if the fleet should tick at once
@@ -99,6 +104,8 @@ class Pacer:
         there (asked only before the start); ``done``: the fleet has ended; ``first_step``:
         the fleet is still at step 0."""
         s = self.settings
+        starved = self.last_tick is not None and now - self.last_tick > s.starved_after
+        self.last_tick = now
         if not self.started:
             if ready():
                 if self.ready_since is None:
@@ -117,8 +124,8 @@ class Pacer:
         missing: tuple[str, ...] = ()
         if s.lockstep and not self.commanded <= self.fresh:
             waited = now - self.last_publish
-            if waited < s.lockstep_timeout:
-                if not self.fresh and waited > s.resend_after and first_step:
+            if waited < s.lockstep_timeout or starved:
+                if not starved and not self.fresh and waited > s.resend_after and first_step:
                     return Tick(RESEND)
                 return Tick(WAIT)
             missing = tuple(sorted(self.commanded - self.fresh))

@@ -92,3 +92,21 @@ def test_settings_of_a_scenario_keep_its_values_unless_overridden() -> None:
     assert (s.dt, s.real_time_factor, s.lockstep, s.lockstep_timeout) == (0.05, 4.0, True, 3.0)
     s = PacingSettings.of(sim, real_time_factor=0.0, lockstep=False, start_delay=0.1)
     assert (s.real_time_factor, s.lockstep, s.start_delay) == (0.0, False, 0.1)
+
+
+def test_a_blocked_executor_does_not_time_out_the_answers_queued_behind_it() -> None:
+    """In one process a planner's long first decision blocks the executor past the lockstep
+    timeout; the next tick came before its queued answer was taken and stepped state 0 with
+    u = 0 ('lockstep timeout at t=0', capture 5.7 s instead of 5.9 s). A tick after a gap
+    waits once (no re-send either); the next one times out as before."""
+    p = started(pacer())                            # published at 0.5, ticked at 0.5
+    assert tick(p, 3.5, first_step=True) == WAIT    # 3 s blocked: wait, do not step
+    p.command("p1")
+    p.command("p2")                                 # the queued answers
+    assert tick(p, 3.51, first_step=True) == STEP
+    p.published(3.51)
+    assert tick(p, 3.52) == WAIT
+    t = p.tick(5.6, ready=lambda: True, done=False, first_step=False)   # starved again: wait
+    assert t.action == WAIT
+    t = p.tick(5.61, ready=lambda: True, done=False, first_step=False)  # a real timeout
+    assert t.action == STEP and t.missing == ("p1", "p2")
