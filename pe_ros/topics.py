@@ -10,6 +10,7 @@ each other; ``/clock`` stays absolute as ROS time expects (remap it per run:
 """
 
 FLEET_STATE = "/pe/fleet/state"
+FLEET_COMMAND = "/pe/fleet/command"
 CAPTURES = "/pe/captures"
 RUN_STATUS = "/pe/run/status"
 ASSIGNMENTS = "/pe/assignments"

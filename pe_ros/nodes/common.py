@@ -45,7 +45,7 @@ ZVD_CELLS = _topics.relative(_topics.ZVD_CELLS)
 TF = _topics.relative(_topics.TF)
 #: fleet-wide velocity commands (pe_ros_interfaces/FleetCommand) beside the fleet state:
 #: ``pe/fleet/command`` (``/pe/fleet/command`` in the default namespace)
-FLEET_COMMAND = _topics.relative(_topics.FLEET_STATE.rsplit("/", 1)[0] + "/command")
+FLEET_COMMAND = _topics.relative(_topics.FLEET_COMMAND)
 
 
 def cmd_vel_topic(vehicle_id: str) -> str:
