@@ -28,7 +28,7 @@ from ..bags import BagError
 from ..core.sim.scenario import Scenario
 from ..scenario_file import ScenarioError, load, parse
 from ..time_units import nanos_from_seconds
-from .parameters import parameters_of
+from .parameters import at_least, parameters_of
 
 # The names the nodes use: relative (module pe_ros.topics), so that ``-r __ns:=/run2`` moves a
 # run; resolved in the default namespace they are pe_ros.topics' constants.
@@ -126,7 +126,7 @@ def listener_gate(node: Node, topic: str, *, count: str, default: int, text: str
     """Declare the parameters ``count`` (int, ``default``, described by ``text``) and
     ``names`` (string array) and return a check: :func:`subscribed` with their values."""
     params = parameters_of(node)
-    n = params.declare(count, default, text)
+    n = params.declare(count, default, text, check=at_least(0))
     wanted = node_names(params.declare(
         names, Parameter.Type.STRING_ARRAY,
         f"start only when each of these nodes (name or /namespace/name) subscribes to {topic}"))

@@ -68,7 +68,9 @@ class FleetSim(Node):
         p = parameters_of(self).declare
         self.rtf = p("real_time_factor", -1.0,
                      "sim s per wall s; 0 = as fast as possible; <0 = scenario value")
-        lock = p("lockstep", "scenario", "true | false | scenario")
+        lock = p("lockstep", "scenario", "true | false | scenario", check=lambda v: None
+                 if v.lower() in ("true", "false", "scenario")
+                 else f"must be true | false | scenario, got {v!r}")
         self.lockstep_override = None if lock == "scenario" else lock.lower() == "true"
         # by name: an extra listener (a test's watcher, `ros2 topic echo`) must not stand in
         # for a node that has not subscribed yet (the bridge subscribes late, on purpose)
@@ -81,7 +83,8 @@ class FleetSim(Node):
                                  names="wait_for_assignment_nodes",
                                  text="also wait for this many subscribers of /pe/assignments"))
         self.start_delay = p("start_delay", 0.5,
-                             "wall seconds between 'everyone is there' and step 0")
+                             "wall seconds between 'everyone is there' and step 0",
+                             check=at_least(0.0))
         self.frame_id = p("frame_id", "world", "frame of the published positions")
         self.base_frame = p("base_frame", cv.BASE_FRAME, "each vehicle's body frame, the "
                             "child_frame_id of its odometry ({id}: the vehicle id)")

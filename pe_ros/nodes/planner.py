@@ -75,9 +75,11 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.assess_pairs = params.declare(
             "assess_pairs", False, "judge every assigned pair by the chapter 3 linear-flow game")
         self.assess_period = params.declare("assess_period", 0.5,
-                                            "sim seconds between assessments")
+                                            "sim seconds between assessments",
+                                            check=at_least(0.0))
         self.cells_period = params.declare(
-            "cells_period", 0.25, "sim seconds between Zermelo-Voronoi cell publications")
+            "cells_period", 0.25, "sim seconds between Zermelo-Voronoi cell publications",
+            check=at_least(0.0))
         self.reach = ReachParameters(params, scenario)
         self.front_count = params.declare(
             "front_snapshots", 5, "reachability: number of predicted times (evenly from the "
