@@ -41,6 +41,8 @@ Chapter 5, many pursuers against many evaders (in 2D or 3D):
 
 from typing import TYPE_CHECKING
 
+from ..lazy_exports import lazy_getattr
+
 if TYPE_CHECKING:
     from .problem import CaptureGameProblem, CaptureGameResult, Player, problem_from_arrays
     from .solve import optimal_control, solve_capture_game
@@ -52,18 +54,8 @@ __all__ = ["CaptureGameProblem", "CaptureGameResult", "Player", "TeamGameProblem
 
 # The names above are imported on first use (PEP 562), not with the package: a module that
 # needs one stage (a bag conversion, a node) does not pay for every other one's imports.
-_LAZY = {name: module for module, names in {
+__getattr__ = lazy_getattr(__name__, {
     ".problem": ("CaptureGameProblem", "CaptureGameResult", "Player", "problem_from_arrays"),
     ".solve": ("optimal_control", "solve_capture_game"),
     ".team_game": ("TeamGameProblem", "TeamGameResult", "solve_team_game"),
-}.items() for name in names}
-
-
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        import importlib
-
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+}, globals())

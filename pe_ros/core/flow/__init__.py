@@ -16,6 +16,8 @@
 
 from typing import TYPE_CHECKING
 
+from ..lazy_exports import lazy_getattr
+
 if TYPE_CHECKING:
     from .flow_field import FlowField
     from .flow_models import FLOW_MODELS, build_flow
@@ -24,17 +26,7 @@ __all__ = ["FLOW_MODELS", "FlowField", "build_flow"]
 
 # The names above are imported on first use (PEP 562), not with the package: a module that
 # needs one stage (a bag conversion, a node) does not pay for every other one's imports.
-_LAZY = {name: module for module, names in {
+__getattr__ = lazy_getattr(__name__, {
     ".flow_field": ("FlowField",),
     ".flow_models": ("FLOW_MODELS", "build_flow"),
-}.items() for name in names}
-
-
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        import importlib
-
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+}, globals())

@@ -33,6 +33,8 @@ narrow band falls back to dense with a :class:`LevelSetFallbackWarning`.
 
 from typing import TYPE_CHECKING
 
+from ..lazy_exports import lazy_getattr
+
 if TYPE_CHECKING:
     from .front_propagator import FrontPropagator
     from .grid import Grid
@@ -44,19 +46,9 @@ __all__ = ["PRESETS", "FrontPropagator", "Grid", "LevelSetFallbackWarning", "Lev
 
 # The names above are imported on first use (PEP 562), not with the package: a module that
 # needs one stage (a bag conversion, a node) does not pay for every other one's imports.
-_LAZY = {name: module for module, names in {
+__getattr__ = lazy_getattr(__name__, {
     ".front_propagator": ("FrontPropagator",),
     ".grid": ("Grid",),
     ".settings": ("PRESETS", "LevelSetFallbackWarning", "LevelSetSettings", "preset"),
     ".solver": ("propagate",),
-}.items() for name in names}
-
-
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        import importlib
-
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+}, globals())
