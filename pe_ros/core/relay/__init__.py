@@ -9,4 +9,11 @@
 * :mod:`.kinetic_delaunay` - its kinetic Delaunay maintenance (Algorithm 1).
 * :mod:`.multi_target_assignment` - planner mode ``zvd``: Methods I and II (section 2.6).
 * :mod:`.method_comparison` - Method I vs II over random scenarios.
+
+Beyond chapter 2 (issue 18):
+
+* :mod:`.predictive_intercept` - eq. (7) for a moving target (its velocity held).
+* :mod:`.target_velocity` - constant-velocity estimate and turn test.
+* :mod:`.predictive_planner` - planner mode ``predictive`` (relay / Methods I-II on the
+  predicted times, eq. 7's decision as the fallback).
 """
