@@ -48,7 +48,8 @@ def test_there_is_a_launch_file() -> None:
 def test_launch_file_takes_nodes_and_arguments_from_the_shared_plan(path: Path) -> None:
     """The launch file parses; ``generate_launch_description`` exists; it declares the
     arguments of LAUNCH_ARGUMENTS and starts only the nodes of plan_from_arguments, as
-    ``Node(package="pe_ros", executable=<planned>.name, parameters=[<planned>.parameters])``.
+    ``Node(package="pe_ros", executable=<planned>.name, namespace=<planned>.namespace,
+    remappings=..., parameters=[*<planned>.parameter_files, <planned>.parameters])``.
     Catches a launch file that hard-codes node names or parameters (and so drifts from
     ``pe-ros launch``), names another package, or forgets the parameters."""
     tree = ast.parse(path.read_text(), str(path))
@@ -71,7 +72,10 @@ def test_launch_file_takes_nodes_and_arguments_from_the_shared_plan(path: Path) 
     kw = {k.arg: ast.unparse(k.value) for k in nodes[0].keywords}
     assert kw["package"] == "'pe_ros'"
     assert kw["executable"] == f"{planned}.name" and kw["name"] == f"{planned}.name"
-    assert kw["parameters"] == f"[{planned}.parameters]"
+    # the parameter files first: the run's own parameters must win
+    assert kw["parameters"] == f"[*{planned}.parameter_files, {planned}.parameters]"
+    assert kw["namespace"] == f"{planned}.namespace"
+    assert kw["remappings"] == f"list({planned}.remappings)"
 
 
 def test_launch_arguments_are_the_issues_four_and_parse() -> None:

@@ -66,7 +66,7 @@ def test_two_runs_in_one_domain_stay_apart(tmp_path: Path) -> None:
         assert names and all(n.startswith(f"/{ns}/") for n in names), names
         state = topics.in_namespace(topics.FLEET_STATE, ns)
         assert state in names and f"/{ns}/clock" in names
-        assert f"/{ns}/p1/cmd_vel" in names
+        assert f"/{ns}/pe/fleet/command" in names      # the planner's commands
         states = [m for _, _, m in reader.decoded([state])]
         steps = [m.step for m in states]
         assert steps == sorted(set(steps)) and len(steps) >= ref.steps
