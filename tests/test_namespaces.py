@@ -28,8 +28,9 @@ pytestmark = pytest.mark.ros
 SCENARIO = "chapter2_one_target"
 
 
-def _launch(out: Path, namespace: str, *extra: str) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "pe_ros.cli", "launch", SCENARIO, "--output", str(out),
+def _launch(out: Path, namespace: str, *extra: str, scenario: str = SCENARIO
+            ) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "pe_ros.cli", "launch", scenario, "--output", str(out),
            "--quiet", "--in-process", "--no-rerun", "--no-markers", "--record",
            "--timeout", "240", "--namespace", namespace, *extra]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -40,14 +41,23 @@ def test_two_runs_in_one_domain_stay_apart(tmp_path: Path) -> None:
     """Catches absolute names (or a recorder that keeps the whole domain): both runs would
     publish /pe/fleet/state, each planner would answer both fleets, each recorder would keep
     both runs' states (steps twice) and the captures would differ from the offline solve."""
-    sc = scenario_file.load(SCENARIO)
+    # two whole runs in one process each on 2 shared cores: a lockstep answer may take longer
+    # than the bundled 2 s timeout under load, and a timed-out step changes the run (that is
+    # the pacing's business, not the namespaces'): the same scenario with a 30 s timeout
+    text = scenario_file.resolve(SCENARIO).read_text()
+    assert "lockstep_timeout" not in text
+    copy = tmp_path / f"{SCENARIO}.yaml"
+    copy.write_text(text.replace("simulation:", "simulation:\n  lockstep_timeout: 30.0", 1))
+    sc = scenario_file.load(str(copy))
+    assert sc.simulation.lockstep_timeout == 30.0
     ref = simulate(sc, planner=planner_for(sc))
     params = tmp_path / "params.yaml"           # run_b also takes a parameter file
     params.write_text("/**/fleet_sim:\n  ros__parameters:\n    frame_id: map\n")
     runs = {"run_a": (), "run_b": ("--use-sim-time", "--params-file", str(params))}
     procs: dict[str, subprocess.CompletedProcess] = {}
     threads = [threading.Thread(target=lambda ns=ns, extra=extra: procs.__setitem__(
-        ns, _launch(tmp_path / ns, ns, *extra))) for ns, extra in runs.items()]
+        ns, _launch(tmp_path / ns, ns, *extra, scenario=str(copy))))
+        for ns, extra in runs.items()]
     for t in threads:
         t.start()
     for t in threads:
@@ -60,14 +70,18 @@ def test_two_runs_in_one_domain_stay_apart(tmp_path: Path) -> None:
         live = {c["evader"]: c for c in summary["captures"]}
         for c in ref.captures:
             assert live[c.evader_id]["pursuer"] == c.pursuer_id
-            assert abs(live[c.evader_id]["time"] - c.time) <= sc.simulation.dt + 1e-9
+            assert abs(live[c.evader_id]["time"] - c.time) <= sc.simulation.dt + 1e-9, \
+                proc.stdout + proc.stderr
         reader = BagReader(tmp_path / ns / "bag")
-        names = set(reader.topics())
+        try:
+            names = set(reader.topics())
+            state = topics.in_namespace(topics.FLEET_STATE, ns)
+            states = [m for _, _, m in reader.decoded([state])]
+        finally:
+            reader.close()
         assert names and all(n.startswith(f"/{ns}/") for n in names), names
-        state = topics.in_namespace(topics.FLEET_STATE, ns)
         assert state in names and f"/{ns}/clock" in names
         assert f"/{ns}/pe/fleet/command" in names      # the planner's commands
-        states = [m for _, _, m in reader.decoded([state])]
         steps = [m.step for m in states]
         assert steps == sorted(set(steps)) and len(steps) >= ref.steps
         assert {m.header.frame_id for m in states} == {"map" if ns == "run_b" else "world"}
