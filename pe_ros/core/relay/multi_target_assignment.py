@@ -247,6 +247,12 @@ def run_sequential_pursuit(scenario: Scenario, *, method: str = "II",
                            ) -> SequentialPursuitReport:
     """Run the closed loop (:func:`simulate`) with Method I/II and report per target."""
     result = simulate(scenario, planner=make_planner(method, law, diagram=diagram))
+    return sequential_report(scenario, result, method, law)
+
+
+def sequential_report(scenario: Scenario, result: PursuitResult, method: str, law: str
+                      ) -> SequentialPursuitReport:
+    """The per-target report of a closed-loop ``result`` of ``scenario``."""
     by_target = {c.evader_id: c for c in result.captures}
     outcomes = tuple(
         TargetOutcome(v.id, v.id in by_target,

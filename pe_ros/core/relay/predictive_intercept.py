@@ -51,7 +51,7 @@ from scipy.optimize import brentq
 
 from ..flow.flow_field import FlowField
 from ..flow.flow_models import FrozenPointFlow
-from .zermelo import FlowIntegralTable, flow_integral_table
+from .zermelo import FlowIntegralTable, first_root_on_samples, flow_integral_table
 from .zermelo_kernels import hermite_coefficients, newton_on_table
 
 #: default search horizon [s] where the target may outrun the pursuer (no bracket)
@@ -274,10 +274,5 @@ def predictive_time_to_intercept_brute_force(
         w = np.array([flow.velocity(P[None, :], t + s)[0] for s in Ts])
     W = np.concatenate([np.zeros((1, len(P))),
                         np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(Ts)[:, None], axis=0)])
-    g = max_speed * Ts - np.linalg.norm(R + Ts[:, None] * v - W, axis=-1)
-    k = int(np.argmax(g >= 0.0))
-    if g[k] < 0.0:
-        return float("inf")
-    if k == 0:
-        return 0.0
-    return float(Ts[k - 1] - g[k - 1] * (Ts[k] - Ts[k - 1]) / (g[k] - g[k - 1]))
+    return first_root_on_samples(
+        Ts, max_speed * Ts - np.linalg.norm(R + Ts[:, None] * v - W, axis=-1))

@@ -47,8 +47,8 @@ from ..sim.scenario import EVADER, PURSUER, Scenario
 from .multi_target_assignment import (
     AssignmentSettings,
     SequentialPursuitReport,
-    TargetOutcome,
     sequential_assignment,
+    sequential_report,
 )
 from .predictive_intercept import HORIZON, predictive_intercept_matrix
 from .relay_pursuit import relay_assignment, time_to_intercept_matrix
@@ -180,12 +180,4 @@ def run_predictive_pursuit(scenario: Scenario, *, method: str = "I",
     :func:`~.multi_target_assignment.run_sequential_pursuit` (law ``zermelo``)."""
     settings = settings or PredictiveSettings(method=method)
     result = simulate(scenario, planner=PredictivePlanner(settings))
-    by_target = {c.evader_id: c for c in result.captures}
-    outcomes = tuple(
-        TargetOutcome(v.id, v.id in by_target,
-                      by_target[v.id].time if v.id in by_target else float("inf"),
-                      by_target[v.id].pursuer_id if v.id in by_target else "")
-        for v in scenario.evaders)
-    return SequentialPursuitReport(settings.method, "zermelo", result.success,
-                                   result.capture_time, outcomes, result.assignment_changes,
-                                   result)
+    return sequential_report(scenario, result, settings.method, "zermelo")

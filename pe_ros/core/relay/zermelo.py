@@ -94,7 +94,12 @@ def time_to_intercept_brute_force(
     origin = np.zeros((1, Y.shape[0]))
     w = np.array([flow.velocity(origin, t + s)[0] for s in Ts])
     W = np.concatenate([origin, np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(Ts)[:, None], 0)])
-    g = max_speed * Ts - np.linalg.norm(Y - W, axis=-1)
+    return first_root_on_samples(Ts, max_speed * Ts - np.linalg.norm(Y - W, axis=-1))
+
+
+def first_root_on_samples(Ts: NDArray[np.float64], g: NDArray[np.float64]) -> float:
+    """The first T where the sampled ``g`` (on the increasing ``Ts``) reaches 0, refined
+    linearly between the two samples around it; 0 if g(Ts[0]) >= 0, inf if never."""
     k = int(np.argmax(g >= 0.0))
     if g[k] < 0.0:
         return float("inf")
