@@ -23,6 +23,7 @@ from .. import conversions as cv
 from ..core.planners import controller_for
 from . import common
 from .parameters import parameters_of
+from .wall_timers import wall_timer
 
 
 def path_topic(pursuer_id: str) -> str:
@@ -72,7 +73,7 @@ class GtddpController(Node):
                                  common.RELIABLE)
         self.create_subscription(FleetState, common.FLEET_STATE, self._on_state,
                                  common.RELIABLE)
-        self.create_timer(0.1, self._on_timer)
+        wall_timer(self, 0.1, self._on_timer)      # a watchdog on wall time (time.monotonic)
         s = self.steering.settings
         self.get_logger().info(
             f"GT-DDP controller: horizon {s.horizon} s, period {s.period} s, "
