@@ -16,12 +16,14 @@ from rclpy.parameter import Parameter
 
 from pe_ros import scenario_file, topics
 from pe_ros.bags.bag_reader import BagReader
+from pe_ros.bags.to_rrd import bag_to_rrd
 from pe_ros.conversions import fleet_state_msg
 from pe_ros.core.planners import planner_for
 from pe_ros.core.sim.closed_loop import simulate
 from pe_ros.core.sim.fleet import Fleet
 from pe_ros.nodes import common
 from pe_ros.nodes.flow_field_server import FlowFieldServer
+from pe_ros.viz.rrd_reader import read_rrd
 
 pytestmark = pytest.mark.ros
 
@@ -83,8 +85,16 @@ def test_two_runs_in_one_domain_stay_apart(tmp_path: Path) -> None:
         assert state in names and f"/{ns}/clock" in names
         assert f"/{ns}/pe/fleet/command" in names      # the planner's commands
         steps = [m.step for m in states]
-        assert steps == sorted(set(steps)) and len(steps) >= ref.steps
+        # in order, each once (state 0 may be re-sent until answered: by design); the other
+        # run's states would repeat steps
+        later = [k for k in steps if k > 0]
+        assert steps == sorted(steps) and later == sorted(set(later))
+        assert len(set(steps)) >= ref.steps
         assert {m.header.frame_id for m in states} == {"map" if ns == "run_b" else "world"}
+        # bag -> .rrd reads the namespaced names as the default ones (else it drew nothing)
+        rrd = read_rrd(bag_to_rrd(tmp_path / ns / "bag", tmp_path / f"{ns}.rrd").output)
+        assert rrd.rows["/world/pursuers"] >= len(steps)          # one row per state at least
+        assert "/world/assignments" in rrd.entity_paths and "/world/flow" in rrd.entity_paths
 
 
 def test_bad_namespace_is_refused(tmp_path: Path) -> None:

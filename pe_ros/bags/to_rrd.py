@@ -14,7 +14,7 @@ blueprint are those of a live run.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -79,6 +79,17 @@ class AssignmentColumns:
     standby: list[dict[str, str]]
 
 
+def bag_namespace(topics: Mapping[str, object]) -> str:
+    """``/<ns>`` when the bag's fleet state is ``/<ns>/pe/fleet/state`` (a namespaced run),
+    else "" (also for a bag without a fleet state)."""
+    if FLEET_STATE in topics:
+        return ""
+    for name in topics:
+        if name.endswith(FLEET_STATE) and name != FLEET_STATE:
+            return name[:-len(FLEET_STATE)]
+    return ""
+
+
 def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
                progress: Callable[[int, int], None] | None = None,
                columnar: bool = True) -> Conversion:
@@ -100,7 +111,11 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
     count = 0
     with BagReader(bag) as reader:
         truncated = reader.truncated
-        info = reader.topics()
+        # a run under a namespace (pe-ros launch --namespace) recorded /<ns>/pe/...: read its
+        # topics under the default names the sink knows
+        ns = bag_namespace(reader.topics())
+        info = {t[len(ns):]: i for t, i in reader.topics().items() if t.startswith(ns + "/")} \
+            if ns else reader.topics()
         topics = [t for t in TOPICS if t in info]
         total = sum(info[t].count for t in topics)
         types = {t: info[t].msgtype for t in topics}
@@ -108,7 +123,8 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
         # is this build's; anything else takes the typestore
         direct = {t: columnar and info[t].same_definition for t in (FLEET_STATE, ASSIGNMENTS)
                   if t in info}
-        for topic, msgtype, _, data in reader.raw(topics):
+        for topic, msgtype, _, data in reader.raw([ns + t for t in topics]):
+            topic = topic[len(ns):]
             count += 1
             if topic == FLEET_STATE:
                 states.append(data)
