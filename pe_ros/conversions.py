@@ -232,33 +232,6 @@ def odometry_msg(snap: FleetSnapshot, index: int, frame_id: str = "world",
     return msg
 
 
-def tf_message(snap: FleetSnapshot, frame_id: str = "world",
-               base_frame: str = BASE_FRAME):  # type: ignore[no-untyped-def]
-    """``tf2_msgs/TFMessage`` (``/tf``) of every vehicle of ``snap``: ``frame_id`` ->
-    ``base_frame`` (``{id}`` replaced), translation = position, rotation = the heading of
-    :func:`odometry_msg`, stamped with the simulation time. tf2_msgs is imported here only:
-    pip mode builds it at set-up (tools/pip_interfaces/)."""
-    from geometry_msgs.msg import TransformStamped
-    from tf2_msgs.msg import TFMessage
-
-    stamp = stamp_from_seconds(snap.time)
-    pos = np.asarray(snap.positions, float)
-    vel = np.asarray(snap.velocities, float)
-    moving = np.hypot(vel[:, 0], vel[:, 1]) > 0
-    yaw = np.where(moving, np.arctan2(vel[:, 1], vel[:, 0]), 0.0)
-    out = []
-    for i, vid in enumerate(snap.ids):
-        t = TransformStamped(child_frame_id=base_frame.replace("{id}", vid))
-        t.header.stamp = stamp
-        t.header.frame_id = frame_id
-        t.transform.translation.x = float(pos[i, 0])
-        t.transform.translation.y = float(pos[i, 1])
-        t.transform.translation.z = float(pos[i, 2]) if pos.shape[1] > 2 else 0.0
-        t.transform.rotation = yaw_quaternion(float(yaw[i]))
-        out.append(t)
-    return TFMessage(transforms=out)
-
-
 def run_status_msg(t: float, finished: bool, reason: str, evaders_left: int, steps: int,
                    frame_id: str = "world") -> RunStatus:
     """``pe_ros_interfaces/RunStatus`` (``/pe/run/status``) at simulation time ``t`` [s]:

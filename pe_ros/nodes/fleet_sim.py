@@ -36,7 +36,7 @@ from ..core.sim.scenario import Scenario
 from ..time_units import nanos_from_seconds
 from . import common
 from .command_guard import CommandGuard, StallWatch, assigned_commanders, stall_reason
-from .fleet_arrays import FleetStateLayout, command_arrays
+from .fleet_arrays import FleetStateLayout, TransformsLayout, command_arrays
 from .parameters import at_least, parameters_of
 
 
@@ -152,6 +152,8 @@ class FleetSim(Node):
                 "u = 0 (set evader_commanders to the node that steers it)")
         self.layout = FleetStateLayout(fleet.ids, fleet.roles, self.frame_id,
                                        scenario.dimension)
+        self.tf_layout = TransformsLayout(
+            self.frame_id, [self.base_frame.replace("{id}", vid) for vid in fleet.ids])
         self._odom_lookup = -np.inf
         pacing = PacingSettings.of(sim, real_time_factor=self.rtf,
                                    lockstep=self.lockstep_override, start_delay=self.start_delay)
@@ -290,8 +292,7 @@ class FleetSim(Node):
             odom = cv.odometry_msg(snap, i, self.frame_id, self.base_frame)
             self.odom_pubs[vid].publish(odom)  # type: ignore[attr-defined]
         if self._tf_listened:          # (looked up with the odometry listeners)
-            self.tf_pub.publish(  # type: ignore[union-attr]
-                cv.tf_message(snap, self.frame_id, self.base_frame))
+            self.tf_pub.publish(self.tf_layout.encode(snap))  # type: ignore[union-attr]
         self.state_pub.publish(self.layout.encode(snap))
 
     def _odom_listeners(self, now: float) -> list[tuple[int, str]]:
