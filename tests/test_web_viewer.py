@@ -210,10 +210,12 @@ def test_served_viewer_renders_the_pursuit_in_headless_chromium(tmp_path: Path,
     grpc_url = f"rerun+http://{BIND}:{grpc}/proxy"
     page_url = f"http://{BIND}:{web}/?url={urllib.parse.quote(grpc_url, safe='')}"
     out = tmp_path / "run"
-    # demo at 0.2x real time: 7.7 s of simulation take ~40 s of wall time
+    # demo at 0.1x real time: the first capture (5.9 s) comes ~60 s in. At 0.2x a slow bundle
+    # load let both evaders be caught (drawn grey) before the first rendered frame, and the
+    # red evader pixels the check looks for were gone (evader_px 4-10 in two CI runs)
     proc = subprocess.Popen(
         [sys.executable, "-m", "pe_ros.cli", "launch", "demo", "--serve-viewer",
-         "--bind", BIND, "--web-port", str(web), "--grpc-port", str(grpc), "--rtf", "0.2",
+         "--bind", BIND, "--web-port", str(web), "--grpc-port", str(grpc), "--rtf", "0.1",
          "--output", str(out), "--quiet"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     shot = tmp_path / "web_viewer.png"
