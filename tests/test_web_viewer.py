@@ -210,9 +210,12 @@ def test_served_viewer_renders_the_pursuit_in_headless_chromium(tmp_path: Path,
     grpc_url = f"rerun+http://{BIND}:{grpc}/proxy"
     page_url = f"http://{BIND}:{web}/?url={urllib.parse.quote(grpc_url, safe='')}"
     out = tmp_path / "run"
-    # demo at 0.1x real time: the first capture (5.9 s) comes ~60 s in. At 0.2x a slow bundle
-    # load let both evaders be caught (drawn grey) before the first rendered frame, and the
-    # red evader pixels the check looks for were gone (evader_px 4-10 in two CI runs)
+    # demo at 0.1x real time: the first capture (5.9 s) comes ~60 s in, so a slowly loading
+    # bundle still finds the evaders uncaught (red, not grey). The evader_px 4-10 of three
+    # fresh-clone runs were not that, though: the screenshots showed uncaught evaders hidden
+    # under their predicted intercept points and "p->e @ t" labels (in the eq. 7 modes the
+    # intercept point is the target itself); the logger now draws vehicles above them
+    # (tests/viz/test_rerun_logger_intercepts.py)
     proc = subprocess.Popen(
         [sys.executable, "-m", "pe_ros.cli", "launch", "demo", "--serve-viewer",
          "--bind", BIND, "--web-port", str(web), "--grpc-port", str(grpc), "--rtf", "0.1",

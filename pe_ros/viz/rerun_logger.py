@@ -16,7 +16,8 @@ Entity layout (2D scenarios use the 2D archetypes, 3D ones the 3D archetypes):
 * ``/metrics/distance/<target>``       distance target - active pursuer [m]
 * ``/metrics/predicted_capture_time/<target>``  planner's predicted capture time [s]
 * ``/world/predicted_intercepts``      the planner's predicted capture point of each actively
-                                       pursued target (labelled pursuer->target @ time), and
+                                       pursued target (labelled pursuer->target @ time; the
+                                       label shows on hover, not over the vehicles), and
                                        ``/world/predicted_intercepts/lead`` the segment from the
                                        target to it (mode ``predictive``: where the target
                                        is predicted to be met; eq. 7 modes: the target itself)
@@ -72,6 +73,9 @@ AUGMENTED_PURSUER_COLOR = (0, 180, 220)
 AUGMENTED_EVADER_COLOR = (255, 150, 0)
 ELLIPSE_COLOR = (200, 0, 200)
 INTERCEPT_COLOR = (255, 215, 0)
+# 2D draw order of the vehicles: above Rerun's defaults (points 30, lines 20), so the predicted
+# intercept points, assignment lines and trails drawn near an evader do not hide it
+VEHICLE_DRAW_ORDER = 40.0
 
 
 #: team colours (chapter 5): a team's fronts and paths take its evader's colour, by the
@@ -152,6 +156,10 @@ class RerunLogger:
         arch = rr.LineStrips2D if self.dim == 2 else rr.LineStrips3D
         self.rec.log(path, arch(strips, **kw))
 
+    def _on_top(self) -> dict[str, float]:
+        """The vehicles' 2D draw order (3D points have none)."""
+        return {"draw_order": VEHICLE_DRAW_ORDER} if self.dim == 2 else {}
+
     def _vehicle_style(self, ids, roles, captured):  # type: ignore[no-untyped-def]
         colors = np.array([CAPTURED_COLOR if c else
                            (PURSUER_COLOR if r == PURSUER else EVADER_COLOR)
@@ -186,7 +194,7 @@ class RerunLogger:
                 labels = [f"{snap.ids[i]} ({self.standby[snap.ids[i]]})"
                           if snap.ids[i] in self.standby else snap.ids[i] for i in idx]
                 self._points(path, snap.positions[idx], labels=labels,
-                             colors=colors[idx], radii=radius)
+                             colors=colors[idx], radii=radius, **self._on_top())
         for i, vid in enumerate(snap.ids):
             self.positions[vid] = snap.positions[i]
             pend = self.pending[vid]
@@ -230,8 +238,8 @@ class RerunLogger:
             cols = np.repeat(np.array([self._vehicle_style(
                 [ids[i] for i in idx], [role] * len(idx), cap[k]) for k in starts]),
                 np.diff(np.r_[starts, n]), axis=0)
-            self.rec.log(path, P2.from_fields(labels=[ids[i] for i in idx], radii=radius),
-                         static=True)
+            self.rec.log(path, P2.from_fields(labels=[ids[i] for i in idx], radii=radius,
+                                              **self._on_top()), static=True)
             self.rec.send_columns(path, indexes=idx_t, columns=P2.columns(
                 positions=positions[:, idx].reshape(-1, d),
                 colors=cols.reshape(-1, 3)).partition([len(idx)] * n))
@@ -297,7 +305,7 @@ class RerunLogger:
         if points is not None:
             pts, labels, leads = self._intercepts(active, predicted, points, self.positions)
             self._points("/world/predicted_intercepts", np.reshape(pts, (-1, self.dim)),
-                         labels=labels, colors=[INTERCEPT_COLOR],
+                         labels=labels, colors=[INTERCEPT_COLOR], show_labels=False,
                          radii=0.08 if self.dim == 2 else 0.6)
             self._strips("/world/predicted_intercepts/lead", leads, colors=[INTERCEPT_COLOR],
                          radii=0.015 if self.dim == 2 else 0.15)
@@ -387,7 +395,8 @@ class RerunLogger:
             n_leads.append(len(lead))
         index = [rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=float))]
         self.rec.log("/world/predicted_intercepts", P2.from_fields(
-            colors=[INTERCEPT_COLOR], radii=0.08 if self.dim == 2 else 0.6), static=True)
+            colors=[INTERCEPT_COLOR], show_labels=False, radii=0.08 if self.dim == 2 else 0.6),
+            static=True)
         self.rec.send_columns(
             "/world/predicted_intercepts", indexes=index,
             columns=P2.columns(positions=np.reshape(pts, (-1, self.dim)),

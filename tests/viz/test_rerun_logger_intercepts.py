@@ -68,3 +68,29 @@ def test_live_and_offline_draw_the_same_predicted_points(tmp_path: Path) -> None
             assert list(labels[k]) == [f"p1->e1 @ {0.1 * k + 4.0:.2f}s"]
             np.testing.assert_allclose(np.array(leads[k][0]),
                                        [[5.0, 5.0 - 0.1 * k], [5.0, 1.0 - 0.1 * k]], rtol=1e-6)
+
+
+def _values(path: Path, entity: str, column: str) -> list:  # type: ignore[type-arg]
+    """Every non-null value of ``column`` of ``entity`` (static rows included), flattened."""
+    out = []
+    for row in read_column(path, entity, column):
+        out.extend(v for v in (row if isinstance(row, list) else [row]) if v is not None)
+    return out
+
+
+def test_vehicles_are_drawn_above_the_intercept_points(tmp_path: Path) -> None:
+    """Catches: an evader hidden under its own predicted intercept (in the eq. 7 modes the
+    intercept point is the target itself, drawn after it with Rerun's equal default draw
+    order) and under the intercept's label. Seen in the served viewer's screenshot: the red
+    evaders were down to 4-10 pixels under orange points and "p->e @ t" labels. The
+    vehicles' 2D draw order must be above the intercepts' (default 30) and the intercept
+    labels shown only on hover."""
+    for live in (True, False):
+        path = tmp_path / f"{live}.rrd"
+        _record(path, live)
+        for entity in ("/world/pursuers", "/world/evaders"):
+            orders = _values(path, entity, "Points2D:draw_order")
+            assert orders and min(orders) > 30.0, (entity, live, orders)
+        shown = _values(path, "/world/predicted_intercepts", "Points2D:show_labels")
+        assert shown and not any(shown), (live, shown)
+        assert not _values(path, "/world/predicted_intercepts", "Points2D:draw_order")
