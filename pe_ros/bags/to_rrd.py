@@ -262,8 +262,10 @@ def _assignment_run(out: AssignmentColumns, start: int, stop: int, lay: Assignme
                      axis=1) if timed else np.empty((stop - start, 0))
     points = [column(matrix, lay.points[k], "<f8", 3) for k in pointed.values()]
     names, pnames = list(timed), list(pointed)
-    for row in range(stop - start):
+    # rows of the (rows, 3) columns, not copies: nothing downstream writes into them
+    point_rows = list(zip(*points)) if points else [()] * (stop - start)
+    for row_times, row_points in zip(times.tolist(), point_rows):
         out.actives.append(dict(active))
         out.standby.append(standby)
-        out.predicted.append(dict(zip(names, times[row].tolist())))
-        out.points.append({t: points[j][row].copy() for j, t in enumerate(pnames)})
+        out.predicted.append(dict(zip(names, row_times)))
+        out.points.append(dict(zip(pnames, row_points)))
