@@ -19,6 +19,11 @@ header; offsets below are into the payload, header included):
 * ``AssignmentArray``: ``header``, ``string mode``, ``Assignment[]`` (``string pursuer_id,
   string target_id, uint8 role, float64 predicted_capture_time, Point
   predicted_capture_point``).
+* ``FlowGrid``: ``header``, ``string model``, ``uint8 dimension``, ``float64[3] origin,
+  spacing``, ``uint32[3] shape``, ``float64 speed_bound``, ``float64[] u, v, w``, ``uint32
+  noise_dimension``, ``float64[] diffusion``; the grid (origin, spacing, shape) and every
+  count are structure, so a run's messages share their grid points. An empty float64
+  sequence has no alignment padding (rosbags and Fast-CDR align only before an element).
 
 A parse returns None for anything it does not expect (big-endian data, another definition,
 a cut message, more than rmw's end padding): the caller then decodes that message with the
@@ -64,6 +69,11 @@ class _Cursor:
         at = self.skip(4, 4)
         self.structure.extend(range(at, at + 4))
         return int(_U32.unpack_from(self.data, at)[0])
+
+    def fixed(self, n: int, size: int) -> None:
+        """A field of ``n``-byte alignment and ``size`` bytes that is structure."""
+        at = self.skip(n, size)
+        self.structure.extend(range(at, at + size))
 
     def u8(self) -> int:
         at = self.skip(1, 1)
@@ -168,6 +178,53 @@ def assignment_layout(data: bytes | memoryview) -> AssignmentLayout | None:
     return AssignmentLayout(np.array(c.structure, dtype=np.intp), sec, nanosec,
                             tuple(pursuers), tuple(targets), tuple(roles), tuple(times),
                             tuple(points))
+
+
+@dataclass(frozen=True)
+class FlowLayout:
+    """Where the numbers of a FlowGrid lie: stamp, and the ``nodes`` float64 of each velocity
+    component (``components``: offsets of u, v and, in 3D, w)."""
+
+    structure: NDArray[np.intp]
+    dimension: int
+    sec: int
+    nanosec: int
+    nodes: int
+    components: tuple[int, ...]
+
+
+def flow_layout(data: bytes | memoryview) -> FlowLayout | None:
+    """The :class:`FlowLayout` of one serialized FlowGrid, or None (also for u, v, w not of
+    the grid's node count, or w given in 2D: the typestore path decides those)."""
+    if not _little_endian(data):
+        return None
+    try:
+        c = _Cursor(data)
+        sec = c.skip(4, 4)
+        nanosec = c.skip(4, 4)
+        c.string()                                  # frame_id
+        c.string()                                  # model
+        dim = c.u8()
+        c.fixed(8, 48)                              # origin, spacing
+        shape = [c.u32() for _ in range(3)]
+        c.skip(8, 8)                                # speed_bound
+        comps, counts = [], []
+        for _ in range(3):                          # u, v, w
+            n = c.u32()
+            counts.append(n)
+            comps.append(c.skip(8, 8 * n) if n else c.pos)
+        c.u32()                                     # noise_dimension
+        n = c.u32()                                 # diffusion
+        if n:
+            c.skip(8, 8 * n)
+        c.end()
+    except (struct.error, IndexError, ValueError, UnicodeDecodeError):
+        return None
+    nodes = shape[0] * shape[1] * (shape[2] if dim == 3 else 1)
+    if dim not in (2, 3) or counts != [nodes, nodes, nodes if dim == 3 else 0]:
+        return None
+    return FlowLayout(np.array(c.structure, dtype=np.intp), dim, sec, nanosec, nodes,
+                      tuple(comps[:dim]))
 
 
 def runs(payloads: Sequence[bytes], parse: Callable[[bytes], object | None]

@@ -32,9 +32,11 @@ from .bag_reader import BagReader
 from .cdr_columns import (
     AssignmentLayout,
     FleetLayout,
+    FlowLayout,
     assignment_layout,
     column,
     fleet_layout,
+    flow_layout,
     runs,
 )
 from .fleet_state_cdr import fleet_snapshot_from_cdr
@@ -121,8 +123,8 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
         types = {t: info[t].msgtype for t in topics}
         # the bytes are read as this build lays the types out only when the bag's definition
         # is this build's; anything else takes the typestore
-        direct = {t: columnar and info[t].same_definition for t in (FLEET_STATE, ASSIGNMENTS)
-                  if t in info}
+        direct = {t: columnar and info[t].same_definition
+                  for t in (FLEET_STATE, ASSIGNMENTS, FLOW_GRID) if t in info}
         for topic, msgtype, _, data in reader.raw([ns + t for t in topics]):
             topic = topic[len(ns):]
             count += 1
@@ -137,15 +139,18 @@ def bag_to_rrd(bag: str | Path, output: str | Path, *, trail_every: int = 5,
         fleet = _fleet_columns(reader, types.get(FLEET_STATE, ""), states,
                                direct.get(FLEET_STATE, False))
         flows: tuple[list, list, list] = ([], [], [])  # type: ignore[type-arg]
+        grids = iter(_flow_grids(reader, types.get(FLOW_GRID, ""), [
+            data for topic, _, data, _ in sparse if topic == FLOW_GRID],
+            direct.get(FLOW_GRID, False)))
         for topic, msgtype, data, seen in sparse:
-            msg = reader.decode(msgtype, data)
+            grid = next(grids) if topic == FLOW_GRID else None
+            msg = reader.decode(msgtype, data) if grid is None else None
             if fleet is not None and seen:
                 logger.dim = fleet.positions.shape[2]
                 logger.positions.update(zip(fleet.ids, fleet.positions[seen - 1]))
-            if topic == FLOW_GRID:        # as the sink's flow_grid, sent as columns below
-                logger.set_dimension(int(msg.dimension))  # type: ignore[attr-defined]
-                flows[0].append(cv.seconds_from_stamp(msg.header.stamp))  # type: ignore[attr-defined]
-                for arrays, a in zip(flows[1:], cv.flow_grid_arrays(msg)):  # type: ignore[arg-type]
+            if grid is not None:          # as the sink's flow_grid, sent as columns below
+                logger.set_dimension(grid[0])
+                for arrays, a in zip(flows, grid[1:]):
                     arrays.append(a)
             else:
                 sink.handle(topic, msg)
@@ -220,6 +225,29 @@ def _fleet_columns(reader: BagReader, msgtype: str, payloads: list[bytes], direc
     return FleetColumns(np.array([s.time for s in snaps]), snaps[-1].ids, snaps[-1].roles,
                         np.array([s.positions for s in snaps]),
                         np.array([s.captured for s in snaps]))
+
+
+def _flow_grids(reader: BagReader, msgtype: str, payloads: list[bytes], direct: bool
+                ) -> list[tuple[int, float, NDArray[np.float64], NDArray[np.float64]]]:
+    """(dimension, time [s], points (n, d), velocities (n, d)) of each flow grid, as the
+    sink's ``flow_grid`` reads them from a decoded message: a run of one layout (same grid)
+    has its points from its first message, decoded, and its velocities as columns."""
+    out = []
+    for start, _, layout, matrix in (runs(payloads, flow_layout) if direct
+                                     else ((i, i + 1, None, None)
+                                           for i in range(len(payloads)))):
+        msg = reader.decode(msgtype, payloads[start])
+        points, velocities = cv.flow_grid_arrays(msg)  # type: ignore[arg-type]
+        if layout is None or matrix is None:
+            out.append((int(msg.dimension), cv.seconds_from_stamp(msg.header.stamp),  # type: ignore[attr-defined]
+                        points, velocities))
+            continue
+        lay: FlowLayout = layout  # type: ignore[assignment]
+        rows = np.stack([column(matrix, off, "<f8", lay.nodes) for off in lay.components],
+                        axis=-1)
+        out.extend((lay.dimension, t, points, v)
+                   for t, v in zip(_seconds(matrix, lay.sec, lay.nanosec).tolist(), rows))
+    return out
 
 
 _ACTIVE = cv.ROLE_TO_MSG[Role.ACTIVE]
