@@ -22,6 +22,7 @@ from ..planners import Planner
 from ..sim.decision import Assignment, Decision, Role
 from ..sim.fleet import FleetSnapshot
 from ..sim.scenario import EVADER, PURSUER
+from .pair_pruning import best_intercepts
 from .zermelo import time_to_intercept, time_to_intercept_batch
 
 
@@ -51,20 +52,43 @@ def time_to_intercept_matrix(
     return T, U
 
 
-def relay_assignment(snapshot: FleetSnapshot, flow: FlowField) -> Decision:
-    """The relay decision for one fleet state (see module docstring)."""
+def _pruning_bound(P: NDArray[np.float64], u: NDArray[np.float64], E: NDArray[np.float64],
+                   flow: FlowField) -> float | None:
+    """The flow bound w_bar where :func:`time_to_intercept_matrix` would take the batch path
+    on finite positions (pruning applies), else None."""
+    if not (flow.is_uniform and np.all(np.isfinite(P)) and np.all(np.isfinite(E))):
+        return None
+    w_bar = float(flow.speed_bound())
+    return w_bar if np.all(u > w_bar) else None
+
+
+def relay_assignment(snapshot: FleetSnapshot, flow: FlowField, *,
+                     prune: bool = True) -> Decision:
+    """The relay decision for one fleet state (see module docstring).
+
+    ``prune`` (default): where eq. (7) is solved in batch, only the pairs that can be a
+    target's fastest are solved (:func:`~.pair_pruning.best_intercepts`, the same decision
+    bit for bit); False solves the full matrix (:func:`time_to_intercept_matrix`).
+    """
     p_idx = snapshot.index(PURSUER)
     e_idx = np.array([i for i in snapshot.index(EVADER) if not snapshot.captured[i]],
                      dtype=np.intp)
     P = snapshot.positions[p_idx]
     E = snapshot.positions[e_idx]
-    T, U = time_to_intercept_matrix(P, snapshot.max_speeds[p_idx], E, flow, snapshot.time)
+    u = snapshot.max_speeds[p_idx]
     chosen: dict[int, int] = {}           # pursuer row -> target column
     if len(p_idx) and len(e_idx):
-        best = np.argmin(T, axis=0)       # best pursuer row for each target column
+        w_bar = _pruning_bound(P, u, E, flow) if prune else None
+        if w_bar is not None:
+            found = best_intercepts(P, u, E, flow, snapshot.time, speed_bound=w_bar)
+            best, times, U = found.pursuer, found.time, found.control
+        else:
+            T, Um = time_to_intercept_matrix(P, u, E, flow, snapshot.time)
+            best = np.argmin(T, axis=0)   # best pursuer row for each target column
+            times, U = T[best, np.arange(len(e_idx))], Um[best, np.arange(len(e_idx))]
         for i in np.unique(best):
             cols = np.flatnonzero(best == i)
-            chosen[int(i)] = int(cols[np.argmin(T[i, cols])])
+            chosen[int(i)] = int(cols[np.argmin(times[cols])])
     d = snapshot.positions.shape[1]
     assignments = []
     controls: dict[str, NDArray[np.float64]] = {}
@@ -73,9 +97,9 @@ def relay_assignment(snapshot: FleetSnapshot, flow: FlowField) -> Decision:
         if row in chosen:
             col = chosen[row]
             assignments.append(Assignment(
-                pid, snapshot.ids[e_idx[col]], Role.ACTIVE, float(T[row, col]),
+                pid, snapshot.ids[e_idx[col]], Role.ACTIVE, float(times[col]),
                 tuple(E[col].tolist())))
-            controls[pid] = U[row, col].copy()
+            controls[pid] = U[col].copy()
         else:
             assignments.append(Assignment.idle(pid, d))
             controls[pid] = np.zeros(d)

@@ -14,6 +14,7 @@ u_bar > w_bar, so the root is unique and lies in [|Y| / (u_bar + w_bar), |Y| / (
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -145,6 +146,11 @@ class FlowIntegralTable:
     def horizon(self) -> float:
         return self.step * (len(self.W) - 1)
 
+    @cached_property
+    def coefficients(self) -> NDArray[np.float64]:
+        """(K, d, 4) cubic coefficients per interval (:func:`hermite_coefficients`)."""
+        return hermite_coefficients(self.W, self.w, self.step)
+
     def _basis(self, T: NDArray[np.float64]):  # type: ignore[no-untyped-def]
         h = self.step
         x = np.clip(np.asarray(T, dtype=float), 0.0, self.horizon) / h
@@ -201,7 +207,7 @@ class InterceptBatch:
     max_residual: float               # max |u_bar T - |Y - W(T)|| over all pairs [m]
 
 
-def _constant_wind_time(Y: NDArray[np.float64], u: NDArray[np.float64],
+def constant_wind_time(Y: NDArray[np.float64], u: NDArray[np.float64],
                         w: NDArray[np.float64]) -> NDArray[np.float64]:
     """Root of |Y - w T| = u T for constant w, in the cancellation-free form 2c/(b + sqrt)."""
     r2 = np.einsum("...k,...k->...", Y, Y)
@@ -276,19 +282,53 @@ def solve_intercept_pairs(
     if p == 0:
         return np.zeros(0), np.zeros((0, d)), 0, 0.0, "empty"
     if flow.is_steady:
-        w0 = flow.velocity(np.zeros((1, d)), t)[0]
-        T = _constant_wind_time(Y, u, w0)
-        Z = Y - T[:, None] * w0
-        res = np.abs(u * T - np.linalg.norm(Z, axis=-1))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            U = np.where(T[:, None] > 0, Z / np.where(T > 0, T, 1.0)[:, None], 0.0)
-        return T, U, 0, float(res.max()), "closed form (steady uniform flow)"
-    r = np.sqrt(np.einsum("pk,pk->p", Y, Y))
-    table = flow_integral_table(flow, t, float(np.max(r / (u - w_bar))) * (1 + 1e-9)
-                                + table_step, step=table_step)
-    T0 = _constant_wind_time(Y, u, table.w[0])
-    T, U, it, res = newton_on_table(np.ascontiguousarray(Y), np.ascontiguousarray(u),
-                                    hermite_coefficients(table.W, table.w, table.step),
-                                    table.step, w_bar, T0, xtol, max_iterations)
+        T, U, gaps = steady_pairs(Y, u, flow.velocity(np.zeros((1, d)), t)[0])
+        return T, U, 0, float(gaps.max()), "closed form (steady uniform flow)"
+    table = flow_integral_table(flow, t, table_horizon(Y, u, w_bar, table_step),
+                                step=table_step)
+    T, U, it, res, _ = pairs_on_table(Y, u, table, w_bar, xtol=xtol,
+                                      max_iterations=max_iterations)
     msg = "converged" if it < max_iterations else f"iteration limit {max_iterations} reached"
     return T, U, int(it), float(res), msg
+
+
+# Each pair's result below depends on that pair's Y, u alone (elementwise arithmetic and a
+# per-pair kernel), and on the table only through the intervals its iterates visit: a table
+# of longer horizon agrees with a shorter one on the shorter one's nodes (same nodes t0 + k h,
+# sequential cumulative sum). So solving a subset of pairs on any table that extends past
+# every T the kernel read (its ``reach``) gives the subset's results bit for bit
+# (pair_pruning.py relies on it; tests/core/relay/test_pair_pruning.py checks it).
+
+def steady_pairs(Y: NDArray[np.float64], u: NDArray[np.float64], w0: NDArray[np.float64],
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Eq. (7) in the constant wind w0 in closed form: ``(T (p,), U (p, d), |g(T)| (p,))``."""
+    T = constant_wind_time(Y, u, w0)
+    Z = Y - T[:, None] * w0
+    res = np.abs(u * T - np.linalg.norm(Z, axis=-1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        U = np.where(T[:, None] > 0, Z / np.where(T > 0, T, 1.0)[:, None], 0.0)
+    return T, U, res
+
+
+def table_horizon(Y: NDArray[np.float64], u: NDArray[np.float64], w_bar: float,
+                  table_step: float) -> float:
+    """The table horizon the pairs (Y, u) need: past every bracket end |Y| / (u - w_bar)."""
+    r = np.sqrt(np.einsum("pk,pk->p", Y, Y))
+    return float(np.max(r / (u - w_bar))) * (1 + 1e-9) + table_step
+
+
+def pairs_on_table(
+    Y: NDArray[np.float64], u: NDArray[np.float64], table: FlowIntegralTable, w_bar: float,
+    *, xtol: float = 1e-12, max_iterations: int = 60,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int, float, float]:
+    """Eq. (7) for the pairs (Y (p, d), u (p,)) on ``table`` by
+    :func:`~.zermelo_kernels.newton_on_table`: ``(T, U, iterations, max residual, reach)``.
+
+    ``reach`` is the largest T at which the table was read; the results are those of any
+    longer table when reach < horizon - step (always so with horizon >= :func:`table_horizon`,
+    since every iterate stays in its bracket)."""
+    T0 = constant_wind_time(Y, u, table.w[0])
+    T, U, it, res, reach = newton_on_table(np.ascontiguousarray(Y), np.ascontiguousarray(u),
+                                           table.coefficients, table.step, w_bar, T0, xtol,
+                                           max_iterations)
+    return T, U, int(it), float(res), float(reach)

@@ -39,7 +39,8 @@ def _newton_on_table(Y, u, C, h, w_bar, T0, xtol, max_iter):  # pragma: no cover
     Y: (p, d) target minus pursuer, d in {2, 3}; u: (p,) max speeds; C (K, d, 4): the
     table of W with node spacing h as :func:`hermite_coefficients`; T0: (p,) initial
     guesses. Returns T (p,), U = (Y - W(T)) / T (p, d) (eq. 20), the largest iteration
-    count and the largest residual |g(T)|.
+    count, the largest residual |g(T)| and the largest T at which the table was read (a
+    table longer than that gives the same results bit for bit: pair_pruning.py).
     """
     p, d = Y.shape
     K = C.shape[0]
@@ -47,6 +48,7 @@ def _newton_on_table(Y, u, C, h, w_bar, T0, xtol, max_iter):  # pragma: no cover
     U_out = np.zeros((p, d))
     its = np.zeros(p, dtype=np.int64)
     ress = np.zeros(p)
+    reach = np.zeros(p)
     for q in prange(p):
         y0 = Y[q, 0]
         y1 = Y[q, 1]
@@ -59,6 +61,7 @@ def _newton_on_table(Y, u, C, h, w_bar, T0, xtol, max_iter):  # pragma: no cover
         lo = r / (uq + w_bar)
         hi = r / (uq - w_bar)
         T = min(max(T0[q], lo), hi)
+        far = T
         # one average-wind step: solve |Y - wa T| = u T with wa = W(T0) / T0 (exact if w const)
         A0, _ = _hermite(C, h, K, T, 0)
         A1, _ = _hermite(C, h, K, T, 1)
@@ -71,6 +74,7 @@ def _newton_on_table(Y, u, C, h, w_bar, T0, xtol, max_iter):  # pragma: no cover
         tol = xtol * (uq - w_bar)
         it = 0
         while True:
+            far = max(far, T)
             W0, w0 = _hermite(C, h, K, T, 0)
             W1, w1 = _hermite(C, h, K, T, 1)
             W2, w2 = _hermite(C, h, K, T, 2) if d == 3 else (0.0, 0.0)
@@ -95,13 +99,14 @@ def _newton_on_table(Y, u, C, h, w_bar, T0, xtol, max_iter):  # pragma: no cover
                 break
             T = Tn
         ress[q] = abs(g)
+        reach[q] = far
         its[q] = it
         T_out[q] = T
         U_out[q, 0] = z0 / T
         U_out[q, 1] = z1 / T
         if d == 3:
             U_out[q, 2] = z2 / T
-    return T_out, U_out, its.max(), ress.max()
+    return T_out, U_out, its.max(), ress.max(), reach.max()
 
 
 _serial = njit(cache=True)(_newton_on_table)
