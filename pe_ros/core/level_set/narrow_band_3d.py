@@ -175,11 +175,15 @@ class Band3D:
 
     def rebuild(self, phi: NDArray[np.float64]) -> int:
         """Find the band of ``phi`` again (a front moves < 1 cell per step: the search
-        box is the previous band's grown by 2 cells, the whole grid the first time)."""
+        box is the previous band's grown by 2 cells; the whole grid the first time and
+        whenever ``phi`` is not the continuation of the last returned field - another
+        front may have taken this band, as when a propagator's list of fronts shrinks,
+        and its box need not hold this front)."""
         b = self.box
         if phi is not self.last:      # not a continuation: nothing returned can be reused
             self._returned.clear()
             self._written.clear()
+            b[:] = 0
         if b[1] > b[0]:
             b[0::2] -= 2
             b[1::2] += 2

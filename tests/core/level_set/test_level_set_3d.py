@@ -179,6 +179,28 @@ def test_band_is_the_chebyshev_dilation_of_the_interface(k) -> None:
     assert len(empty) == 0 and not box.any()
 
 
+def test_a_band_taken_over_by_another_front_finds_all_of_it() -> None:
+    """A propagator hands its bands to its fronts by position, so when its list of fronts
+    changes (Prop. 5.1's fronts stop one by one; chapter 5's sweep resumes a team's game
+    on the same propagator) a band is rebuilt for a front that is not the one it followed.
+    Its band must then be that front's whole band (the brute-force dilation), not the part
+    inside the previous front's search box. Catches the stale search box: here the second
+    front lies half outside the first one's box grown by 2 cells, and its band lost that
+    half (the nodes there were never advanced)."""
+    from pe_ros.core.level_set.narrow_band_3d import Band3D
+
+    shape = (40, 30, 30)
+    g = np.stack(np.meshgrid(*[np.arange(n) for n in shape], indexing="ij"), -1)
+    a = np.linalg.norm(g - [10.0, 15.0, 15.0], axis=-1) - 4.3
+    b = np.linalg.norm(g - [22.0, 15.0, 15.0], axis=-1) - 6.3
+    band = Band3D(shape, 5)
+    band.rebuild(a)
+    band.last = a
+    assert band.box[1] < 22 + 6          # the first front's box does not hold the second
+    band.rebuild(b)
+    np.testing.assert_array_equal(band.idx[:band.n], np.flatnonzero(brute_force_band(b, 5)))
+
+
 def test_band_step_equals_the_dense_step_where_the_band_holds_its_stencils() -> None:
     """One RK3 step (the same dt) from the same clamped field: within 3 cells of the
     interface of a 12-cell band the band's result is the dense one, bit for bit, and off
