@@ -16,8 +16,13 @@ Baseline in the same run: the 33^3 dense game (the grid ``solve reach`` uses by 
 the ratio of each grid's time to it; the issue's goal is the 128^3 game in < 30 s on 2 cores
 with peak memory < 2 GB.
 
+The solve is the one sweep of ``solve_team_game`` (every front grown once, each team's
+game resumed from its checkpoint); ``--separate`` also times, after each grid's sweep and
+in its own child, the separate games (Prop. 5.1's fronts, then each team's game from t0:
+``one_sweep=False``), the baseline of the sweep in the same run.
+
 Usage: ``python benchmarks/hurricane_game_3d.py [--grids 33,65,129] [--band 8] [--threads 1]
-[--repeats 5] [--preset default] [--rk-order 2]``
+[--repeats 5] [--preset default] [--rk-order 2] [--separate]``
 """
 
 from __future__ import annotations
@@ -80,11 +85,15 @@ def _phases(res: object) -> dict[str, float]:
 
 
 def child(nodes: int, band: float, threads: int, repeats: int, preset: str,
-          rk_order: int = 0) -> None:
-    """One grid, printed as one JSON line (run in its own process)."""
+          rk_order: int = 0, separate: bool = False) -> None:
+    """One grid, printed as one JSON line (run in its own process); ``separate``: the
+    assignment, then each team's game from t0 (``one_sweep=False``) instead of the one
+    sweep."""
     problem, sc = _problem()
     warnings.simplefilter("ignore")
-    solve_team_game(problem, _settings(sc, 25, band, threads, preset, rk_order))  # cache
+    sweep = False if separate else None
+    solve_team_game(problem, _settings(sc, 25, band, threads, preset, rk_order),
+                    one_sweep=sweep)  # cache
     base = _status("VmRSS")
     _reset_peak()
     s = _settings(sc, nodes, band, threads, preset, rk_order)
@@ -92,7 +101,7 @@ def child(nodes: int, band: float, threads: int, repeats: int, preset: str,
     for _ in range(repeats):
         res = None          # the previous result (its path history) is not part of the peak
         tic = time.perf_counter()
-        res = solve_team_game(problem, s)
+        res = solve_team_game(problem, s, one_sweep=sweep)
         walls.append(time.perf_counter() - tic)
         phases.append(_phases(res))
     assert res is not None
@@ -115,37 +124,52 @@ def main() -> None:
                     help="level-set scheme preset (default: WENO5 + RK3; fast: ENO2 + RK2)")
     ap.add_argument("--rk-order", type=int, choices=(0, 1, 2, 3), default=0,
                     help="TVD-RK order instead of the preset's (0: the preset's)")
+    ap.add_argument("--separate", action="store_true",
+                    help="also time the separate games (the assignment, then each team's "
+                         "game from t0: one_sweep=False) after each grid's one sweep, in "
+                         "the same run")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--child-separate", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         band = float("inf") if args.band <= 0 else args.band
-        child(args.child, band, args.threads, args.repeats, args.preset, args.rk_order)
+        child(args.child, band, args.threads, args.repeats, args.preset, args.rk_order,
+              args.child_separate)
         return
     print(f"chapter5_hurricane, whole team game (Prop. 5.1 + both teams: fronts, "
           f"classification, paths), preset {args.preset}"
           + (f" with TVD-RK{args.rk_order}" if args.rk_order else "")
           + f", {args.threads} thread(s), medians of "
           f"{args.repeats}; 33^3 dense is the baseline")
-    print(f"{'grid':>6} {'band':>5} {'wall s':>8} {'x 33^3':>7} {'assign':>7} {'fronts':>7} "
+    print(f"{'grid':>6} {'band':>5} {'games':>8} {'wall s':>8} {'x 33^3':>7} {'assign':>7} "
+          f"{'fronts':>7} "
           f"{'classif':>7} {'paths':>6} {'steps':>6} {'T_1':>7} {'T_2':>7} "
           f"{'base MB':>7} {'peak MB':>7}")
     base_wall = None
     for n in [int(x) for x in args.grids.split(",")]:
         band = 0.0 if n == 33 else args.band
-        out = subprocess.run([sys.executable, __file__, "--child", str(n), "--band", str(band),
-                              "--threads", str(args.threads), "--repeats", str(args.repeats),
-                              "--preset", args.preset, "--rk-order", str(args.rk_order)],
-                             check=True, capture_output=True, text=True)
-        r = json.loads(out.stdout.strip().splitlines()[-1])
-        if n == 33:
-            base_wall = r["wall"]
-        ratio = f"{r['wall'] / base_wall:7.1f}" if base_wall else f"{'-':>7}"
-        p = r["phases"]
-        T = [t if t is not None else float("nan") for _, t in sorted(r["T"].items())]
-        print(f"{n - 1:>4}^3 {'dense' if band == 0 else f'{band:g}':>5} {r['wall']:8.1f} "
-              f"{ratio} {p['assignment']:7.1f} {p['fronts']:7.1f} {p['classification']:7.1f} "
-              f"{p['paths']:6.1f} {r['steps']:6d} {T[0]:7.4f} {T[1]:7.4f} "
-              f"{r['base_mb']:7.0f} {r['peak_mb']:7.0f}")
+        rows = {}
+        for sep in ((False, True) if args.separate else (False,)):
+            out = subprocess.run([sys.executable, __file__, "--child", str(n), "--band",
+                                  str(band), "--threads", str(args.threads), "--repeats",
+                                  str(args.repeats), "--preset", args.preset, "--rk-order",
+                                  str(args.rk_order)] + (["--child-separate"] if sep else []),
+                                 check=True, capture_output=True, text=True)
+            r = rows[sep] = json.loads(out.stdout.strip().splitlines()[-1])
+            if n == 33 and not sep:
+                base_wall = r["wall"]
+            ratio = f"{r['wall'] / base_wall:7.1f}" if base_wall else f"{'-':>7}"
+            p = r["phases"]
+            T = [t if t is not None else float("nan") for _, t in sorted(r["T"].items())]
+            print(f"{n - 1:>4}^3 {'dense' if band == 0 else f'{band:g}':>5} "
+                  f"{'separate' if sep else 'sweep':>8} {r['wall']:8.1f} "
+                  f"{ratio} {p['assignment']:7.1f} {p['fronts']:7.1f} "
+                  f"{p['classification']:7.1f} {p['paths']:6.1f} {r['steps']:6d} "
+                  f"{T[0]:7.4f} {T[1]:7.4f} {r['base_mb']:7.0f} {r['peak_mb']:7.0f}")
+        if args.separate:
+            print(f"       one sweep / separate games: "
+                  f"{rows[False]['wall'] / rows[True]['wall']:.2f}x the time")
+        r = rows[False]
         if n >= 129:
             verdict = ("met" if r["wall"] < GOAL_S and r["peak_mb"] < GOAL_MB else "NOT met")
             print(f"       goal (< {GOAL_S:.0f} s, < {GOAL_MB / 1024:.0f} GB at 128^3): "

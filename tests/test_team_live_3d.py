@@ -29,7 +29,10 @@ def test_team_planner_first_plan_is_the_offline_team_game() -> None:
     assert isinstance(planner, TeamPlanner)
     snap = Fleet(sc).snapshot()
     decision = planner.plan(snap, sc.flow)
-    ref = solve_team_game(planner.problem(snap, sc.flow), planner.level_set)
+    # the planner plays each team's game from t0 (one ReachabilityPlanner per team), so the
+    # reference is solve_team_game's separate games, not its one sweep (whose T_j differ by
+    # the time discretisation)
+    ref = solve_team_game(planner.problem(snap, sc.flow), planner.level_set, one_sweep=False)
     assert ref.captured
     assert planner.teams == ref.teams
     assert set(decision.plan.fresh) == set(ref.teams)
@@ -51,7 +54,7 @@ def test_live_3d_team_run_matches_offline(tmp_path: Path) -> None:
     ref = simulate(sc, planner=planner)
     teams = planner.teams
     first = solve_team_game(planner.problem(Fleet(sc).snapshot(), sc.flow), planner.level_set,
-                            paths=False)
+                            paths=False, one_sweep=False)
     out = tmp_path / "run"
     proc = subprocess.run([sys.executable, "-m", "pe_ros.cli", "launch", NAME, "--output",
                            str(out), "--quiet", "--timeout", "150"],

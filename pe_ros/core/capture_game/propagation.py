@@ -247,12 +247,10 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     clock = {} if clock is None else clock
     for key in ("steps_secs", "capture_test_secs", "arrival_secs"):
         clock.setdefault(key, 0.0)
-    tick = _time.perf_counter
     grid = Grid.from_box(problem.domain, settings.grid_shape)
     od = problem.domain.obstacle_distance(grid.points)
     prop = FrontPropagator(grid, problem.flow, settings, od)
     validate(problem, grid, prop)
-    r = problem.capture_radius
     pursuers, ev = problem.pursuers, problem.evader
     agents = (*pursuers, ev)
     t0 = problem.t0
@@ -291,16 +289,40 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
         else:
             c = drift(problem.flow, np.array(agent.position), t0, t_init)
             phis[agent.id] = prop.initial(c, agent.max_speed * (t_init - t0))
+    arrival = {a.id: np.where(phis[a.id] <= 0, t_init, np.inf) for a in agents}
+    history = FieldHistory(grid) if store_history else None
+    return advance_fronts(problem, settings, prop, phis, arrival, history, t_init=t_init,
+                          t=t_init, next_snap=t_init, t_stop=t_stop, subcell=subcell,
+                          progress=progress, cancel=cancel, progress_span=progress_span,
+                          clock=clock)
+
+
+def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
+                   prop: FrontPropagator, phis: dict[str, NDArray[np.float64]],
+                   arrival: dict[str, NDArray[np.float64]], history: FieldHistory | None, *,
+                   t_init: float, t: float, next_snap: float, t_stop: float, subcell: bool,
+                   progress: Progress | None, cancel: Cancel | None,
+                   progress_span: tuple[float, float], clock: dict[str, float]) -> GameRun:
+    """The loop of :func:`run_fronts` from the fields ``phis`` (id -> ``phi``) at time ``t``
+    on: ``arrival`` (updated in place) and ``history`` so far, the next snapshot due at
+    ``next_snap``; ``prop.steps`` counts the steps so far (the re-initialisation cadence
+    follows it). :func:`run_fronts` starts it at ``t = t_init``; chapter 5's team sweep
+    (:func:`~.team_game.solve_team_game`) resumes a team's game from the fields of its
+    fronts grown beside the others'."""
+    grid = prop.grid
+    r = problem.capture_radius
+    pursuers, ev = problem.pursuers, problem.evader
     pids = [p.id for p in pursuers]
     u_min = min(p.max_speed for p in pursuers)
     speeds = {p.id: prop.speed_field(p.max_speed) for p in pursuers}
     v_field = prop.speed_field(ev.max_speed)
     modified = not problem.prop_4_1
     v_inside = prop.speed_field(min(u_min, ev.max_speed))
-    arrival = {a.id: np.where(phis[a.id] <= 0, t_init, np.inf) for a in agents}
-    history = FieldHistory(grid) if store_history else None
-    next_snap = t_init
     lo, hi = progress_span
+    t0 = problem.t0
+    tick = _time.perf_counter
+    for key in ("steps_secs", "capture_test_secs", "arrival_secs"):
+        clock.setdefault(key, 0.0)
 
     def margin(ph: dict[str, NDArray[np.float64]], window: float | None = None
                ) -> tuple[float, NDArray[np.float64]]:
@@ -316,10 +338,9 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
         return GameRun(CAPTURED, t0, np.array(ev.position, float), t_init, t0, 0, phis,
                     history, arrival, grid, prop)
     m_prev, x_prev = margin(phis)
-    t = t_init
     if m_prev >= 0.0:
-        return GameRun(CAPTURED, t_init, x_prev, t_init, t_init, 0, phis, history, arrival, grid,
-                    prop)
+        return GameRun(CAPTURED, t, x_prev, t_init, t, prop.steps, phis, history, arrival,
+                       grid, prop)
     # 3D: a node of the usable set (the last minimiser's) is a certificate that the next
     # test cannot capture - see _uncaught_at - so the whole-grid test is skipped while it
     # holds; the 2D games test every step as before

@@ -75,6 +75,22 @@ def solve_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings |
                settings.history_interval is not None, progress=progress, cancel=cancel,
                progress_span=(0.0, 0.6 if classify else 0.9), clock=clock)
     timings = {"fronts_secs": _time.perf_counter() - tic, **clock}
+    return finish_capture_game(problem, settings, run, timings, tic, classify=classify,
+                               paths=paths, time_tolerance=time_tolerance,
+                               progress=progress, cancel=cancel)
+
+
+def finish_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings,
+                        run: GameRun, timings: dict[str, float], tic: float, *,
+                        classify: bool = True, paths: bool = True,
+                        time_tolerance: float | None = None,
+                        progress: Progress | None = None,
+                        cancel: Cancel | None = None) -> CaptureGameResult:
+    """:func:`solve_capture_game` from its fronts' ``run`` on: the fields at ``T``
+    re-initialised (eq. 93), the roles, the paths. ``timings`` (so far) gets the stages'
+    times; ``tic``: ``perf_counter()`` at the solve's start (for ``total_secs``). Chapter
+    5's team sweep (:mod:`.team_sweep`) finishes its games here."""
+    t_stop = problem.t0 + problem.horizon
     grid = run.grid
     base = _RunFields(t_init=run.t_init, t_end=run.t_end, steps=run.steps, grid=grid,
                       fields=run.fields_T, arrival_times=run.arrival, history=run.history)

@@ -51,10 +51,14 @@ from ..flow.flow_field import FlowField
 from ..level_set.front_propagator import FrontPropagator
 from ..level_set.grid import Grid
 from ..level_set.settings import LevelSetSettings
+from .arrival import arrival_step
+from .optimal_paths import FieldHistory
 from .problem import Cancel, CaptureGameProblem, Player, Progress, _as_domain, _player
 from .propagation import (
     EVADER_MIN_RADIUS_CELLS,
     PLAYER_MIN_RADIUS_CELLS,
+    _nearest_node,
+    _uncaught_at,
     ellipse_level,
     small_time_ellipse,
     small_time_front,
@@ -244,6 +248,12 @@ def assign_teams(problem: TeamGameProblem, settings: LevelSetSettings | None = N
                          f"{len(problem.pursuers)} (use rule 'prop_5_1')")
     run = run_assignment_fronts(problem, settings, table=want_table,
                                 full_matrix=full_matrix, progress=progress, cancel=cancel)
+    return assignment_from_run(rule, run, tic)
+
+
+def assignment_from_run(rule: str, run: AssignmentRun, tic: float) -> TeamAssignment:
+    """The :class:`TeamAssignment` of ``rule`` from the fronts' ``run``; ``tic``:
+    ``perf_counter()`` at the start (for ``total_secs``)."""
     entry, tab = run.entry, run.table
     greedy, idle = greedy_teams(entry)
     pids = entry.pursuers
@@ -271,9 +281,28 @@ def assign_teams(problem: TeamGameProblem, settings: LevelSetSettings | None = N
 
 
 @dataclass
+class Checkpoint:
+    """Where a team's game resumes after the sweep of :func:`run_assignment_fronts` with
+    ``checkpoints``: the last step start ``t`` [s] at which no possible team of the evader
+    could have captured it yet; ``phis`` and ``arrival``: id -> field and first-arrival
+    times there (the evader and every pursuer that could still join its team); ``history``:
+    its snapshots so far (``None``: not stored), the next one due at ``next_snap`` [s];
+    ``steps``: front steps taken by then."""
+
+    t: float
+    steps: int
+    phis: dict[str, NDArray[np.float64]]
+    arrival: dict[str, NDArray[np.float64]]
+    history: FieldHistory | None
+    next_snap: float
+
+
+@dataclass
 class AssignmentRun:
     """What :func:`run_assignment_fronts` found: the entry matrix, the table (or
-    ``None``), the front steps taken, the grid and ``timings``."""
+    ``None``), the front steps taken, the grid and ``timings``; with ``checkpoints``, the
+    propagator and evader id -> :class:`Checkpoint` (``None``: no pursuer can join its
+    team)."""
 
     entry: EntryTimes
     table: TeamTable | None
@@ -281,10 +310,13 @@ class AssignmentRun:
     grid: Grid
     t_init: float
     timings: dict[str, float]
+    prop: FrontPropagator | None = None
+    checkpoints: dict[str, Checkpoint | None] | None = None
 
 
 def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, *,
                           table: bool, full_matrix: bool = False,
+                          checkpoints: bool = False, store_history: bool = False,
                           progress: Progress | None = None,
                           cancel: Cancel | None = None) -> AssignmentRun:
     """Advance the pursuers' fronts (eq. 114) - and the evaders' (eq. 115) if ``table`` -
@@ -304,6 +336,20 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     ``T_o <= t`` no later team can lower the minimum) and Prop. 5.1's teams have their
     times (for the comparison); its unresolved teams stay ``inf`` (``table.t_end`` says
     until when they were followed).
+
+    ``checkpoints`` (one sweep for the assignment and the team games, Prop. 5.1 with
+    every evader slower than every pursuer; 3D, by :func:`~.team_game.solve_team_game`):
+    the evaders' fronts are advanced beside the pursuers' from the same ``t_init`` with
+    the same steps, and every evader's front until its :class:`Checkpoint`, the last step
+    start at which its game provably has not ended. At every step the node of the last
+    minimiser must prove the usable set non-empty against the union of every pursuer that
+    could still join the team (undecided, or decided for it) - :func:`~.propagation.
+    _uncaught_at`, exact because ``max(phi_E, r - min_i phi_i)`` at a node only grows with
+    the team; if it cannot (after a fresh test of that union), the game is checkpointed at
+    the step's start and later resumed there with its team alone
+    (:func:`~.propagation.advance_fronts`). A pursuer's front runs until it has its entry
+    and its team's checkpoint is taken; ``store_history``: the snapshots of each game's
+    possible members until its checkpoint.
     """
     tic = _time.perf_counter()
     grid = Grid.from_box(problem.domain, settings.grid_shape)
@@ -314,13 +360,14 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     r = problem.capture_radius
     P, E = problem.pursuers, problem.evaders
     n, m = len(P), len(E)
-    agents = (*P, *E) if table else P
+    with_ev = table or checkpoints
+    agents = (*P, *E) if with_ev else P
     t0, t_stop = problem.t0, problem.t0 + problem.horizon
     h = grid.min_spacing
     speeds = [a.max_speed for a in agents]
     cells = max(settings.initial_radius_cells / max(speeds), PLAYER_MIN_RADIUS_CELLS /
                 min(speeds))
-    if table:
+    if with_ev:
         ev_cells = EVADER_MIN_RADIUS_CELLS * float(np.sqrt(grid.dimension / 2.0))
         cells = max(cells, ev_cells / min(e.max_speed for e in E))
     t_init = t0 + cells * h
@@ -371,6 +418,61 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         if margin(phis, s, j) >= 0.0:
             T_tab[s, j], todo[s, j] = t_init, False
     t_table = _time.perf_counter() - c0
+    # --- checkpoints of the team games (one sweep, see the docstring) ---
+    cps: dict[int, Checkpoint | None] = {}
+    witness = [-1] * m
+    hists = {j: FieldHistory(grid) for j in range(m)} if checkpoints and store_history \
+        else {}
+    next_snap = t_init
+    arrival = {k: np.where(phis[k] <= 0, t_init, np.inf) for k in range(n + m)} \
+        if checkpoints else {}
+    ids = [a.id for a in agents]
+
+    def decisions() -> list[int]:
+        """Prop. 5.1's evader of each pursuer so far (-1: undecided)."""
+        done = np.isfinite(times).any(axis=1)
+        return [int(np.argmin(times[i])) if done[i] else -1 for i in range(n)]
+
+    def secure(j: int, ph: dict[int, NDArray[np.float64]], first: list[int]) -> bool | None:
+        """Whether ``E_j``'s usable set is provably non-empty against every team it can
+        still get (``None``: no pursuer can join it)."""
+        mem = [i for i in range(n) if first[i] in (-1, j)]
+        if not mem:
+            return None
+        fe, fps = ph[n + j], [ph[i] for i in mem]
+        if _uncaught_at(witness[j], fe, fps, r, h):
+            return True
+        mm, x, _ = usable_margin_subcell(grid, fe, fps, r)
+        witness[j] = _nearest_node(grid, x)
+        return bool(mm < 0.0) and _uncaught_at(witness[j], fe, fps, r, h)
+
+    def take(j: int, t_cp: float, steps_cp: int, ph: dict[int, NDArray[np.float64]],
+             first: list[int]) -> Checkpoint:
+        keep = [i for i in range(n) if first[i] in (-1, j)] + [n + j]
+        return Checkpoint(t_cp, steps_cp, {ids[k]: ph[k] for k in keep},
+                          {ids[k]: arrival[k].copy() for k in keep}, hists.pop(j, None),
+                          next_snap)
+
+    def checkpoint_games(ph: dict[int, NDArray[np.float64]],
+                         start: dict[int, NDArray[np.float64]], t_start: float,
+                         steps_start: int) -> None:
+        first = decisions()
+        for j in range(m):
+            if j in cps:
+                continue
+            ok = secure(j, ph, first)
+            if ok is None:
+                cps[j] = None
+                hists.pop(j, None)
+            elif not ok:
+                cps[j] = take(j, t_start, steps_start, start, first)
+        for j, hist in hists.items():       # pursuers gone to another team
+            for i in range(n):
+                if first[i] not in (-1, j):
+                    hist.fields.pop(ids[i], None)
+
+    if checkpoints:
+        checkpoint_games(phis, phis, t_init, 0)
     t = t_init
     steps = 0
     last = -1.0
@@ -381,6 +483,16 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
             np.isfinite(times).any(axis=1)
         live = [i for i in range(n) if not rows_done[i] or todo.any()]
         live += [n + j for j in range(m) if todo[:, j].any()]
+        if checkpoints:
+            first = decisions()
+            live = [i for i in range(n) if i in live or (first[i] >= 0 and
+                                                         first[i] not in cps)]
+            live += [n + j for j in range(m) if j not in cps and n + j not in live]
+            if hists and t >= next_snap - 1e-12:
+                for j, hist in hists.items():
+                    hist.append(t, {ids[k]: phis[k] for k in
+                                    [i for i in range(n) if first[i] in (-1, j)] + [n + j]})
+                next_snap = t + (settings.history_interval or np.inf)
         if not live:
             break
         if cancel is not None and cancel():
@@ -395,14 +507,18 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         new_val = val.copy()
         new_val[rows] = np.array([grid.sample(phis[i], X) for i in rows]) - r
         for i, k in zip(*np.nonzero((new_val <= 0.0) & np.isinf(times))):
-            if i not in rows:
-                continue
+            if i not in rows or (checkpoints and not (table or full_matrix) and rows_done[i]):
+                continue      # the sweep's fronts run on for their team, Prop. 5.1 stopped
             a = val[i, k] / (val[i, k] - new_val[i, k]) if val[i, k] > 0 else 0.0
             times[i, k] = t + min(max(a, 0.0), 1.0) * dt
             how[i][k] = INTERPOLATED
             bracket[i, k] = (t, t + dt)
             values[i, k] = (val[i, k], new_val[i, k])
         val = new_val
+        if checkpoints:
+            checkpoint_games(phis, prev, t, prop.steps - 1)
+            for idx, k in enumerate(live):
+                arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(idx))
         c0 = _time.perf_counter()
         for s, j in zip(*np.nonzero(todo)):
             mm = margin(phis, s, j)
@@ -420,9 +536,15 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     eids = tuple(e.id for e in E)
     entry = EntryTimes(pids, eids, times, tuple(tuple(row) for row in how), bracket, values, t)
     tab = TeamTable(pids, eids, T_tab, exact, t) if table else None
+    games: dict[str, Checkpoint | None] | None = None
+    if checkpoints:                  # the horizon (or a cancel): the games resume there
+        first = decisions()
+        games = {eids[j]: (cps[j] if j in cps else take(j, t, prop.steps, phis, first))
+                 for j in range(m)}
     total = _time.perf_counter() - tic
     return AssignmentRun(entry, tab, steps, grid, t_init,
-                         {"fronts_secs": total - t_table, "table_secs": t_table})
+                         {"fronts_secs": total - t_table, "table_secs": t_table},
+                         prop if checkpoints else None, games)
 
 
 def _small_time_entry(problem: TeamGameProblem, p: Player, x: NDArray[np.float64],

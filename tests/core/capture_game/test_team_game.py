@@ -201,3 +201,43 @@ def test_skipped_capture_tests_leave_the_game_unchanged(v_e, monkeypatch) -> Non
     print(f"v_e={v_e}: T={T:.4f} s, {steps} steps, {n_skip} tests against {n_all}")
     assert (T, X, steps) == (T0, X0, steps0)
     assert n_all >= steps and n_skip <= n_all - 10     # the skip did happen
+
+
+# the evaders (0.8 m/s) are slower than the flow (1.2 m/s) on purpose: the warning says so
+@pytest.mark.filterwarnings("ignore::pe_ros.core.capture_game.problem."
+                            "FlowFasterThanVehicleWarning")
+def test_one_sweep_catches_an_evader_before_a_helper_has_joined_its_team() -> None:
+    """The one sweep of Prop. 5.1 and the team games (``one_sweep``): a game may end before
+    its team is known. In a flow of 1.2 m/s along x, P2 (2 m/s) starts 2 m downstream of
+    E1 (0.8 m/s): its ball swallows E1's at 2 / (2 - 0.8) = 1.67 s, but it reaches E1's
+    *start* point (Prop. 5.1's entry, against the flow) only at 2 / (2 - 1.2) = 2.5 s, so
+    E1 is caught 0.8 s (8 steps) before P2 joins its team; P1 goes to E2. The sweep's T_j
+    are within one cell of margin motion (2 h / (u - v)) of the closed form and within a
+    tenth of a step (0.1 x 0.1 s) of the separate games (assignment, then each team from
+    t0; the two differ in t_init and step sizes only), with the same teams. Catches a
+    checkpoint proved against the decided pursuers only (E1 had none before 2.5 s: its
+    game would resume after the capture, at T >= 2.4 s) or one taken after the evader's
+    capture."""
+    flow = UniformFlow([1.2, 0.0, 0.0])
+    pursuers = [("P1", (3.0, 8.5, 6.0), 2.0), ("P2", (5.0, 4.0, 4.0), 2.0)]
+    evaders = [("E1", (3.0, 4.0, 4.0), 0.8), ("E2", (3.0, 8.5, 8.0), 0.8)]
+    prob = TeamGameProblem(flow, BOX, pursuers, evaders, horizon=4.0)
+    P = {p: (np.array(x), u) for p, x, u in pursuers}
+    sweep = solve_team_game(prob, COARSE, paths=False, one_sweep=True)
+    apart = solve_team_game(prob, COARSE, paths=False, one_sweep=False)
+    assert sweep.teams == apart.teams == {"E1": ("P2",), "E2": ("P1",)}
+    entry = sweep.assignment.entry.times
+    assert entry[1, 0] > 2.3          # P2 joins E1's team at ~2.5 s ...
+    for e, x, v in evaders:
+        team = sweep.teams[e]
+        exact = capture_time(x, v, [P[p][0] for p in team], [P[p][1] for p in team])
+        got, ref = sweep.capture_times[e], apart.capture_times[e]
+        game = sweep.games[e]
+        assert got is not None and ref is not None and game is not None
+        print(f"{e} <- {team}: sweep T = {got:.4f} s (resumed at "
+              f"{game.timings['resumed_at']:.3f} s), separate games {ref:.4f} s, closed "
+              f"form {exact:.4f} s; P2's entry {entry[1, 0]:.3f} s")
+        assert abs(got - exact) < 2 * H / (2.0 - 0.8)
+        assert abs(got - ref) < 0.01
+        assert game.timings["resumed_at"] < got
+    assert sweep.capture_times["E1"] < 2.0    # ... after E1 was caught

@@ -19,7 +19,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pe_ros.core.capture_game.team_assignment import INTERPOLATED
+from pe_ros.core.capture_game.team_assignment import INTERPOLATED, NOT_REACHED, SMALL_TIME
 from pe_ros.core.capture_game.team_game import TeamGameProblem, solve_team_game
 from pe_ros.core.capture_game.zermelo_shooting import (
     fronts_meet,
@@ -66,8 +66,11 @@ def test_hurricane_teams_entry_and_capture_times_against_zermelo_extremals() -> 
     ratios = np.full((5, 2), np.nan)
     for i, p in enumerate(prob.pursuers):
         # Prop. 5.1 stops a front at its first entry: one finite time per row, the other
-        # start not entered by then (the front was followed to at least that time)
-        assert np.isfinite(t[i]).sum() == 1 and entry.how[i].count(INTERPOLATED) == 1
+        # start not entered by then (the front was followed to at least that time). The
+        # one sweep starts every front when E2's small-time set is 2.25 cells wide (0.6 s
+        # at 33^3), so P4's entry (0.46 s) is solved on its small-time ellipse
+        assert np.isfinite(t[i]).sum() == 1 and entry.how[i].count(NOT_REACHED) == 1
+        assert entry.how[i].count(INTERPOLATED) + entry.how[i].count(SMALL_TIME) == 1
         for k, e in enumerate(prob.evaders):
             T, n = min_time_to_reach(sc.flow, p.position, p.max_speed, e.position)
             tol = h / (p.max_speed + float(sc.flow.velocity(np.array(e.position), T) @ n))
