@@ -62,17 +62,19 @@ def _pruning_bound(P: NDArray[np.float64], u: NDArray[np.float64], E: NDArray[np
     return w_bar if np.all(u > w_bar) else None
 
 
-def relay_assignment(snapshot: FleetSnapshot, flow: FlowField, *,
-                     prune: bool = True) -> Decision:
+def relay_assignment(snapshot: FleetSnapshot, flow: FlowField, *, prune: bool = True,
+                     idle: dict[tuple[str, int], Assignment] | None = None) -> Decision:
     """The relay decision for one fleet state (see module docstring).
 
     ``prune`` (default): where eq. (7) is solved in batch, only the pairs that can be a
     target's fastest are solved (:func:`~.pair_pruning.best_intercepts`, the same decision
     bit for bit); False solves the full matrix (:func:`time_to_intercept_matrix`).
+    ``idle``: a cache of the (immutable) idle assignments by (pursuer id, dimension) that
+    the caller keeps between states (at 1000 pursuers building them was ~3 ms a state).
     """
     p_idx = snapshot.index(PURSUER)
-    e_idx = np.array([i for i in snapshot.index(EVADER) if not snapshot.captured[i]],
-                     dtype=np.intp)
+    e_idx = snapshot.index(EVADER)
+    e_idx = e_idx[~np.asarray(snapshot.captured, dtype=bool)[e_idx]]
     P = snapshot.positions[p_idx]
     E = snapshot.positions[e_idx]
     u = snapshot.max_speeds[p_idx]
@@ -90,26 +92,35 @@ def relay_assignment(snapshot: FleetSnapshot, flow: FlowField, *,
             cols = np.flatnonzero(best == i)
             chosen[int(i)] = int(cols[np.argmin(times[cols])])
     d = snapshot.positions.shape[1]
+    ids = snapshot.ids
+    idle = {} if idle is None else idle
     assignments = []
     controls: dict[str, NDArray[np.float64]] = {}
-    for row, vi in enumerate(p_idx):
-        pid = snapshot.ids[vi]
-        if row in chosen:
-            col = chosen[row]
+    zeros = np.zeros((len(p_idx), d))     # u = 0 (eq. 11), one row per idle pursuer
+    for row, vi in enumerate(p_idx.tolist()):
+        pid = ids[vi]
+        col = chosen.get(row)
+        if col is not None:
             assignments.append(Assignment(
-                pid, snapshot.ids[e_idx[col]], Role.ACTIVE, float(times[col]),
-                tuple(E[col].tolist())))
+                pid, ids[e_idx[col]], Role.ACTIVE, float(times[col]), tuple(E[col].tolist())))
             controls[pid] = U[col].copy()
         else:
-            assignments.append(Assignment.idle(pid, d))
-            controls[pid] = np.zeros(d)
+            a = idle.get((pid, d))
+            if a is None:
+                a = idle[(pid, d)] = Assignment.idle(pid, d)
+            assignments.append(a)
+            controls[pid] = zeros[row]
     return Decision(snapshot.time, tuple(assignments), controls,
-                    tuple(snapshot.ids[i] for i in e_idx))
+                    tuple(ids[i] for i in e_idx.tolist()))
 
 
 class RelayPlanner(Planner):
-    """Mode ``relay``: :func:`relay_assignment` at every fleet state (stateless)."""
+    """Mode ``relay``: :func:`relay_assignment` at every fleet state (stateless but for a
+    cache of the immutable idle assignments)."""
+
+    def __init__(self) -> None:
+        self._idle: dict[tuple[str, int], Assignment] = {}
 
     def plan(self, snapshot: FleetSnapshot, flow: FlowField, *,
              upstream: Decision | None = None) -> Decision:
-        return relay_assignment(snapshot, flow)
+        return relay_assignment(snapshot, flow, idle=self._idle)
