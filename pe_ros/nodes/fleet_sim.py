@@ -4,7 +4,8 @@ Steps :class:`pe_ros.core.sim.fleet.Fleet`, publishes ``/clock``, the fleet stat
 ``/<id>/odom`` (to the vehicles whose odometry somebody subscribes to), captures and the run
 status, and takes the fleet-wide ``/pe/fleet/command`` (FleetCommand: ids and one array of
 velocities relative to the flow, the planner's) and, with ``vehicle_commands`` (default
-true), ``/<id>/cmd_vel`` (geometry_msgs/Twist) for pursuers and ``external`` evaders. The
+true), ``/<id>/cmd_vel`` (geometry_msgs/Twist) for pursuers and ``external`` evaders
+(subscribed to once the topic has a publisher: nobody pays for 1000 idle ones). The
 fleet state goes out as CDR bytes written by :class:`.fleet_arrays.FleetStateLayout` (the
 same FleetState message, without 4000 message objects per step at 1000 vehicles). When to
 step (start-up, ``real_time_factor``, ``lockstep``: a live run that follows the offline closed
@@ -51,7 +52,9 @@ class FleetSim(Node):
     listeners named in ``wait_for_nodes`` / ``wait_for_assignment_nodes``.
     """
 
-    #: no callback needs another beside it (:func:`.common.run_node`)
+    #: no callback needs another beside it (:func:`.common.run_node`). Not rclpy's events
+    #: executor: its subscriptions cannot take a MessageInfo (rclpy 9.1: SystemError "null
+    #: argument to internal routine"), and the command guard needs the sender's GID
     executor_threads = 1
     #: wall seconds between looking up which odometry topics have subscribers
     ODOM_LISTENERS_PERIOD = 0.5
@@ -103,8 +106,9 @@ class FleetSim(Node):
             "stall_timeout", 120.0, "wall seconds a commanded vehicle may leave the published "
             "states unanswered before the run ends 'stalled'; 0 = never", check=at_least(0.0))
         self.vehicle_commands = bool(p(
-            "vehicle_commands", True, "also take /<id>/cmd_vel (Twist) per vehicle; the "
-            "fleet-wide /pe/fleet/command (FleetCommand) is always taken"))
+            "vehicle_commands", True, "also take /<id>/cmd_vel (Twist) per vehicle (subscribed "
+            "once the topic has a publisher, looked up every 0.5 wall s); the fleet-wide "
+            "/pe/fleet/command (FleetCommand) is always taken"))
         self.clock_pub = self.create_publisher(Clock, common.CLOCK, common.SENSOR)
         self.state_pub = self.create_publisher(FleetState, common.FLEET_STATE, common.RELIABLE)
         self.capture_pub = self.create_publisher(CaptureEvent, common.CAPTURES,
@@ -118,7 +122,10 @@ class FleetSim(Node):
         self._tf_listened = False
         common.serve_reset(self, self._reset)
         self.odom_pubs: dict[str, object] = {}
-        self.cmd_subs: list[object] = []
+        # <id>/cmd_vel subscriptions, created when a publisher appears (see _find_commanders)
+        self.cmd_subs: dict[str, object] = {}
+        self._cmd_topics: dict[str, str] = {}
+        self._cmd_lookup = -np.inf
         self.create_subscription(FleetCommand, common.FLEET_COMMAND, self._on_fleet_cmd,
                                  common.RELIABLE)
         self._odom_listened: list[tuple[int, str]] = []
@@ -133,17 +140,19 @@ class FleetSim(Node):
         pursuers, evaders = self.commander_overrides
         commanders = assigned_commanders(scenario, pursuers=pursuers, evaders=evaders)
         self.guard = CommandGuard(self, commanders)
-        for sub in self.cmd_subs:
+        for sub in self.cmd_subs.values():
             self.destroy_subscription(sub)  # type: ignore[arg-type]
-        self.cmd_subs = []
-        for vid, ext in zip(self.fleet.ids, self.fleet.external):
+        self.cmd_subs = {}
+        for vid in self.fleet.ids:
             if vid not in self.odom_pubs:
                 self.odom_pubs[vid] = common.vehicle_publisher(
                     self, Odometry, common.odom_topic(vid), common.SENSOR)
-            if ext and self.vehicle_commands:
-                self.cmd_subs.append(common.vehicle_subscription(
-                    self, Twist, common.cmd_vel_topic(vid),
-                    lambda msg, info, vid=vid: self._on_cmd(vid, msg, info), common.RELIABLE))
+        # resolved <id>/cmd_vel -> id of the vehicles that take per-vehicle commands
+        self._cmd_topics = {
+            self.resolve_topic_name(common.cmd_vel_topic(vid)): vid
+            for vid, ext in zip(self.fleet.ids, self.fleet.external)
+            if ext and self.vehicle_commands}
+        self._cmd_lookup = -np.inf
         # a vehicle nobody may command moves with u = 0 (as offline): lockstep does not wait
         commanded = [v for v, names in commanders.items() if names]
         for vid in sorted(set(commanders) - set(commanded)):
@@ -159,9 +168,12 @@ class FleetSim(Node):
                                    lockstep=self.lockstep_override, start_delay=self.start_delay)
         self.pacer = Pacer(pacing, commanded)
         # lockstep with commanders steps on their commands: the timer only starts, re-sends
-        # and times out, and every tick walks the executor's wait set (and rclpy inspects
-        # the callback's signature); else it paces the steps
-        period = 0.02 if pacing.lockstep and commanded else 0.005
+        # and times out (100 ms is well inside the pacer's starved_after, 0.25 s), and every
+        # tick walks the executor's wait set (and rclpy inspects the callback's signature);
+        # else it paces the steps (lockstep in real time: every 20 ms)
+        period = 0.005
+        if pacing.lockstep and commanded:
+            period = 0.1 if pacing.real_time_factor == 0 else 0.02
         if self.timer is None or self.timer.timer_period_ns != nanos_from_seconds(period):
             if self.timer is not None:
                 self.destroy_timer(self.timer)
@@ -231,7 +243,29 @@ class FleetSim(Node):
         if taken and self.pacer.commands(taken):
             self._tick()
 
+    def _find_commanders(self, now: float, period: float | None = None) -> None:
+        """Subscribe to the ``<id>/cmd_vel`` topics that have a publisher, looked up at most
+        every ``period`` (default ``ODOM_LISTENERS_PERIOD``) wall seconds: a subscription is
+        an entry of the executor's wait set, rebuilt in Python at every spin, and 1000 of them
+        nobody published to were 65 % of fleet_sim at 1000 vehicles (issue 17); the planner
+        commands by FleetCommand. A teleoperation or controller node that starts publishing
+        is subscribed to from the next lookup on (and before step 0: :meth:`_everyone_there`
+        waits until each such subscription has matched its publisher); a subscription stays
+        once made."""
+        if not self._cmd_topics or len(self.cmd_subs) == len(self._cmd_topics) or \
+                now - self._cmd_lookup < (self.ODOM_LISTENERS_PERIOD if period is None
+                                          else period):
+            return
+        self._cmd_lookup = now
+        for topic, _types in self.get_topic_names_and_types():
+            vid = self._cmd_topics.get(topic)
+            if vid is not None and vid not in self.cmd_subs and self.count_publishers(topic):
+                self.cmd_subs[vid] = common.vehicle_subscription(
+                    self, Twist, common.cmd_vel_topic(vid),
+                    lambda msg, info, vid=vid: self._on_cmd(vid, msg, info), common.RELIABLE)
+
     def _tick(self) -> None:
+        self._find_commanders(time.monotonic())
         with self._step_lock:
             if not self._stopped and not self.ended:   # a tick handed over before the signal
                 self._tick_locked()
@@ -271,11 +305,17 @@ class FleetSim(Node):
         assigned commander on every commanded cmd_vel topic (a stranger's does not count)."""
         if not all(there() for there in self.listeners_there):
             return False
+        # a commander already publishing on <id>/cmd_vel: subscribed to, and matched, first
+        self._find_commanders(time.monotonic(), period=0.05)
+        if not all(sub.get_publisher_count() > 0  # type: ignore[attr-defined]
+                   or not self.guard.present(vid, common.cmd_vel_topic(vid))
+                   for vid, sub in self.cmd_subs.items()):
+            return False
         if not self.pacer.settings.lockstep:
             return True
         fleet_pubs = self.guard.publishers(common.FLEET_COMMAND)
         return all(self.guard.present_among(v, fleet_pubs) or (
-            self.vehicle_commands and self.guard.present(v, common.cmd_vel_topic(v)))
+            v in self.cmd_subs and self.guard.present(v, common.cmd_vel_topic(v)))
             for v in self.pacer.commanded)
 
     def _publish(self, captures) -> None:  # type: ignore[no-untyped-def]
