@@ -28,7 +28,7 @@ from ..bags import BagError
 from ..core.sim.scenario import Scenario
 from ..scenario_file import ScenarioError, load, parse
 from ..time_units import nanos_from_seconds
-from .parameters import at_least, parameters_of
+from .parameters import at_least, one_of, parameters_of
 
 # The names the nodes use: relative (module pe_ros.topics), so that ``-r __ns:=/run2`` moves a
 # run; resolved in the default namespace they are pe_ros.topics' constants.
@@ -84,6 +84,44 @@ def vehicle_subscription(node: Node, msg_type: type, topic: str, callback: Calla
     return node.create_subscription(
         msg_type, topic, callback, qos,
         event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+
+
+#: the executors :func:`run_node` can spin a node with (parameter ``executor``, see
+#: :func:`declare_executor`): rclpy's C++ events executor, or rclpy's Python single- /
+#: multi-threaded (2 threads) executor
+EXECUTORS = ("events", "single", "multi")
+
+
+def declare_executor(node: Node, default: str) -> str:
+    """Declare the read-at-start parameter ``executor`` (one of :data:`EXECUTORS`, default
+    ``default``) and set ``node.executor_kind``, which :func:`run_node` spins the node with.
+
+    ``events`` is rclpy's ``rclpy.experimental.EventsExecutor``: the middleware's callbacks
+    queue events in C++ and only ready entities are handled, where rclpy's Python executors
+    rebuild the wait set of every subscription, timer, service and QoS-event handler at every
+    spin (O(entities) per message: 65 % of fleet_sim at 1000 vehicles with their ``cmd_vel``
+    subscriptions, issue 17). It runs every callback in one thread and supports no guard
+    conditions (rclpy raises "Guard conditions not supported"); ``multi`` is for a node with a
+    reentrant callback group that must run beside the others (the planner's action)."""
+    kind = parameters_of(node).declare(
+        "executor", default, "events: rclpy's C++ events executor (one thread, no wait set "
+        "rebuilt per spin); single / multi: rclpy's single- / two-threaded executor",
+        check=one_of(*EXECUTORS))
+    node.executor_kind = kind  # type: ignore[attr-defined]
+    return kind
+
+
+def make_executor(kind: str, threads: int = 2):  # type: ignore[no-untyped-def]
+    """A new executor of ``kind`` (one of :data:`EXECUTORS`; ``multi`` with ``threads``)."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    if kind == "single":
+        return SingleThreadedExecutor()
+    if kind == "multi":
+        return MultiThreadedExecutor(num_threads=threads)
+    raise ValueError(f"executor must be one of {' | '.join(EXECUTORS)}, got {kind!r}")
 
 
 #: every step matters (lockstep, summaries): reliable, deep queue
@@ -391,13 +429,17 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
             except (ScenarioError, BagError, ValueError) as exc:
                 print(f"error: {exc}", file=sys.stderr)
                 return 2
-            # two threads: a node's own callbacks stay mutually exclusive (default group); a
-            # reentrant group (the planner's action server) can run beside them. A node that
-            # needs no concurrency says executor_threads = 1: rclpy's multi-threaded executor
-            # rebuilds its wait set per callback, twice the cost of a delivery (issue 17)
+            # two threads by default: a node's own callbacks stay mutually exclusive (default
+            # group); a reentrant group (an action server) can run beside them. A node that
+            # needs no concurrency says executor_threads = 1 or chooses its executor_kind
+            # (declare_executor): rclpy's multi-threaded executor rebuilds its wait set per
+            # callback, twice the cost of a delivery (issue 17)
             threads = int(getattr(node, "executor_threads", 2))
-            executor = (SingleThreadedExecutor() if threads == 1
-                        else MultiThreadedExecutor(num_threads=threads))
+            kind = getattr(node, "executor_kind", None) or (
+                "single" if threads == 1 else "multi")
+            if kind == "events" and getattr(node, "drain_on_stop", False):
+                kind = "single"      # drain() needs wait_for_ready_callbacks, which it lacks
+            executor = make_executor(kind, threads)
             executor.add_node(node)
             failed = Rejections(node, level="error")
             while not stop and rclpy.ok() and not getattr(node, "finished", False):

@@ -88,6 +88,9 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.vehicle_commands = bool(params.declare(
             "vehicle_commands", False, "also publish each pursuer's command on /<id>/cmd_vel "
             "(Twist), for a simulator that takes no /pe/fleet/command"))
+        # the capture-game action's solve runs in a thread of its own (_execute), so one
+        # executor thread is enough
+        common.declare_executor(self, "events")
         self.next_assessment = self.next_cells = 0.0
         self.rejected = common.Rejections(self)
         self.last_snapshot = None
@@ -115,6 +118,26 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self._load(scenario)
         self.start_capture_game_action()
         self.start_encounter_service()
+
+    async def _execute(self, handle):  # type: ignore[no-untyped-def,override]
+        """The ``~/solve_capture_game`` goal (:meth:`CaptureGameAction._execute`) solved in a
+        thread of its own and awaited: fleet states keep being planned, and a cancel request
+        served, during a solve of seconds on any executor, the one-threaded events executor
+        too (a solve run in the executor's thread held both back until it ended)."""
+        import threading
+
+        from rclpy.task import Future
+
+        done: Future = Future()
+
+        def solve() -> None:
+            try:
+                done.set_result(CaptureGameAction._execute(self, handle))
+            except BaseException as exc:  # noqa: BLE001 - re-raised by the await below
+                done.set_exception(exc)
+
+        threading.Thread(target=solve, name="solve_capture_game", daemon=True).start()
+        return await done
 
     # -- scenario and settings ---------------------------------------------------------
     def _load(self, scenario: Scenario) -> None:
