@@ -22,7 +22,8 @@ warm-up is over and prints where each process spends its time (own samples per f
 ``--baseline DIR`` runs the nodes of another source tree (e.g. ``git archive <commit> | tar
 -x -C DIR``) interleaved with this one, size by size and repetition by repetition, and prints
 the ratio of rates in the same run. ``--param node:name:=value`` passes node parameters
-(applied to the current tree only).
+(applied to the current tree only); ``--variant LABEL=node:name:=value,...`` runs the
+current tree again with other parameters, interleaved with the rest.
 
     python benchmarks/live_loop.py [--sizes 12 100 1000] [--windows 5] [--window-steps 40]
 """
@@ -226,6 +227,16 @@ def summary(runs: list[Run]) -> tuple[float, float, float, float, float, int, st
             float(np.percentile(iv, 99)), sum(run.timeouts for run in runs), errors)
 
 
+def node_params(items: list[str]) -> dict[str, dict[str, str]]:
+    """``node:name:=value`` items -> {node: {name: value}}."""
+    params: dict[str, dict[str, str]] = {}
+    for item in items:
+        node, _, rest = item.partition(":")
+        name, _, value = rest.partition(":=")
+        params.setdefault(node, {})[name] = value
+    return params
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[12, 100, 1000])
@@ -244,13 +255,16 @@ def main() -> None:
                     help="source tree of the baseline (interleaved with this tree)")
     ap.add_argument("--param", action="append", default=[],
                     help="node:name:=value for the current tree's nodes (repeatable)")
+    ap.add_argument("--variant", action="append", default=[],
+                    help="LABEL=node:name:=value[,node:name:=value...]: the current tree "
+                         "again with these parameters, interleaved with the others "
+                         "(repeatable)")
     args = ap.parse_args()
-    params: dict[str, dict[str, str]] = {}
-    for item in args.param:
-        node, _, rest = item.partition(":")
-        name, _, value = rest.partition(":=")
-        params.setdefault(node, {})[name] = value
+    params = node_params(args.param)
     trees = [("current", ROOT, params)]
+    for item in args.variant:
+        label, _, spec = item.partition("=")
+        trees.append((label, ROOT, node_params(spec.split(",") if spec else [])))
     if args.baseline is not None:
         trees.insert(0, ("baseline", args.baseline.resolve(), {}))
     domain = 60 + os.getpid() % 30
@@ -271,9 +285,11 @@ def main() -> None:
                       f"{p50:>8.1f} {p99:>8.1f} {tmo:>8d}" + (f"  ({err})" if err else ""),
                       flush=True)
             if args.baseline is not None:
-                base, cur = summary(results[("baseline", n)]), summary(results[("current", n)])
-                print(f"{'ratio':>9} {n:>5} {cur[0] / base[0]:>12.2f}x steps/s, p99 "
-                      f"{base[4] / cur[4]:.2f}x lower", flush=True)
+                base = summary(results[("baseline", n)])
+                for label, _, _ in trees[1:]:
+                    cur = summary(results[(label, n)])
+                    print(f"{'ratio':>9} {n:>5} {cur[0] / base[0]:>12.2f}x steps/s, p99 "
+                          f"{base[4] / cur[4]:.2f}x lower ({label} / baseline)", flush=True)
 
 
 if __name__ == "__main__":
