@@ -100,9 +100,12 @@ def declare_executor(node: Node, default: str) -> str:
     queue events in C++ and only ready entities are handled, where rclpy's Python executors
     rebuild the wait set of every subscription, timer, service and QoS-event handler at every
     spin (O(entities) per message: 65 % of fleet_sim at 1000 vehicles with their ``cmd_vel``
-    subscriptions, issue 17). It runs every callback in one thread and supports no guard
-    conditions (rclpy raises "Guard conditions not supported"); ``multi`` is for a node with a
-    reentrant callback group that must run beside the others (the planner's action)."""
+    subscriptions, issue 17). It runs every callback in one thread, supports no guard
+    conditions (rclpy raises "Guard conditions not supported") and no subscription that takes
+    a MessageInfo (SystemError "null argument to internal routine", rclpy 9.1), and its own
+    threads take the GIL from a long callback: a 5 ms callback answered in 11.6 ms on it,
+    6.0 ms on ``multi`` (docs/live_loop.md). ``multi`` is also for a node with a reentrant
+    callback group that must run beside the others."""
     kind = parameters_of(node).declare(
         "executor", default, "events: rclpy's C++ events executor (one thread, no wait set "
         "rebuilt per spin); single / multi: rclpy's single- / two-threaded executor",

@@ -40,8 +40,9 @@ class FlowFieldServer(Node):
     ``/pe/flow/query`` (QueryFlow) and ``~/reset``.
     """
 
-    #: no callback needs another beside it: the events executor by default (parameter
-    #: ``executor``, :func:`.common.declare_executor`), else single-threaded
+    #: no callback needs another beside it: single-threaded (parameter ``executor``,
+    #: :func:`.common.declare_executor`; the events executor made no measurable difference
+    #: to the loop, docs/live_loop.md)
     executor_threads = 1
     #: wall seconds between looking up which ``/<id>/flow`` topics have subscribers
     LISTENERS_PERIOD = 0.5
@@ -52,7 +53,7 @@ class FlowFieldServer(Node):
         self._listened: frozenset[str] = frozenset()
         self._lookup = -np.inf
         self.scenario = common.declare_scenario(self)
-        common.declare_executor(self, "events")
+        common.declare_executor(self, "single")
         self.grid_pub = self.create_publisher(FlowGrid, common.FLOW_GRID, common.LATCHED)
         self.vehicle_pubs: dict[str, object] = {}
         self.rejected = common.Rejections(self)

@@ -88,9 +88,10 @@ class Planner(CaptureGameAction, EncounterService, Node):
         self.vehicle_commands = bool(params.declare(
             "vehicle_commands", False, "also publish each pursuer's command on /<id>/cmd_vel "
             "(Twist), for a simulator that takes no /pe/fleet/command"))
-        # the capture-game action's solve runs in a thread of its own (_execute), so one
-        # executor thread is enough
-        common.declare_executor(self, "events")
+        # two threads by default: measured, the loop ran 2x faster than on the events
+        # executor, whose own threads take the GIL from a 5 ms decision (docs/live_loop.md);
+        # the capture-game solve runs in a thread of its own (_execute) on any executor
+        common.declare_executor(self, "multi")
         self.next_assessment = self.next_cells = 0.0
         self.rejected = common.Rejections(self)
         self.last_snapshot = None
