@@ -49,6 +49,10 @@ from pe_ros.core.level_set import LevelSetSettings
 from pe_ros.core.linear_game.linear_flow_value import MinTimeValue
 
 N_COARSE, N_FINE = 81, 121
+# The module fixture solves all eight cases at both grids (~60 s on a quiet machine) inside the
+# first test's timeout; a fresh-clone run at load 8-9 on 2 cores took over the suite's 300 s
+# and errored all 15 tests. The timeout is a hang detector, not a speed check.
+pytestmark = pytest.mark.timeout(1200)
 
 
 def refinement_tolerance(T: float, spacing: float, v_evader: float) -> float:
