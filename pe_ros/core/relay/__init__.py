@@ -5,6 +5,8 @@
 * :mod:`.rols` - the ROLS law (eqs. 13-14).
 * :mod:`.capture_guarantee` - Prop. 2.3 / Cor. 2.3 (eq. 32).
 * :mod:`.relay_pursuit` - planner mode ``relay`` (section 2.3).
+* :mod:`.pair_pruning` - the pursuer-target pairs of eq. (7) that can be a target's fastest
+  (exact pruning for the relay: eq. 7's g increases in T, so a disk test bounds them).
 * :mod:`.zermelo_voronoi` - the Zermelo-Voronoi diagram (Definition 2.1).
 * :mod:`.kinetic_delaunay` - its kinetic Delaunay maintenance (Algorithm 1).
 * :mod:`.multi_target_assignment` - planner mode ``zvd``: Methods I and II (section 2.6).
