@@ -34,6 +34,23 @@ from .scenario import EVADER, PURSUER, Scenario
 EM_SUBSTEP = 0.005
 
 
+#: evader-pursuer pairs above which the capture test takes its candidates from a k-d tree
+TREE_PAIRS = 4096
+
+
+def _capture_candidates(P: NDArray[np.float64], E: NDArray[np.float64],
+                        radius: float) -> NDArray[np.intp]:
+    """Rows of ``E`` with a pursuer of ``P`` within ``radius`` by a k-d tree, the radius
+    widened by far more than the rounding between the tree's distances and
+    ``np.linalg.norm``: every evader the full matrix would capture is among them, and each
+    gets its full row of distances, so nearest pursuer, ties and distance are unchanged."""
+    from scipy.spatial import cKDTree
+
+    bound = radius * (1.0 + 1e-9) + 1e-12
+    d, _ = cKDTree(P).query(E, k=1, distance_upper_bound=bound)
+    return np.flatnonzero(np.isfinite(d))
+
+
 @dataclass(frozen=True)
 class Capture:
     """An evader captured at simulation time ``time`` [s]."""
@@ -299,18 +316,24 @@ class Fleet:
         """Every free evader within the capture radius of its nearest pursuer (the first of
         equally near ones) is captured, in declaration order. All evader-pursuer distances at
         once: the same ``np.linalg.norm(..., axis=-1)`` per pair as one evader at a time (a
-        Python loop over 250 evaders was a tenth of fleet_sim's time at 1000 vehicles)."""
+        Python loop over 250 evaders was a tenth of fleet_sim's time at 1000 vehicles). Above
+        ``TREE_PAIRS`` pairs only the evaders a k-d tree finds near a pursuer get their row of
+        distances (the 250 x 1000 matrix was half of fleet_sim's time at 1000 vehicles); the
+        captures are the same, bit for bit."""
         pursuers = self._pursuers
         found: list[Capture] = []
         free = np.flatnonzero(self._evader & ~self.captured)
         if not len(pursuers) or not len(free):
             return found
-        P = self.positions[pursuers]
-        dist = np.linalg.norm(P[None, :, :] - self.positions[free][:, None, :], axis=-1)
+        P, E = self.positions[pursuers], self.positions[free]
+        rows = np.arange(len(free))
+        if len(free) * len(pursuers) > TREE_PAIRS:
+            rows = _capture_candidates(P, E, self.sim.capture_radius)
+        dist = np.linalg.norm(P[None, :, :] - E[rows][:, None, :], axis=-1)
         nearest = np.argmin(dist, axis=1)
-        closest = dist[np.arange(len(free)), nearest]
+        closest = dist[np.arange(len(rows)), nearest]
         for j in np.flatnonzero(closest < self.sim.capture_radius):
-            i, k = int(free[j]), int(nearest[j])
+            i, k = int(free[rows[j]]), int(nearest[j])
             self.captured[i] = True
             found.append(Capture(self.time, self.step_index, self.ids[pursuers[k]],
                                  self.ids[i], tuple(self.positions[i].tolist()),

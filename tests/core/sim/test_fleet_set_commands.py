@@ -3,8 +3,10 @@ FleetCommand's rows at once) against set_command, capture detection against the 
 replaced."""
 
 import numpy as np
+import pytest
 
 from pe_ros import scenario_file
+from pe_ros.core.sim import fleet as fleet_module
 from pe_ros.core.sim.fleet import Fleet
 
 
@@ -99,3 +101,57 @@ def test_capture_detection_is_the_one_by_one_loop() -> None:
         got = [(c.pursuer_id, c.evader_id, c.distance) for c in fleet._detect_captures()]
         assert got == expected == first
         assert fleet._detect_captures() == []     # a captured evader is not caught again
+
+
+def _scenario(P: np.ndarray, E: np.ndarray, radius: float) -> Fleet:
+    lines = ["name: c", "dimension: 2", "domain: {lower: [-500, -500], upper: [500, 500]}",
+             "flow: {model: uniform, velocity: [0.0, 0.0]}",
+             f"simulation: {{capture_radius: {radius!r}}}", "vehicles:"]
+    lines += [f"  - {{id: p{k}, role: pursuer, position: [{float(x)!r}, {float(y)!r}], "
+              "max_speed: 1}" for k, (x, y) in enumerate(P)]
+    lines += [f"  - {{id: e{k}, role: evader, position: [{float(x)!r}, {float(y)!r}], "
+              "max_speed: 1}" for k, (x, y) in enumerate(E)]
+    return Fleet(scenario_file.parse("\n".join(lines) + "\n"))
+
+
+@pytest.mark.parametrize("tree_pairs", [0, fleet_module.TREE_PAIRS])
+def test_capture_detection_of_large_fleets_is_the_one_by_one_loop(monkeypatch, tree_pairs
+                                                                  ) -> None:
+    """Fleets above TREE_PAIRS pairs take their candidates from a k-d tree (and with the
+    threshold at 0 every fleet does). The captures must be the loop's bit for bit: evaders
+    exactly at the radius (not captured: strict <), a hair inside it, equally near two
+    pursuers, and many far away. Catches a tree bound that is not widened (an evader the
+    matrix captures at a distance the tree rounds above the radius is missed), candidates
+    mapped back to the wrong evader row, and a tie broken among the tree's pursuers only."""
+    monkeypatch.setattr(fleet_module, "TREE_PAIRS", tree_pairs)
+    rng = np.random.default_rng(11)
+    r = 1.5
+    for _trial in range(6):
+        P = rng.uniform(-200, 200, (300, 2))
+        E = rng.uniform(-200, 200, (60, 2))
+        E[:10] = P[:10] + rng.uniform(-1.2, 1.2, (10, 2))            # near capture
+        E[10] = P[20] + [r, 0.0]                                      # exactly at the radius
+        E[11] = P[21] + [np.nextafter(r, 0.0), 0.0]                   # a hair inside
+        P[23] = P[22] + [2.0, 0.0]
+        E[12] = (P[22] + P[23]) / 2                                   # a tie, inside r
+        fleet = _scenario(P, E, r)
+        first = [(c.pursuer_id, c.evader_id, c.distance) for c in fleet.captures]
+        fleet.captured[:] = False
+        fleet.captures.clear()
+        expected = _captures_one_by_one(fleet)
+        got = [(c.pursuer_id, c.evader_id, c.distance) for c in fleet._detect_captures()]
+        assert got == expected == first
+        assert len(expected) >= 11 and "e10" not in [e for _, e, _ in expected]
+        assert ("p22", "e12", 1.0) in expected
+
+
+def test_capture_tree_keeps_an_evader_the_tree_rounds_above_the_radius() -> None:
+    """The k-d tree's distance and np.linalg.norm may differ in the last bits; at a radius
+    equal to the tree's own distance of an evader the matrix puts just inside, the widened
+    bound must still hand that evader over. Catches the bound set to the bare radius with
+    `<` semantics (scipy's upper bound is exclusive)."""
+    P = np.array([[0.0, 0.0]])
+    E = np.array([[0.1, 0.2]])
+    d_norm = float(np.linalg.norm(P[0] - E[0]))
+    assert list(fleet_module._capture_candidates(P, E, d_norm)) == [0]
+    assert list(fleet_module._capture_candidates(P, E, d_norm * (1 - 1e-6))) == []
