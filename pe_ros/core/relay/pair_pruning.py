@@ -44,6 +44,7 @@ from .zermelo import (
     FlowIntegralTable,
     constant_wind_time,
     flow_integral_table,
+    pair_positions,
     pairs_on_table,
     steady_pairs,
     table_horizon,
@@ -163,13 +164,8 @@ def best_intercepts(
     (same keywords). Equal, bit for bit, to ``argmin`` / ``min`` over axis 0 of that
     function's ``time`` (and the matching ``control``) for finite inputs.
     """
-    if not flow.is_uniform:
-        raise ValueError(f"best_intercepts needs a uniform flow; {flow.name} depends on X")
-    P = np.atleast_2d(np.asarray(pursuers, dtype=float))
-    E = np.atleast_2d(np.asarray(targets, dtype=float))
+    P, E = pair_positions(flow, pursuers, targets, "best_intercepts")
     n, m, d = len(P), len(E), flow.dimension
-    if P.shape[1:] != (d,) or E.shape[1:] != (d,):
-        raise ValueError(f"pursuers and targets must have shape (k, {d})")
     if not (np.all(np.isfinite(P)) and np.all(np.isfinite(E))):
         raise ValueError("pursuer and target positions must be finite")
     u = np.ascontiguousarray(np.broadcast_to(np.asarray(max_speeds, dtype=float), (n,)))

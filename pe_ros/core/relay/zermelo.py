@@ -218,6 +218,20 @@ def constant_wind_time(Y: NDArray[np.float64], u: NDArray[np.float64],
         return np.where(r2 > 0.0, 2.0 * r2 / np.where(den > 0, den, 1.0), 0.0)
 
 
+def pair_positions(flow: FlowField, pursuers: ArrayLike, targets: ArrayLike, caller: str,
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Pursuer and target positions as float arrays ``(n, d)``, ``(m, d)`` for a batch of
+    eq. (7) pairs; ValueError for a flow that depends on X or a wrong shape."""
+    if not flow.is_uniform:
+        raise ValueError(f"{caller} needs a uniform flow; {flow.name} depends on X")
+    P = np.atleast_2d(np.asarray(pursuers, dtype=float))
+    E = np.atleast_2d(np.asarray(targets, dtype=float))
+    d = flow.dimension
+    if P.shape[1:] != (d,) or E.shape[1:] != (d,):
+        raise ValueError(f"pursuers and targets must have shape (k, {d})")
+    return P, E
+
+
 def time_to_intercept_batch(
     pursuers: ArrayLike,
     targets: ArrayLike,
@@ -244,13 +258,8 @@ def time_to_intercept_batch(
     Raises ``ValueError`` when a pursuer is not faster than the wind bound (eq. 5 fails:
     the target may be unreachable) or when the flow depends on X.
     """
-    if not flow.is_uniform:
-        raise ValueError(f"time_to_intercept needs a uniform flow; {flow.name} depends on X")
-    P = np.atleast_2d(np.asarray(pursuers, dtype=float))
-    E = np.atleast_2d(np.asarray(targets, dtype=float))
+    P, E = pair_positions(flow, pursuers, targets, "time_to_intercept")
     n, m, d = len(P), len(E), flow.dimension
-    if P.shape[1:] != (d,) or E.shape[1:] != (d,):
-        raise ValueError(f"pursuers and targets must have shape (k, {d})")
     u = np.broadcast_to(np.asarray(max_speeds, dtype=float), (n,))
     w_bar = float(flow.speed_bound() if speed_bound is None else speed_bound)
     if n and not np.all(u > w_bar):
