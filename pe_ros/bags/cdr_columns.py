@@ -88,6 +88,12 @@ class _Cursor:
             raise ValueError("string without its NUL")
         return bytes(self.data[at:at + n - 1]).decode()
 
+    def header(self) -> tuple[int, int]:
+        """Past a std_msgs/Header: the offsets of its stamp's ``sec`` and ``nanosec``."""
+        sec, nanosec = self.skip(4, 4), self.skip(4, 4)
+        self.string()                               # frame_id
+        return sec, nanosec
+
     def end(self) -> None:
         if len(self.data) - self.pos > END_SLACK:          # rmw pads at most END_SLACK bytes
             raise ValueError("bytes past the message")
@@ -118,9 +124,7 @@ def fleet_layout(data: bytes | memoryview) -> FleetLayout | None:
         return None
     try:
         c = _Cursor(data)
-        sec = c.skip(4, 4)
-        nanosec = c.skip(4, 4)
-        c.string()                                  # frame_id
+        sec, nanosec = c.header()
         dim = c.u8()
         c.skip(8, 8)                                # step
         c.skip(8, 8)                                # capture_radius
@@ -161,9 +165,7 @@ def assignment_layout(data: bytes | memoryview) -> AssignmentLayout | None:
         return None
     try:
         c = _Cursor(data)
-        sec = c.skip(4, 4)
-        nanosec = c.skip(4, 4)
-        c.string()                                  # frame_id
+        sec, nanosec = c.header()
         c.string()                                  # mode
         pursuers, targets, roles, times, points = [], [], [], [], []
         for _ in range(c.u32()):
@@ -200,9 +202,7 @@ def flow_layout(data: bytes | memoryview) -> FlowLayout | None:
         return None
     try:
         c = _Cursor(data)
-        sec = c.skip(4, 4)
-        nanosec = c.skip(4, 4)
-        c.string()                                  # frame_id
+        sec, nanosec = c.header()
         c.string()                                  # model
         dim = c.u8()
         c.fixed(8, 48)                              # origin, spacing
