@@ -244,9 +244,7 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     uses it exactly when Prop. 4.1 holds. ``False`` is the lattice estimate with disks of
     earlier versions, kept for the eq. (97) games and for the before/after comparison of
     ``benchmarks/capture_time_accuracy.py``."""
-    clock = {} if clock is None else clock
-    for key in ("steps_secs", "capture_test_secs", "arrival_secs"):
-        clock.setdefault(key, 0.0)
+    clock = {} if clock is None else clock      # its keys are set by advance_fronts
     grid = Grid.from_box(problem.domain, settings.grid_shape)
     od = problem.domain.obstacle_distance(grid.points)
     prop = FrontPropagator(grid, problem.flow, settings, od)

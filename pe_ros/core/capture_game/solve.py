@@ -89,7 +89,7 @@ def finish_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings,
     """:func:`solve_capture_game` from its fronts' ``run`` on: the fields at ``T``
     re-initialised (eq. 93), the roles, the paths. ``timings`` (so far) gets the stages'
     times; ``tic``: ``perf_counter()`` at the solve's start (for ``total_secs``). Chapter
-    5's team sweep (:mod:`.team_sweep`) finishes its games here."""
+    5's team sweep (:func:`~.team_game.solve_team_game`) finishes its games here."""
     t_stop = problem.t0 + problem.horizon
     grid = run.grid
     base = _RunFields(t_init=run.t_init, t_end=run.t_end, steps=run.steps, grid=grid,
