@@ -12,7 +12,9 @@ The Chebyshev dilation by ``k`` is separable: a node is in the band iff along x 
 ``k`` there is a node that, along y within ``k``, has a node that, along z within ``k``,
 is an interface node. :func:`build_band_3d` runs the three 1D passes inside the bounding
 box of the interface nodes grown by ``k``, with one byte of flags per node as scratch, so a
-rebuild costs that box, not the grid.
+rebuild costs that box, not the grid. After a band step the interface nodes are found from
+the last band's nodes (:func:`build_band_3d_next`: a node off the band was not written, so
+every interface pair has a node in it), not by a scan of a box.
 """
 
 from __future__ import annotations
@@ -46,9 +48,10 @@ def build_band_3d(phi, kc, box, flags):  # pragma: no cover - compiled
 
     ``box = [i0, i1, j0, j1, k0, k1]`` (half-open) bounds the search for interface nodes
     and is replaced by the bounding box of the band found (zeros if there is none).
-    ``flags``: grid-shaped uint8 scratch; only the new box is written, and a pass reads
-    only what an earlier pass of this call wrote (bit 3: interface node, bit 0: one within
-    ``kc`` along z, bit 1: ... then along y, bit 2: ... then along x = in the band).
+    ``flags``: grid-shaped uint8 scratch; only the search box and the new box are written,
+    and a pass reads only what an earlier pass of this call wrote (bit 3: interface node,
+    bit 0: one within ``kc`` along z, bit 1: ... then along y, bit 2: ... then along x =
+    in the band; :func:`_dilate_interface`).
     """
     nx, ny, nz = phi.shape
     i0, i1 = max(box[0], 0), min(box[1], nx)
@@ -59,79 +62,92 @@ def build_band_3d(phi, kc, box, flags):  # pragma: no cover - compiled
         for j in range(j0, j1):
             for k in range(k0, k1):
                 if _interface(phi, i, j, k, nx, ny, nz):
+                    flags[i, j, k] = 8
                     fi0, fi1 = min(fi0, i), max(fi1, i)
                     fj0, fj1 = min(fj0, j), max(fj1, j)
                     fk0, fk1 = min(fk0, k), max(fk1, k)
+                else:
+                    flags[i, j, k] = 0
     if fi1 < 0:
         for q in range(6):
             box[q] = 0
         return np.empty(0, np.int64)
+    return _dilate_interface(kc, box, flags, fi0, fi1, fj0, fj1, fk0, fk1)
+
+
+@nb.njit(cache=True, nogil=True)
+def _dilate_interface(kc, box, flags, fi0, fi1, fj0, fj1, fk0, fk1):  # pragma: no cover
+    """The band of :func:`build_band_3d` from its interface nodes: bit 3 of ``flags`` set
+    exactly at them inside their bounding box ``[fi0, fi1] x [fj0, fj1] x [fk0, fk1]``
+    (inclusive; the rest of ``flags`` may be stale). The y and x passes are sliding counts
+    of their window's sources along their axis (``cnt > 0``: a source within ``kc``) over
+    whole z lines at once (no branch per node: they compile to SIMD)."""
+    nx, ny, nz = flags.shape
     r0, r1 = max(fi0 - kc, 0), min(fi1 + kc + 1, nx)
     c0, c1 = max(fj0 - kc, 0), min(fj1 + kc + 1, ny)
     d0, d1 = max(fk0 - kc, 0), min(fk1 + kc + 1, nz)
-    # pass z: lines (i, j) of the interface box, over the band box's z range
+    # pass z: lines (i, j) of the interface box, over the band box's z range; the sources
+    # are the interface nodes (bit 3, written above inside the interface box)
+    # (a line holds few of them: each marks its window, after the line is cleared)
     for i in range(fi0, fi1 + 1):
         for j in range(fj0, fj1 + 1):
-            last = -_BIG
-            for k in range(d0, d1):
-                iface = fk0 <= k <= fk1 and _interface(phi, i, j, k, nx, ny, nz)
-                if iface:
-                    last = k
-                flags[i, j, k] = (8 if iface else 0) | (1 if k - last <= kc else 0)
-            last = _BIG
-            for k in range(d1 - 1, d0 - 1, -1):
+            for k in range(d0, fk0):
+                flags[i, j, k] = 0
+            for k in range(fk0, fk1 + 1):
+                flags[i, j, k] &= 8
+            for k in range(fk1 + 1, d1):
+                flags[i, j, k] = 0
+            for k in range(fk0, fk1 + 1):
                 if flags[i, j, k] & 8:
-                    last = k
-                if last - k <= kc:
-                    flags[i, j, k] |= 1
+                    for kk in range(max(k - kc, d0), min(k + kc + 1, d1)):
+                        flags[i, j, kk] |= 1
     # pass y: for i of the interface box, over the band box's (y, z); sources j in it only
-    last_y = np.empty(d1 - d0, np.int64)
+    nd = d1 - d0
+    cy = np.empty(nd, np.int32)
     for i in range(fi0, fi1 + 1):
-        last_y[:] = -_BIG
+        cy[:] = 0
+        for j in range(max(c0 - kc, fj0), min(c0 + kc, fj1 + 1)):
+            for k in range(nd):
+                cy[k] += flags[i, j, d0 + k] & 1
         for j in range(c0, c1):
-            src = fj0 <= j <= fj1
-            for k in range(d0, d1):
-                f = flags[i, j, k] if src else 0
-                if f & 1:
-                    last_y[k - d0] = j
-                f &= 0xFD
-                if j - last_y[k - d0] <= kc:
-                    f |= 2
-                flags[i, j, k] = f
-        last_y[:] = _BIG
-        for j in range(c1 - 1, c0 - 1, -1):
-            src = fj0 <= j <= fj1
-            for k in range(d0, d1):
-                if src and flags[i, j, k] & 1:
-                    last_y[k - d0] = j
-                if last_y[k - d0] - j <= kc:
-                    flags[i, j, k] |= 2
+            ja, jb = j + kc, j - kc - 1
+            if fj0 <= ja <= fj1:
+                for k in range(nd):
+                    cy[k] += flags[i, ja, d0 + k] & 1
+            if fj0 <= jb <= fj1:
+                for k in range(nd):
+                    cy[k] -= flags[i, jb, d0 + k] & 1
+            if fj0 <= j <= fj1:
+                for k in range(nd):
+                    flags[i, j, d0 + k] = (flags[i, j, d0 + k] & 0xFD) | (
+                        2 if cy[k] > 0 else 0)
+            else:
+                for k in range(nd):
+                    flags[i, j, d0 + k] = 2 if cy[k] > 0 else 0
     # pass x: over the band box; sources i in the interface box only
-    last_x = np.empty((c1 - c0, d1 - d0), np.int64)
-    last_x[:] = -_BIG
-    for i in range(r0, r1):
-        src = fi0 <= i <= fi1
-        for j in range(c0, c1):
-            for k in range(d0, d1):
-                f = flags[i, j, k] if src else 0
-                if f & 2:
-                    last_x[j - c0, k - d0] = i
-                f &= 0xFB
-                if i - last_x[j - c0, k - d0] <= kc:
-                    f |= 4
-                flags[i, j, k] = f
-    last_x[:] = _BIG
+    nc = c1 - c0
+    cx = np.zeros((nc, nd), np.int32)
+    for i in range(max(r0 - kc, fi0), min(r0 + kc, fi1 + 1)):
+        for j in range(nc):
+            for k in range(nd):
+                cx[j, k] += (flags[i, c0 + j, d0 + k] >> 1) & 1
     n = 0
-    for i in range(r1 - 1, r0 - 1, -1):
-        src = fi0 <= i <= fi1
-        for j in range(c0, c1):
-            for k in range(d0, d1):
-                if src and flags[i, j, k] & 2:
-                    last_x[j - c0, k - d0] = i
-                if last_x[j - c0, k - d0] - i <= kc:
-                    flags[i, j, k] |= 4
-                if flags[i, j, k] & 4:
-                    n += 1
+    for i in range(r0, r1):
+        ia, ib = i + kc, i - kc - 1
+        if fi0 <= ia <= fi1:
+            for j in range(nc):
+                for k in range(nd):
+                    cx[j, k] += (flags[ia, c0 + j, d0 + k] >> 1) & 1
+        if fi0 <= ib <= fi1:
+            for j in range(nc):
+                for k in range(nd):
+                    cx[j, k] -= (flags[ib, c0 + j, d0 + k] >> 1) & 1
+        keep = 0xFB if fi0 <= i <= fi1 else 0
+        for j in range(nc):
+            for k in range(nd):
+                b = 4 if cx[j, k] > 0 else 0
+                flags[i, c0 + j, d0 + k] = (flags[i, c0 + j, d0 + k] & keep) | b
+                n += b >> 2
     idx = np.empty(n, np.int64)
     m = 0
     for i in range(r0, r1):
@@ -142,6 +158,68 @@ def build_band_3d(phi, kc, box, flags):  # pragma: no cover - compiled
                     m += 1
     box[0], box[1], box[2], box[3], box[4], box[5] = r0, r1, c0, c1, d0, d1
     return idx
+
+
+@nb.njit(cache=True, nogil=True)
+def build_band_3d_next(phi, kc, prev, box, flags):  # pragma: no cover - compiled
+    """:func:`build_band_3d` of ``phi`` when ``phi`` differs from the field whose band
+    was ``prev`` (flat indices, ascending; ``box`` its bounding box, as that call left it)
+    only on the nodes ``prev`` - a band step's output. Exactly the same band and box, but
+    the interface nodes are found from ``prev`` instead of by a scan of a box: an
+    interface pair (two 6-neighbours of opposite sign) either has a node that changed sign
+    (in ``prev``, the only nodes written) or had opposite signs before (both interface
+    nodes before, in ``prev``), so every pair has a node in ``prev`` - whatever the step
+    moved the front by. ``flags`` as for :func:`build_band_3d` (and left as it leaves it).
+    """
+    nx, ny, nz = phi.shape
+    if prev.shape[0] == 0:
+        for q in range(6):
+            box[q] = 0
+        return np.empty(0, np.int64)
+    nyz = ny * nz
+    # the candidates (prev and its 6-neighbours) lie in prev's box grown by one node
+    i0, i1 = max(box[0] - 1, 0), min(box[1] + 1, nx)
+    j0, j1 = max(box[2] - 1, 0), min(box[3] + 1, ny)
+    k0, k1 = max(box[4] - 1, 0), min(box[5] + 1, nz)
+    for i in range(i0, i1):
+        for j in range(j0, j1):
+            for k in range(k0, k1):
+                flags[i, j, k] = 0
+    fi0, fi1, fj0, fj1, fk0, fk1 = nx, -1, ny, -1, nz, -1
+    for m in range(prev.shape[0]):
+        q = prev[m]
+        i = q // nyz
+        r = q - i * nyz
+        j = r // nz
+        k = r - j * nz
+        f = phi[i, j, k] > 0.0
+        for a in range(6):
+            ii, jj, kk = i, j, k
+            if a == 0:
+                ii -= 1
+            elif a == 1:
+                ii += 1
+            elif a == 2:
+                jj -= 1
+            elif a == 3:
+                jj += 1
+            elif a == 4:
+                kk -= 1
+            else:
+                kk += 1
+            if not (0 <= ii < nx and 0 <= jj < ny and 0 <= kk < nz):
+                continue
+            if (phi[ii, jj, kk] > 0.0) != f:
+                flags[i, j, k] = 8
+                flags[ii, jj, kk] = 8
+                fi0, fi1 = min(fi0, i, ii), max(fi1, i, ii)
+                fj0, fj1 = min(fj0, j, jj), max(fj1, j, jj)
+                fk0, fk1 = min(fk0, k, kk), max(fk1, k, kk)
+    if fi1 < 0:
+        for q in range(6):
+            box[q] = 0
+        return np.empty(0, np.int64)
+    return _dilate_interface(kc, box, flags, fi0, fi1, fj0, fj1, fk0, fk1)
 
 
 class Band3D:
@@ -174,16 +252,21 @@ class Band3D:
         self.recycled = 0
 
     def rebuild(self, phi: NDArray[np.float64]) -> int:
-        """Find the band of ``phi`` again (a front moves < 1 cell per step: the search
-        box is the previous band's grown by 2 cells; the whole grid the first time and
-        whenever ``phi`` is not the continuation of the last returned field - another
-        front may have taken this band, as when a propagator's list of fronts shrinks,
-        and its box need not hold this front)."""
+        """Find the band of ``phi`` again: from the last band's nodes
+        (:func:`build_band_3d_next`, exact) when ``phi`` is the continuation of the last
+        returned field (``last``: it differs from the field of the last rebuild only on
+        the band the step wrote); otherwise the whole grid is searched - the first time,
+        after a re-initialisation, or when another front has taken this band (as when a
+        propagator's list of fronts shrinks), whose box need not hold this front."""
         b = self.box
         if phi is not self.last:      # not a continuation: nothing returned can be reused
             self._returned.clear()
             self._written.clear()
             b[:] = 0
+        elif self.n:   # the last step wrote only self.idx: its interface is found from it
+            self.idx = build_band_3d_next(phi, self.k, self.idx, b, self.flags)
+            self.n = len(self.idx)
+            return self.n
         if b[1] > b[0]:
             b[0::2] -= 2
             b[1::2] += 2

@@ -179,6 +179,43 @@ def test_band_is_the_chebyshev_dilation_of_the_interface(k) -> None:
     assert len(empty) == 0 and not box.any()
 
 
+@pytest.mark.parametrize("k", [2, 5])
+def test_band_found_from_the_last_band_is_the_box_scans_band(k) -> None:
+    """:func:`build_band_3d_next` (the interface found from the last band's nodes, after a
+    step that wrote only them) against the brute-force dilation and the box scan of
+    :func:`build_band_3d`: the same nodes and box, from stale flags. The written nodes
+    here change sign anywhere in the last band - at its outer edge too, a jump no front
+    makes in one step but the proof of the search covers - and a second front appears
+    inside the last band. Catches interface nodes missed off the last band (the
+    6-neighbour of an edge node that changed sign), stale interface bits read in the
+    passes, and a candidate box that is not grown by the neighbours."""
+    from pe_ros.core.level_set.narrow_band_3d import build_band_3d_next
+
+    rng = np.random.default_rng(3 + k)
+    shape = (34, 30, 31)
+    g = np.stack(np.meshgrid(*[np.arange(n) for n in shape], indexing="ij"), -1)
+    phi = np.linalg.norm(g - [15.0, 13.0, 16.0], axis=-1) - 8.3
+    phi += 0.8 * ndimage.gaussian_filter(rng.normal(size=shape), 2.0)
+    flags = np.full(shape, 0xFF, np.uint8)
+    box = np.array([0, shape[0], 0, shape[1], 0, shape[2]], np.int64)
+    prev = build_band_3d(phi, k, box, flags)
+    new = phi.copy().reshape(-1)
+    flip = rng.choice(prev, size=len(prev) // 50, replace=False)   # anywhere in the band
+    edge = prev[np.argmax(np.abs(phi.reshape(-1)[prev]))]          # its outermost node
+    new[np.append(flip, edge)] *= -1.0
+    new = new.reshape(shape)
+    ref = brute_force_band(new, k)
+    assert ref.sum() > len(prev) // 2 and (ref & ~brute_force_band(phi, k)).any()
+    flags[...] = 0xFF
+    got = build_band_3d_next(new, k, prev, box, flags)
+    np.testing.assert_array_equal(got, np.flatnonzero(ref))
+    full_box = np.array([0, shape[0], 0, shape[1], 0, shape[2]], np.int64)
+    np.testing.assert_array_equal(build_band_3d(new, k, full_box, flags), got)
+    np.testing.assert_array_equal(box, full_box)
+    assert len(build_band_3d_next(np.ones(shape), k, got, box, flags)) == 0
+    assert not box.any()
+
+
 def test_a_band_taken_over_by_another_front_finds_all_of_it() -> None:
     """A propagator hands its bands to its fronts by position, so when its list of fronts
     changes (Prop. 5.1's fronts stop one by one; chapter 5's sweep resumes a team's game
@@ -402,7 +439,7 @@ def test_one_compiled_specialisation_serves_every_configuration() -> None:
                     (phi,), _ = prop.step([phi], [u], 0.1, 0.5)
     # the entry points called from Python (the helpers they call are linked into them)
     kernels = (kernels_3d.stage_3d, kernels_3d.rate_3d, narrow_band_3d.build_band_3d,
-               reinitialization_3d.reinit_3d)
+               narrow_band_3d.build_band_3d_next, reinitialization_3d.reinit_3d)
     assert [len(k.signatures) for k in kernels] == [1] * len(kernels)
 
 
