@@ -15,28 +15,62 @@ this is the rate at which the planner keeps up with a 1x real-time simulation).
 
 Where the time goes is printed per grid from the solver's own timings (summed over the
 teams): the front steps, the capture test, the arrival times, re-initialisation at T,
-classification and paths. ``--band`` / ``--threads`` override the preset's band and threads
-(the live planner's own settings are the preset's, see ``TeamPlanner``).
+classification and paths, with the live planner's settings for ``--preset``
+(``ReachabilityPlannerSettings.level_set``: in 3D ``fast`` is ``FAST_3D``, WENO5 + RK2);
+``--band`` / ``--threads`` override its band and threads.
 
 Usage: ``python benchmarks/team_replan_3d.py [--grids 33 49 64] [--repeats 5] [--band 5]
 [--threads 2]``
+
+The live replan's levers (issue 13, goal b; docs/chapter5.md "2026-12-18: the live
+replan"), each in one run against the settings the live planner had before (``eno2_rk2``):
+
+* ``--variants eno2_rk2 weno5_rk2``: the replan from the initial state with other solver
+  settings (:data:`VARIANTS`), interleaved repeats, the ratio to the first variant;
+  ``--concurrent`` adds the two team games solved at once on two Python threads of one
+  stage thread each (the kernels release the GIL).
+* ``--accuracy``: each variant's T_j in the point-capture hurricane (chapter5_hurricane)
+  against the Zermelo extremals' meeting of the same team's fronts
+  (:func:`~pe_ros.core.capture_game.zermelo_shooting.fronts_meet`, started from the level
+  set's X_f and T: an independent method, nothing shared but the flow).
+* ``--closed-loop``: the replans a live run really makes - the offline closed loop
+  (:func:`~pe_ros.core.sim.closed_loop.simulate`) of the scenario with the team planner at
+  the grid, every decision that made a plan timed: the first plan (at t0, with the team
+  assignment, before the clock runs) apart from the in-run replans (count, median, 90 %,
+  max, front steps), and the captures.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
 import numpy as np
 
+from pe_ros.core.capture_game.reachability_planner import (
+    FAST_3D,
+    ReachabilityPlannerSettings,
+)
 from pe_ros.core.capture_game.solve import solve_capture_game
 from pe_ros.core.capture_game.team_assignment import TeamGameProblem, assign_teams
 from pe_ros.core.level_set.settings import LevelSetSettings
+from pe_ros.core.sim.decision import Role
 from pe_ros.scenario_file import load
 from pe_ros.solvers.reach import grid_shape
 
 BUDGET_S = 0.5
+
+#: solver settings tried for the live 3D replan, as overrides (after --band): ``eno2_rk2``
+#: is the ``fast`` preset as it stands (the live 3D planner's until 2026-12-18);
+#: ``weno5_rk2`` is the planner's ``fast`` in 3D now (``FAST_3D``: the kernels' chunked SIMD
+#: path, ``kernels_3d.stage_3d``, on the 5-cell band at CFL 0.75, fewer steps)
+VARIANTS: dict[str, dict[str, object]] = {
+    "eno2_rk2": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0},
+    "weno5_rk2": dict(FAST_3D),
+}
 
 
 def _problem(name: str) -> TeamGameProblem:
@@ -65,6 +99,88 @@ def _replan(problem: TeamGameProblem, teams: dict[str, tuple[str, ...]],
     return out
 
 
+def _replan_concurrent(problem: TeamGameProblem, teams: dict[str, tuple[str, ...]],
+                       settings: LevelSetSettings, pool: ThreadPoolExecutor
+                       ) -> dict[str, float]:
+    """The team games of one replan solved at once, one Python thread each (lever 1)."""
+    futures = {ev: pool.submit(solve_capture_game, problem.subgame(ev, team), settings)
+               for ev, team in teams.items()}
+    return {ev: f.result().capture_time for ev, f in futures.items()}
+
+
+def _accuracy(n: int, settings: dict[str, LevelSetSettings]) -> None:
+    """T_j of each variant in the point-capture hurricane against the extremals."""
+    from pe_ros.core.capture_game.zermelo_shooting import fronts_meet
+
+    problem = replace(_problem("chapter5_hurricane"), capture_radius=0.0)  # the extremals'
+    print(f"accuracy at {n}^3, point capture (chapter5_hurricane), "
+          "T_j - the extremals' meeting of the team's and the evader's fronts:")
+    for name, s in settings.items():
+        teams = assign_teams(problem, s).teams
+        row = []
+        for ev, team in teams.items():
+            sub = problem.subgame(ev, team)
+            res = solve_capture_game(sub, s, paths=False)
+            # the whole team's fronts (<= d + 1 of them here): the classifier may call a
+            # member redundant within its time tolerance (P3 at 33^3), and the extremals
+            # of P4 alone then answer another question (one front swallowing E2's set)
+            active = list(sub.pursuers)
+            players = [(np.asarray(p.position, float), p.max_speed) for p in active]
+            players.append((np.asarray(sub.evader.position, float), sub.evader.max_speed))
+            meet = fronts_meet(problem.flow, players, res.capture_point, res.capture_time)
+            row.append(f"{ev} {res.capture_time:.4f} (extremals {meet.time:.4f}, "
+                       f"{res.capture_time - meet.time:+.4f}; "
+                       f"{', '.join(p.id for p in active)}; active "
+                       f"{', '.join(p for p, r in res.roles.items() if r == Role.ACTIVE)})")
+        print(f"  {name:<10} " + "; ".join(row))
+
+
+def _closed_loop(scenario_name: str, n: int, name: str, settings: LevelSetSettings) -> None:
+    """Every plan-making decision of the offline closed loop, timed (module docstring)."""
+    from pe_ros.core.capture_game.team_planner import TeamPlanner
+    from pe_ros.core.planners import reachability_settings
+    from pe_ros.core.sim.closed_loop import simulate
+
+    sc = load(scenario_name)
+    planner = TeamPlanner(sc.domain, sc.simulation.capture_radius,
+                          replace(reachability_settings(sc), grid=n), level_set=settings)
+    made: list[tuple[float, float, dict[str, int]]] = []   # (t, wall s, evader -> steps)
+    phases: dict[str, float] = {}                           # summed over the in-run replans
+
+    class Timed:
+        def plan(self, snap, flow, *, upstream=None):  # type: ignore[no-untyped-def]
+            tic = time.perf_counter()
+            dec = planner.plan(snap, flow, upstream=upstream)
+            wall = time.perf_counter() - tic
+            if dec.new_plan:
+                made.append((snap.time, wall, {e: dec.plan.plans[e].result.steps
+                                               for e in dec.plan.fresh}))
+                for e in dec.plan.fresh if len(made) > 1 else ():
+                    for k in PHASES:
+                        phases[k] = phases.get(k, 0.0) + dec.plan.plans[e].result.timings.get(
+                            k, 0.0)
+            return dec
+
+    tic = time.perf_counter()
+    res = simulate(sc, planner=Timed())
+    total = time.perf_counter() - tic
+    first, rest = made[0], made[1:]
+    walls = np.array([w for _, w, _ in rest])
+    print(f"closed loop {n}^3 {name}: {res.status} in {total:.1f} s wall; captures "
+          + ", ".join(f"{c.evader_id} by {c.pursuer_id} at {c.time:.2f} s" for c in res.captures))
+    print(f"  first plan (t0, with the assignment): {first[1]:.2f} s, steps {first[2]}")
+    if len(walls):
+        print(f"  {len(walls)} in-run replans: median {np.median(walls):.2f} s, "
+              f"90 % {np.quantile(walls, 0.9):.2f}, max {walls.max():.2f}, min "
+              f"{walls.min():.2f}; teams per replan "
+              f"{max(len(m) for _, _, m in rest)} at most; sim times between plans "
+              f"{np.round(np.diff([t for t, _, _ in made]), 2).tolist()}")
+        print("  in-run replans summed: " + ", ".join(
+            f"{k.removesuffix('_secs')} {v:.2f}" for k, v in phases.items()) + " s")
+        print("  (t s, wall s, steps): " + ", ".join(
+            f"({t:.2f}, {w:.2f}, {sum(m.values())})" for t, w, m in rest))
+
+
 def _median_s(fn, repeats: int) -> tuple[float, float]:
     fn()  # warm-up
     runs = []
@@ -73,6 +189,43 @@ def _median_s(fn, repeats: int) -> tuple[float, float]:
         fn()
         runs.append(time.perf_counter() - tic)
     return float(np.median(runs)), float(np.min(runs))
+
+
+def _levers(args: argparse.Namespace, problem: TeamGameProblem,
+            settings: Callable[..., LevelSetSettings]) -> None:
+    """The variants of :data:`VARIANTS` in one run (module docstring)."""
+    for n in args.grids:
+        variants = {v: settings(n, **VARIANTS[v]) for v in args.variants}
+        teams = assign_teams(problem, variants[args.variants[0]]).teams
+        print(f"{n}^3, {args.threads} stage thread(s), teams "
+              + "; ".join(f"{', '.join(t)} -> {e}" for e, t in teams.items()))
+        pool = ThreadPoolExecutor(max_workers=len(teams))
+        runs: dict[str, Callable[[], dict[str, float]]] = {}
+        for v, s in variants.items():
+            runs[v] = lambda s=s, teams=teams: _replan(problem, teams, s)
+            if args.concurrent:
+                one = replace(s, threads=1)
+                runs[f"{v} concurrent"] = lambda s=one, teams=teams, pool=pool: \
+                    _replan_concurrent(problem, teams, s, pool)
+        T = {k: fn() for k, fn in runs.items()}            # warm-up, and the T_j
+        walls: dict[str, list[float]] = {k: [] for k in runs}
+        for _ in range(args.repeats):                       # interleaved: same load
+            for k, fn in runs.items():
+                tic = time.perf_counter()
+                fn()
+                walls[k].append(time.perf_counter() - tic)
+        base = float(np.median(walls[next(iter(runs))]))
+        print(f"  {'replan from t0':<22} {'median s':>9} {'min s':>7} {'ratio':>6}  T_j")
+        for k, w in walls.items():
+            print(f"  {k:<22} {np.median(w):>9.2f} {min(w):>7.2f} "
+                  f"{np.median(w) / base:>6.2f}  "
+                  + ", ".join(f"{e} {t:.4f}" for e, t in T[k].items()))
+        pool.shutdown()
+        if args.accuracy:
+            _accuracy(n, variants)
+        if args.closed_loop:
+            for v, s in variants.items():
+                _closed_loop(args.scenario, n, v, s)
 
 
 def main() -> None:
@@ -84,16 +237,28 @@ def main() -> None:
     parser.add_argument("--band", type=float, default=0.0,
                         help="band half width in cells (0: the preset's)")
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=None,
+                        help="time these settings against each other (module docstring)")
+    parser.add_argument("--concurrent", action="store_true",
+                        help="with --variants: also the team games at once, 1 thread each")
+    parser.add_argument("--accuracy", action="store_true",
+                        help="with --variants: T_j against the extremals (point capture)")
+    parser.add_argument("--closed-loop", action="store_true",
+                        help="with --variants: the replans of the offline closed loop")
     args = parser.parse_args()
     problem = _problem(args.scenario)
-    preset = getattr(LevelSetSettings, args.preset)
     lo, hi = problem.domain.lower, problem.domain.upper
 
     def settings(n: int, **kw) -> LevelSetSettings:
-        s = replace(preset(), grid_shape=grid_shape(lo, hi, n), threads=args.threads)
+        s = replace(ReachabilityPlannerSettings(preset=args.preset).level_set(problem.domain),
+                    grid_shape=grid_shape(lo, hi, n), threads=args.threads)
         if args.band:
             s = replace(s, band_cells=args.band)
         return replace(s, **kw)
+
+    if args.variants:
+        _levers(args, problem, settings)
+        return
 
     coarse = min(args.grids)
     teams = assign_teams(problem, settings(coarse)).teams

@@ -36,8 +36,9 @@ drift F). Where Prop. 6.1's game does not apply (3D) the plan is the mean game's
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -56,6 +57,17 @@ from .solve import solve_capture_game
 
 if TYPE_CHECKING:
     from ..stochastic.stochastic_planner import StochasticPlan
+
+
+#: the ``fast`` preset's overrides in 3D (the live replan of chapter 5's games): WENO5 +
+#: TVD-RK2 at CFL 0.75 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells.
+#: WENO5 takes the 3D kernels' chunked SIMD path (ENO2 the per-line one) and the larger
+#: Courant number a fifth fewer steps; at 64^3 the replan took 0.77x the time and its T_1
+#: was nearer the Zermelo extremals (+0.0018 s against +0.0049 s, point-capture hurricane;
+#: docs/chapter5.md, "2026-12-18: the live replan", benchmarks/team_replan_3d.py). 2D keeps
+#: the preset as it is (chapter 4's decisions are pinned).
+FAST_3D: Mapping[str, object] = MappingProxyType(
+    {"scheme": "weno5", "rk_order": 2, "cfl": 0.75, "band_cells": 5.0})
 
 
 @dataclass(frozen=True)
@@ -86,12 +98,14 @@ class ReachabilityPlannerSettings:
             raise ValueError(f"grid must be 0 (the preset's) or >= 11 nodes, got {self.grid}")
 
     def level_set(self, domain: Box) -> LevelSetSettings:
-        """The preset's solver settings; with ``grid``, that many nodes on the longest axis
-        of ``domain`` and (nearly) square cells on the others."""
+        """The preset's solver settings (``fast`` in 3D with :data:`FAST_3D`); with
+        ``grid``, that many nodes on the longest axis of ``domain`` and (nearly) square
+        cells on the others."""
+        extra = dict(FAST_3D) if self.preset == "fast" and len(domain.lower) == 3 else {}
         if not self.grid:
-            return preset(self.preset)
+            return preset(self.preset, **extra)
         lengths = np.subtract(domain.upper, domain.lower)
-        return preset(self.preset, grid_shape=tuple(
+        return preset(self.preset, **extra, grid_shape=tuple(
             max(5, int(round(L / lengths.max() * (self.grid - 1))) + 1) for L in lengths))
 
 

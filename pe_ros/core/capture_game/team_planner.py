@@ -18,6 +18,14 @@ Why one :class:`ReachabilityPlanner` per team and not one solve of
 pursuer captures at most one evader), so each team replans on its own schedule, and the
 first plans equal the offline ``solve_team_game`` on the same grid (same teams, same
 one-evader problems).
+
+Solver settings: the planner settings' preset (``ReachabilityPlannerSettings.level_set``;
+``fast`` in 3D is WENO5 + TVD-RK2 at CFL 0.75 on the 5-cell band,
+:data:`~.reachability_planner.FAST_3D`) on :data:`DEFAULT_GRID_3D` nodes unless the
+settings name a grid. What a live
+replan costs (docs/chapter5.md, "2026-12-18: the live replan"): after the first decision
+only the team whose evader left its predicted path, or whose period ran out, replans, and
+its game is the remaining one (front steps about proportional to the time left).
 """
 
 from __future__ import annotations

@@ -1,0 +1,66 @@
+"""The live 3D replan's solver settings (issue 13, goal b; docs/chapter5.md, "2026-12-18:
+the live replan"): the ``fast`` preset in 3D is WENO5 + TVD-RK2 at CFL 0.75 on the 5-cell
+band (``FAST_3D``), 2D keeps the preset, and the 3D setting is checked against a closed
+form. The team planner's decisions against the offline team game are checked by
+tests/test_team_live_3d.py (real nodes)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from pe_ros.core.capture_game.problem import problem_from_arrays
+from pe_ros.core.capture_game.reachability_planner import FAST_3D, ReachabilityPlannerSettings
+from pe_ros.core.capture_game.solve import solve_capture_game
+from pe_ros.core.capture_game.team_planner import DEFAULT_GRID_3D, TeamPlanner
+from pe_ros.core.domain import Box
+from pe_ros.core.flow.flow_models import build_flow
+from pe_ros.core.level_set import LevelSetSettings
+
+BOX2 = Box((0.0, 0.0), (4.0, 3.0))
+BOX3 = Box((0.0, 0.0, 0.0), (4.0, 3.0, 3.0))
+
+
+def test_fast_in_3d_is_weno5_rk2_and_every_other_case_is_the_preset() -> None:
+    """Catches the 3D override leaking into 2D (chapter 4's pinned decisions would move) or
+    into another preset, the grid override lost when the 3D fields are applied, and a team
+    planner that builds its solver past the planner settings (the per-line ENO2 path)."""
+    assert ReachabilityPlannerSettings().level_set(BOX2) == LevelSetSettings.fast()
+    assert (ReachabilityPlannerSettings(grid=41).level_set(BOX2)
+            == LevelSetSettings.fast(grid_shape=(41, 31)))
+    for name, build in (("default", LevelSetSettings.default),
+                        ("accurate", LevelSetSettings.accurate)):
+        assert ReachabilityPlannerSettings(preset=name).level_set(BOX3) == build()
+    s3 = ReachabilityPlannerSettings(grid=41).level_set(BOX3)
+    assert (s3.scheme, s3.rk_order, s3.cfl, s3.band_cells) == ("weno5", 2, 0.75, 5.0)
+    assert s3.grid_shape == (41, 31, 31)
+    # the rest of the preset is kept (re-initialisation, history for the paths)
+    fast = LevelSetSettings.fast()
+    assert (s3.reinit_every, s3.history_interval) == (fast.reinit_every, fast.history_interval)
+    team = TeamPlanner(BOX3, 0.25, ReachabilityPlannerSettings())
+    assert team.level_set.grid_shape == (DEFAULT_GRID_3D, 25, 25)
+    assert {k: getattr(team.level_set, k) for k in FAST_3D} == dict(FAST_3D)
+
+
+@pytest.mark.parametrize("w", [(0.0, 0.0, 0.0), (0.2, -0.1, 0.1)])
+def test_fast_3d_capture_time_is_distance_minus_radius_over_speed_difference(w) -> None:
+    """1 pursuer (2 m/s) vs 1 evader (1 m/s) 1 m apart in a constant 3D flow, r = 0.25 m:
+    T = (|d| - r) / (u - v) (the balls about the drifting start points; closed form).
+    Catches a WENO5 + RK2 pair at CFL 0.75 that is unstable or biased on the band (RK2 is
+    not the TVD-RK3 WENO5 is usually paired with), and a 3D setting less accurate than the
+    ENO2 + RK2 one it replaced (the choice was time at equal or better accuracy): T within
+    a twentieth of a cell of relative motion (seen: 0.0012 / 0.0020 s), X_f within a tenth
+    of a cell, and T's error no larger than ENO2's on the same problem (0.0023 / 0.0077)."""
+    flow = build_flow("uniform", {"velocity": list(w)})
+    settings = ReachabilityPlannerSettings(grid=41).level_set(BOX3)
+    old = replace(settings, scheme="eno2", cfl=0.6, band_cells=6.0)
+    prob = problem_from_arrays(flow, BOX3, [(0.8, 1.5, 1.5)], 2.0, (1.8, 1.5, 1.5), 1.0,
+                               horizon=3.0, capture_radius=0.25)
+    res, ref = (solve_capture_game(prob, s, paths=False) for s in (settings, old))
+    T_exact, h = 0.75, 0.1
+    assert res.captured and ref.captured
+    err = abs(res.capture_time - T_exact)
+    assert err < 0.05 * h / (2.0 - 1.0)
+    assert err <= abs(ref.capture_time - T_exact)
+    assert abs(res.capture_point[0] - (1.8 + T_exact + w[0] * T_exact)) < 0.1 * h
