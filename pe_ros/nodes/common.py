@@ -348,19 +348,34 @@ def drain(executor, *nodes: Node, quiet: float = 0.5, budget: float = 5.0) -> in
     return ran
 
 
-def flush_publishers(node: Node, budget: float = 2.0) -> bool:
+#: wall seconds :func:`flush_publishers` waits in all. Longer than Fast DDS's default writer
+#: heartbeat period (3 s): its readers acknowledge (and ask again for a sample the transport
+#: dropped) only when a heartbeat comes, so a node that published its last sample on a topic
+#: (a latched capture event) waits for the next heartbeat. With the former 2 s the capture
+#: event a slow recorder had lost was never repaired: the bag lacked it (2 launches in 40;
+#: every one of the 40 stopped with /pe/captures unacknowledged).
+FLUSH_BUDGET = 5.0
+
+
+def flush_publishers(node: Node, budget: float = FLUSH_BUDGET) -> bool:
     """Wait (at most ``budget`` wall s in all) until every subscriber has acknowledged what
     ``node`` published, so that stopping it loses nothing still in flight to a listener
-    that is slower than the run (the recorder, the bridge under load). True if all were."""
+    that is slower than the run (the recorder, the bridge under load); a warning names the
+    topics still unacknowledged then. True if all were."""
     import time
 
     from rclpy.duration import Duration
 
-    end, ok = time.monotonic() + budget, True
+    start = time.monotonic()
+    end, late = start + budget, []
     for pub in list(node.publishers):
         left = max(0.0, end - time.monotonic())
-        ok &= bool(pub.wait_for_all_acked(Duration(nanoseconds=nanos_from_seconds(left))))
-    return ok
+        if not pub.wait_for_all_acked(Duration(nanoseconds=nanos_from_seconds(left))):
+            late.append(f"{pub.topic_name} ({pub.get_subscription_count()} subscribers)")
+    if late:
+        node.get_logger().warning(f"stopping after {time.monotonic() - start:.1f} s with "
+                                  f"unacknowledged messages on {', '.join(late)}")
+    return not late
 
 
 class RosStartError(ValueError):

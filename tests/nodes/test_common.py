@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -140,3 +141,55 @@ def test_a_draining_node_handles_what_had_arrived_before_it_stops(ros, drain, tm
         assert handled == 20
     else:
         assert handled < 20
+
+
+_LATCHED_LISTENER = textwrap.dedent("""
+    import sys, time
+    import rclpy
+    from std_msgs.msg import Int32
+    from rclpy.node import Node
+    from pe_ros.nodes import common
+
+    rclpy.init()
+    node = Node("latched_listener")
+    got = []
+    node.create_subscription(Int32, "/pe_test/latched", got.append, common.LATCHED_LOG)
+    print("up", flush=True)
+    end, said = time.monotonic() + 60.0, 0
+    while time.monotonic() < end:       # alive until killed: a reader that left is no test
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if len(got) > said:
+            said = len(got)
+            print(f"got {said}", flush=True)
+""")
+
+
+@pytest.mark.slow
+def test_flush_waits_for_the_acknowledgement_of_a_last_latched_sample(ros) -> None:
+    """The bug: ``flush_publishers`` gave up after 2 s, but a Fast DDS reader acknowledges
+    (and asks again for a sample the transport dropped) only when the writer's heartbeat
+    comes, every 3 s by default. A node that had published one last latched sample (the
+    capture event) stopped unacknowledged, and a recorder that had lost it never got it
+    (test_record_replay's bag without its CaptureEvent, 2 launches in 40). With a 2 s budget
+    this flush returned False in 2 of 2 trials here; it must wait for the acknowledgement."""
+    from std_msgs.msg import Int32
+
+    from pe_ros.nodes import common
+
+    assert common.FLUSH_BUDGET > 3.0          # Fast DDS's default heartbeat period
+    proc = subprocess.Popen([sys.executable, "-c", _LATCHED_LISTENER],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        node = ros.node("latched_talker")
+        pub = node.create_publisher(Int32, "/pe_test/latched", common.LATCHED_LOG)
+        ros.wait_for(lambda: pub.get_subscription_count() > 0, what="the listener matched")
+        # past the heartbeats of the match, as in a run (the capture comes seconds later):
+        # the writer's heartbeat timer starts again at this sample, 3 s before the ack
+        time.sleep(3.5)
+        pub.publish(Int32(data=7))
+        assert common.flush_publishers(node)
+        assert proc.stdout.readline() == "up\n"
+        assert proc.stdout.readline() == "got 1\n"    # the listener still running has it
+    finally:
+        proc.kill()
+        proc.communicate()
