@@ -353,7 +353,7 @@ def drain(executor, *nodes: Node, quiet: float = 0.5, budget: float = 5.0) -> in
 #: dropped) only when a heartbeat comes, so a node that published its last sample on a topic
 #: (a latched capture event) waits for the next heartbeat. With the former 2 s the capture
 #: event a slow recorder had lost was never repaired: the bag lacked it (2 launches in 40;
-#: every one of the 40 stopped with /pe/captures unacknowledged).
+#: each of the 17 of them with the warning stopped with /pe/captures unacknowledged).
 FLUSH_BUDGET = 5.0
 
 
