@@ -4,13 +4,18 @@ What ``pe-ros solve reach chapter5_hurricane --grid N --band B`` computes, timed
 child process per grid: Prop. 5.1's assignment (every pursuer's front until its first evader
 start point), then both teams' games (fronts, capture test, the redundant / active / guard
 classification of Definition 4.5 - one reduced game per removable pursuer - and the back-
-traced paths), WENO5 + TVD-RK3 (the ``default`` preset; ``--preset fast``: ENO2 + RK2) on
-the 3D narrow band of ``--band`` cells, point capture. Each child first solves the 25^3 game
-once (numba cache load and the import-time memory peak, excluded), then resets its peak
-resident memory (Linux VmHWM) and times ``--repeats`` solves (median); printed: the median
-wall time, its phases (assignment, fronts, classification, paths) from the solver's own
-timings, the steps, T_1 and T_2, and the peak resident memory of the solves (the process's
-resident base of imports included, printed apart).
+traced paths), WENO5 (the ``default`` preset's scheme; ``--preset fast``: ENO2) with TVD-RK2
+(``--rk-order 2``, the default here; ``--rk-order 0``: the preset's RK3) on the 3D narrow
+band of ``--band`` cells, point capture. RK2 is a third fewer stages; at 129^3 (band 5) it
+moved T_1 / T_2 by +2.9e-5 / +2.3e-5 s against RK3 (1.178666 / 0.743429 s against 1.178638 /
+0.743406 s; the extremals 1.1765 / 0.7428 s: the level set's error against them +0.0022 /
++0.0006 s either way), far inside the extremals' tolerance, so the game's time is measured
+with it (docs/chapter5.md, 2026-12-18; ``pe-ros solve reach`` keeps RK3). Each child first
+solves the 25^3 game once (numba cache load and the import-time memory peak, excluded), then
+resets its peak resident memory (Linux VmHWM) and times ``--repeats`` solves (median);
+printed: the median wall time, its phases (assignment, fronts, classification, paths) from
+the solver's own timings, the steps, T_1 and T_2, and the peak resident memory of the solves
+(the process's resident base of imports included, printed apart).
 
 Baseline in the same run: the 33^3 dense game (the grid ``solve reach`` uses by default) and
 the ratio of each grid's time to it; the issue's goal is the 128^3 game in < 30 s on 2 cores
@@ -23,6 +28,7 @@ in its own child, the separate games (Prop. 5.1's fronts, then each team's game 
 
 Usage: ``python benchmarks/hurricane_game_3d.py [--grids 33,65,129] [--band 8] [--threads 1]
 [--repeats 5] [--preset default] [--rk-order 2] [--separate]``
+(``--rk-order 0``: the preset's RK3, the figures before 2026-12-18)
 """
 
 from __future__ import annotations
@@ -122,8 +128,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--preset", choices=sorted(PRESETS), default="default",
                     help="level-set scheme preset (default: WENO5 + RK3; fast: ENO2 + RK2)")
-    ap.add_argument("--rk-order", type=int, choices=(0, 1, 2, 3), default=0,
-                    help="TVD-RK order instead of the preset's (0: the preset's)")
+    ap.add_argument("--rk-order", type=int, choices=(0, 1, 2, 3), default=2,
+                    help="TVD-RK order instead of the preset's (0: the preset's; default 2, "
+                         "see the module docstring)")
     ap.add_argument("--separate", action="store_true",
                     help="also time the separate games (the assignment, then each team's "
                          "game from t0: one_sweep=False) after each grid's one sweep, in "
