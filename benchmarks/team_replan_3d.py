@@ -37,7 +37,8 @@ replan"), each in one run against the settings the live planner had before (``en
   (:func:`~pe_ros.core.sim.closed_loop.simulate`) of the scenario with the team planner at
   the grid, every decision that made a plan timed: the first plan (at t0, with the team
   assignment, before the clock runs) apart from the in-run replans (count, median, 90 %,
-  max, front steps), and the captures.
+  max, front steps), and the captures; each decision's median over ``--loops`` loops (the
+  same decisions: the solves are deterministic).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -70,6 +72,10 @@ BUDGET_S = 0.5
 VARIANTS: dict[str, dict[str, object]] = {
     "eno2_rk2": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0},
     "weno5_rk2": dict(FAST_3D),
+    # the live planner's solver before 2026-12-18 exactly (the preset's one stage thread)
+    "eno2_rk2_t1": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0,
+                    "threads": 1},
+    "weno5_rk2_t1": {**FAST_3D, "threads": 1},
 }
 
 
@@ -135,7 +141,18 @@ def _accuracy(n: int, settings: dict[str, LevelSetSettings]) -> None:
         print(f"  {name:<10} " + "; ".join(row))
 
 
-def _closed_loop(scenario_name: str, n: int, name: str, settings: LevelSetSettings) -> None:
+class _Loop(NamedTuple):
+    """One offline closed loop: ``made`` (sim time, wall s of the decision, evader ->
+    front steps) for every decision that made a plan, the in-run replans' summed
+    ``phases`` [s], the loop's ``result`` and its ``wall`` time [s]."""
+
+    made: list[tuple[float, float, dict[str, int]]]
+    phases: dict[str, float]
+    result: Any
+    wall: float
+
+
+def _closed_loop(scenario_name: str, n: int, settings: LevelSetSettings) -> _Loop:
     """Every plan-making decision of the offline closed loop, timed (module docstring)."""
     from pe_ros.core.capture_game.team_planner import TeamPlanner
     from pe_ros.core.planners import reachability_settings
@@ -144,8 +161,8 @@ def _closed_loop(scenario_name: str, n: int, name: str, settings: LevelSetSettin
     sc = load(scenario_name)
     planner = TeamPlanner(sc.domain, sc.simulation.capture_radius,
                           replace(reachability_settings(sc), grid=n), level_set=settings)
-    made: list[tuple[float, float, dict[str, int]]] = []   # (t, wall s, evader -> steps)
-    phases: dict[str, float] = {}                           # summed over the in-run replans
+    made: list[tuple[float, float, dict[str, int]]] = []
+    phases: dict[str, float] = {}
 
     class Timed:
         def plan(self, snap, flow, *, upstream=None):  # type: ignore[no-untyped-def]
@@ -163,22 +180,35 @@ def _closed_loop(scenario_name: str, n: int, name: str, settings: LevelSetSettin
 
     tic = time.perf_counter()
     res = simulate(sc, planner=Timed())
-    total = time.perf_counter() - tic
-    first, rest = made[0], made[1:]
-    walls = np.array([w for _, w, _ in rest])
-    print(f"closed loop {n}^3 {name}: {res.status} in {total:.1f} s wall; captures "
+    return _Loop(made, phases, res, time.perf_counter() - tic)
+
+
+def _report_loops(n: int, name: str, loops: list[_Loop]) -> None:
+    """Per decision, the median wall time over the loops (their decisions are the same:
+    the solves are deterministic), then the distribution over the in-run replans."""
+    made = loops[0].made
+    assert all([(t, m) for t, _, m in lp.made] == [(t, m) for t, _, m in made]
+               for lp in loops), "the loops made different decisions"
+    walls = np.median(np.array([[w for _, w, _ in lp.made] for lp in loops]), axis=0)
+    res = loops[0].result
+    print(f"closed loop {n}^3 {name} (medians of {len(loops)} loops): {res.status}, loop "
+          f"{np.median([lp.wall for lp in loops]):.1f} s wall; captures "
           + ", ".join(f"{c.evader_id} by {c.pursuer_id} at {c.time:.2f} s" for c in res.captures))
-    print(f"  first plan (t0, with the assignment): {first[1]:.2f} s, steps {first[2]}")
-    if len(walls):
-        print(f"  {len(walls)} in-run replans: median {np.median(walls):.2f} s, "
-              f"90 % {np.quantile(walls, 0.9):.2f}, max {walls.max():.2f}, min "
-              f"{walls.min():.2f}; teams per replan "
-              f"{max(len(m) for _, _, m in rest)} at most; sim times between plans "
-              f"{np.round(np.diff([t for t, _, _ in made]), 2).tolist()}")
+    print(f"  first plan (t0, with the assignment): {walls[0]:.2f} s, steps {made[0][2]}")
+    rest = walls[1:]
+    if len(rest):
+        print(f"  {len(rest)} in-run replans: median {np.median(rest):.2f} s, "
+              f"90 % {np.quantile(rest, 0.9):.2f}, max {rest.max():.2f}, min "
+              f"{rest.min():.2f}, {np.mean(rest <= BUDGET_S):.0%} within {BUDGET_S:g} s; "
+              f"teams per replan {max(len(m) for _, _, m in made[1:])} at most; sim times "
+              f"between plans {np.round(np.diff([t for t, _, _ in made]), 2).tolist()}")
+        phases = {k: float(np.median([lp.phases.get(k, 0.0) for lp in loops]))
+                  for k in PHASES}
         print("  in-run replans summed: " + ", ".join(
             f"{k.removesuffix('_secs')} {v:.2f}" for k, v in phases.items()) + " s")
         print("  (t s, wall s, steps): " + ", ".join(
-            f"({t:.2f}, {w:.2f}, {sum(m.values())})" for t, w, m in rest))
+            f"({t:.2f}, {w:.2f}, {sum(m.values())})"
+            for (t, _, m), w in zip(made[1:], rest)))
 
 
 def _median_s(fn, repeats: int) -> tuple[float, float]:
@@ -224,8 +254,12 @@ def _levers(args: argparse.Namespace, problem: TeamGameProblem,
         if args.accuracy:
             _accuracy(n, variants)
         if args.closed_loop:
-            for v, s in variants.items():
-                _closed_loop(args.scenario, n, v, s)
+            loops: dict[str, list[_Loop]] = {v: [] for v in variants}
+            for _ in range(args.loops):                     # interleaved: same load
+                for v, s in variants.items():
+                    loops[v].append(_closed_loop(args.scenario, n, s))
+            for v, runs_v in loops.items():
+                _report_loops(n, v, runs_v)
 
 
 def main() -> None:
@@ -245,6 +279,8 @@ def main() -> None:
                         help="with --variants: T_j against the extremals (point capture)")
     parser.add_argument("--closed-loop", action="store_true",
                         help="with --variants: the replans of the offline closed loop")
+    parser.add_argument("--loops", type=int, default=3,
+                        help="closed loops per variant (per-decision medians)")
     args = parser.parse_args()
     problem = _problem(args.scenario)
     lo, hi = problem.domain.lower, problem.domain.upper

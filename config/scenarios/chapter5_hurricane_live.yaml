@@ -4,6 +4,11 @@
 # The evaders hold u = 0 and drift with the hurricane (suboptimal play: the game's T_j is an
 # upper bound of their capture times). The capture radius (3 m) is resolved by the game's
 # 33^3 grid (4 m cells; the solver refuses r < half a cell), so game and simulator agree.
+# level_set_preset fast is, in 3D, WENO5 + TVD-RK2 at CFL 0.75 on the 5-cell band
+# (reachability_planner.FAST_3D; docs/chapter5.md, "2026-12-18: the live replan"). The
+# deviation tolerance (2 m), not replan_period, sets how often a team replans here: the
+# evaders hold u = 0 and leave their predicted (optimal) paths, so a replan comes every
+# ~0.12 s of sim time, one team at a time.
 # Chapter 5, section 5.5, Figs. 34-35: five pursuers and two evaders in the hurricane flow of
 # eqs. (123)-(124), w(X) = sqrt(z / h) A (X - X_s), D = [0, 128]^3, h = 128, X_s = [55, 40, 0].
 # The text reports the teams P1, P2, P5 -> E1 and P3, P4 -> E2 (Prop. 5.1), T_1 = 1.20,

@@ -62,10 +62,11 @@ if TYPE_CHECKING:
 #: the ``fast`` preset's overrides in 3D (the live replan of chapter 5's games): WENO5 +
 #: TVD-RK2 at CFL 0.75 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells.
 #: WENO5 takes the 3D kernels' chunked SIMD path (ENO2 the per-line one) and the larger
-#: Courant number a fifth fewer steps; at 64^3 the replan took 0.77x the time and its T_1
-#: was nearer the Zermelo extremals (+0.0018 s against +0.0049 s, point-capture hurricane;
-#: docs/chapter5.md, "2026-12-18: the live replan", benchmarks/team_replan_3d.py). 2D keeps
-#: the preset as it is (chapter 4's decisions are pinned).
+#: Courant number a fifth fewer steps; at 64^3 the hurricane's replan from t0 took 0.83x
+#: the time (one stage thread; 0.78x with two), the closed loop's in-run replans a median
+#: 0.52 s against 0.62 s, and T_1 was nearer the Zermelo extremals (+0.0018 s against
+#: +0.0049 s, point capture; docs/chapter5.md, "2026-12-18: the live replan",
+#: benchmarks/team_replan_3d.py). 2D keeps the preset as it is (chapter 4's pinned decisions).
 FAST_3D: Mapping[str, object] = MappingProxyType(
     {"scheme": "weno5", "rk_order": 2, "cfl": 0.75, "band_cells": 5.0})
 
