@@ -142,12 +142,40 @@ def _ellipse_rows(pts: NDArray[np.float64], c: NDArray[np.float64],
 
 
 def small_time_front(prop: FrontPropagator, flow: FlowField, x0: NDArray[np.float64],
-                     u_bar: float, t0: float, t1: float) -> NDArray[np.float64]:
+                     u_bar: float, t0: float, t1: float, *,
+                     far: float | None = None) -> NDArray[np.float64]:
     """:func:`small_time_ellipse` as a level set on the propagator's grid, without the
-    obstacles (``max(phi, -d_O)``)."""
+    obstacles (``max(phi, -d_O)``).
+
+    ``far`` [m] (> 0): the field is needed only where it is below ``far``. It is then
+    computed on the box of nodes within :func:`far_box_radius` of the ellipse's centre
+    (outside it the level is at least ``far``) and set to ``far`` elsewhere: equal bit for
+    bit to the whole-grid field wherever that is below ``far``, and at least ``far``
+    everywhere (a narrow band clamped at ``far`` or less sees the same field)."""
     c, M, rho = small_time_ellipse(flow, x0, u_bar, t0, t1)
-    phi = ellipse_level(prop.grid.points, c, M, rho)
+    grid = prop.grid
+    if far is None:
+        phi = ellipse_level(grid.points, c, M, rho)
+    else:
+        R = far_box_radius(M, rho, far) + grid.min_spacing
+        lower, spacing = np.array(grid.lower, float), np.asarray(grid.spacing, float)
+        shape = np.array(grid.shape)
+        lo_i = np.clip(np.floor((c - R - lower) / spacing), 0, shape).astype(int)
+        hi_i = np.clip(np.ceil((c + R - lower) / spacing) + 1, 0, shape).astype(int)
+        box = tuple(slice(int(a), int(b)) for a, b in zip(lo_i, hi_i))
+        phi = np.full(grid.shape, float(far))
+        phi[box] = ellipse_level(grid.points[box], c, M, rho)
     return np.ascontiguousarray(apply_obstacles(phi, prop.obstacle))
+
+
+def far_box_radius(M: NDArray[np.float64], rho: float, far: float) -> float:
+    """A distance [m] from the centre beyond which the level of :func:`ellipse_level` of
+    ``c + M B(rho)`` is at least ``far``: with ``y = M^-1 (X - c)`` the level is
+    ``(|y| - rho) / |M^-T y_hat| >= (|y| - rho) s_min`` (``s_min``, ``s_max``: the
+    singular values of ``M``) and ``|y| >= |X - c| / s_max``, so
+    ``|X - c| >= s_max (rho + far / s_min)`` suffices; widened by 1e-9 against rounding."""
+    sv = np.linalg.svd(np.asarray(M, float), compute_uv=False)
+    return float(sv.max() * (rho + far / sv.min()) * (1.0 + 1e-9))
 
 
 def _disks_apart(problem: CaptureGameProblem, t0: float, t1: float, gap: float) -> bool:
@@ -232,6 +260,33 @@ def _uncaught_at(node: int, phi_e: NDArray[np.float64], phi_ps: list[NDArray[np.
     return max(float(phi_e.reshape(-1)[node]), r - cover) <= -POLISH_WINDOW_CELLS * h
 
 
+def _far_level(problem: CaptureGameProblem, settings: LevelSetSettings,
+               prop: FrontPropagator, t_init: float) -> float | None:
+    """The level above which :func:`run_fronts`' start fields need not be known, on the 3D
+    narrow band (``None`` elsewhere: the whole grid, as before).
+
+    The band's first step clamps every field to ``+-beta`` (``beta = ceil(band_cells) h``),
+    so the steps need a start field only below ``beta``. The capture test at ``t_init``
+    (and the secant from it) reads the raw fields: ``psi = max(phi_E, r - min_i
+    phi_P^i)``, then cubic interpolants of the fields on patches around its minima. With
+    ``depth = s_max(M_E) rho_E >= -min phi_E`` (the evader's start ellipse) and every
+    field exact below ``far = r + depth + 8 h``, a pursuer's term ``r - phi_P`` is below
+    ``phi_E - 8 h`` wherever ``phi_P`` was filled, so ``psi`` is the same wherever it is
+    below ``far`` (its minima among them); a cubic stencil (3 cells per axis, under
+    ``5.2 h`` across, on fields of slope about 1) touching a filled node keeps the
+    pursuer's interpolant above ``r - phi_E`` too. Checked bit for bit against the
+    whole-grid fields (tests/core/capture_game/test_propagation_start_box.py)."""
+    if prop.backend != "numba-3d-band":
+        return None
+    ev = problem.evader
+    _, M, rho = small_time_ellipse(problem.flow, np.array(ev.position, float), ev.max_speed,
+                                   problem.t0, t_init)
+    h = prop.grid.min_spacing
+    beta = float(np.ceil(settings.band_cells)) * h
+    depth = float(np.linalg.svd(M, compute_uv=False).max()) * rho
+    return max(beta, problem.capture_radius + depth + 8.0 * h)
+
+
 def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_stop: float,
          store_history: bool, progress: Progress | None, cancel: Cancel | None,
          progress_span: tuple[float, float] = (0.0, 1.0),
@@ -280,10 +335,11 @@ def run_fronts(problem: CaptureGameProblem, settings: LevelSetSettings, *, t_sto
     if t_init >= t_stop:
         t_init = t0 + 0.5 * (t_stop - t0)
     phis = {}
+    far = _far_level(problem, settings, prop, t_init) if subcell else None
     for agent in agents:
         if subcell:
             phis[agent.id] = small_time_front(prop, problem.flow, np.array(agent.position),
-                                              agent.max_speed, t0, t_init)
+                                              agent.max_speed, t0, t_init, far=far)
         else:
             c = drift(problem.flow, np.array(agent.position), t0, t_init)
             phis[agent.id] = prop.initial(c, agent.max_speed * (t_init - t0))
