@@ -29,7 +29,7 @@ from .hamiltonian import HAMILTONIAN_CODE, numerical_hamiltonian, rhs_2d
 from .initial_front import disk_sdf
 from .kernels_3d import UNCLAMPED, rate_3d, stage_3d
 from .narrow_band import Band, band_rate, band_stage, copy_band, copy_clamp
-from .narrow_band_3d import Band3D, rebuild_bands
+from .narrow_band_3d import Band3D, clip_copy, rebuild_bands, sign_changes_off_band
 from .obstacles import apply_obstacles
 from .reinitialization import reinit_2d, reinitialize
 from .reinitialization_3d import reinit_3d
@@ -290,11 +290,17 @@ class FrontPropagator:
             while len(self._bands3) < len(phis):
                 self._bands3.append(Band3D(shape, k))
             bands = self._bands3[:len(phis)]
-            for i, (p, b) in enumerate(zip(phis, bands)):
-                if p is not b.last:   # not the array returned last step: scratch is stale
-                    p = np.clip(p, -beta, beta)
-                    b.scratch[...] = p
+            def resync(i: int) -> None:
+                p, b = phis[i], bands[i]
+                # a re-initialised last array: changed off the band, but no sign there
+                resumed = b.resumed and p is b.last
+                b.resumed = False
+                if p is not b.last or resumed:   # scratch is stale
+                    p = clip_copy(p, beta, b.scratch)   # np.clip(p, -beta, beta), scratch
                     phis[i] = p
+                    if resumed:   # the band is found from the last band (exact)
+                        b.last, b.resumed = p, True
+            self._per_front(resync, len(phis))
             rebuild_bands(bands, phis, self._threads())
             for p, b in zip(phis, bands):
                 b.last = p
@@ -313,8 +319,13 @@ class FrontPropagator:
                 self._dense3.append(np.empty(shape))
             runs = [(self._no_nodes, int(np.prod(shape)))] * len(phis)
         w0 = flow_at(t)
-        max_rate = max(rate_3d(u, w0, h, idx) if n else 0.0
-                       for u, (idx, n) in zip(speeds, runs))
+        rates = [0.0] * len(speeds)
+
+        def rate(f: int) -> None:
+            idx, n = runs[f]
+            rates[f] = rate_3d(speeds[f], w0, h, idx) if n else 0.0
+        self._per_front(rate, len(speeds))
+        max_rate = max(rates)
         dt = cfl_time_step(max_rate, s.cfl, remaining=t_end - t)
         ws = [w0] + [flow_at(tt) for tt in stage_times(t, dt, s.rk_order)[1:]]
 
@@ -378,12 +389,42 @@ class FrontPropagator:
                             [(slice(int(b.box[0]), int(b.box[1])), slice(None), slice(None))
                              for b in bands])
         if self.obstacle is not None or do_reinit:
-            for f, p in enumerate(out):
-                p = apply_obstacles(p, self.obstacle)
+            def finish(f: int) -> None:
+                p = apply_obstacles(out[f], self.obstacle)
                 out[f] = self.reinitialize(p) if do_reinit else p
-                if bands is not None:
-                    bands[f].last = None   # changed off the band too: resynchronise
+                if bands is None:
+                    return
+                b = bands[f]
+                # changed off the band too: the next step resynchronises (clip, scratch);
+                # its band is still found from this one if no node off it changed sign
+                # (b.scratch holds the step's output off the band), else by a search
+                if (self.obstacle is None and out[f] is b.last
+                        and sign_changes_off_band(b.scratch.reshape(-1), out[f].reshape(-1),
+                                                  b.idx) == 0):
+                    b.resumed = True
+                else:
+                    b.last = None
+            self._per_front(finish, len(out))
         return out, dt
+
+    def _per_front(self, job: Callable[[int], None], count: int) -> None:
+        """``job(f)`` for every front ``f < count``, the fronts dealt round-robin to the
+        main thread and the pool's (each front's work is independent and its kernels
+        release the GIL), so the result is that of the loop in order."""
+        pool = self._threads()
+        parts = min(self.settings.threads, count)
+        if pool is None or parts < 2:
+            for f in range(count):
+                job(f)
+            return
+
+        def part(q: int) -> None:
+            for f in range(q, count, parts):
+                job(f)
+        jobs = [pool.submit(part, q) for q in range(1, parts)]
+        part(0)
+        for j in jobs:
+            j.result()
 
     def _threads(self) -> ThreadPoolExecutor | None:
         """The pool of the 3D kernels' extra threads (``settings.threads - 1``), or

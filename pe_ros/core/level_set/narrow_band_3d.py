@@ -245,6 +245,10 @@ class Band3D:
         self.n = 0
         self.scratch = np.empty(self.shape)
         self.last: NDArray[np.float64] | None = None
+        #: ``last`` was re-initialised (written off the band too) without a sign change
+        #: off the band: the next rebuild still starts from the band, but nothing
+        #: returned before can be recycled (set by the propagator, used once)
+        self.resumed = False
         # arrays returned by the last steps (oldest first) and the band each step wrote
         self._returned: list[NDArray[np.float64]] = []
         self._written: list[NDArray[np.int64]] = []
@@ -255,15 +259,19 @@ class Band3D:
         """Find the band of ``phi`` again: from the last band's nodes
         (:func:`build_band_3d_next`, exact) when ``phi`` is the continuation of the last
         returned field (``last``: it differs from the field of the last rebuild only on
-        the band the step wrote); otherwise the whole grid is searched - the first time,
-        after a re-initialisation, or when another front has taken this band (as when a
+        the band the step wrote, or - :attr:`resumed` - its signs do); otherwise the
+        whole grid is searched - the first time, after a re-initialisation that changed a
+        sign off the band, or when another front has taken this band (as when a
         propagator's list of fronts shrinks), whose box need not hold this front."""
         b = self.box
-        if phi is not self.last:      # not a continuation: nothing returned can be reused
+        resumed, self.resumed = self.resumed, False
+        if phi is not self.last or resumed:   # written off the band: nothing to recycle
             self._returned.clear()
             self._written.clear()
+        if phi is not self.last or (resumed and not self.n):
             b[:] = 0
-        elif self.n:   # the last step wrote only self.idx: its interface is found from it
+        elif self.n:   # the last step wrote only self.idx (or changed no sign off it):
+            # its interface is found from it
             self.idx = build_band_3d_next(phi, self.k, self.idx, b, self.flags)
             self.n = len(self.idx)
             return self.n
@@ -301,6 +309,40 @@ class Band3D:
     def copy_to(self, src: NDArray[np.float64], dst: NDArray[np.float64]) -> None:
         """``dst <- src`` on the band's nodes."""
         _copy_nodes(src.reshape(-1), dst.reshape(-1), self.idx)
+
+
+@nb.njit(cache=True, nogil=True)
+def sign_changes_off_band(old, new, idx):  # pragma: no cover - compiled
+    """How many nodes off the band ``idx`` (flat indices) have ``new > 0`` where
+    ``old <= 0`` or the reverse (flat arrays of one shape): zero means the signs off the
+    band are ``old``'s, so :func:`build_band_3d_next` from ``idx`` stays exact."""
+    total = 0
+    for q in range(old.shape[0]):
+        if (old[q] > 0.0) != (new[q] > 0.0):
+            total += 1
+    for m in range(idx.shape[0]):
+        q = idx[m]
+        if (old[q] > 0.0) != (new[q] > 0.0):
+            total -= 1
+    return total
+
+
+def clip_copy(phi: NDArray[np.float64], beta: float,
+              scratch: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``np.clip(phi, -beta, beta)`` as a new array, also written into ``scratch`` (one
+    pass, the GIL released)."""
+    out = np.empty_like(phi)
+    _clip_copy(phi.reshape(-1), beta, out.reshape(-1), scratch.reshape(-1))
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _clip_copy(src, beta, out, scratch):  # pragma: no cover - compiled
+    """``out = scratch = min(max(src, -beta), beta)`` on flat arrays (``np.clip``)."""
+    for q in range(src.shape[0]):
+        v = min(max(src[q], -beta), beta)
+        out[q] = v
+        scratch[q] = v
 
 
 @nb.njit(cache=True, nogil=True)

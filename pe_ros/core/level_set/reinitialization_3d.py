@@ -28,7 +28,7 @@ def _slope(fm, f, fp):  # pragma: no cover - compiled
     return max(max(abs(fp - fm) / 2, abs(fp - f)), max(abs(f - fm), 1e-12))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _fill_box(phi, i0, j0, k0, buf):  # pragma: no cover - compiled
     """``buf[a, b, c] = phi[i0 - 1 + a, j0 - 1 + b, k0 - 1 + c]``, the state-constraint
     ghost (:func:`.boundary.pad`, one node) where one index is beyond a wall; nodes beyond
@@ -54,7 +54,7 @@ def _fill_box(phi, i0, j0, k0, buf):  # pragma: no cover - compiled
                     buf[a, b, c] = ghost_3d(phi, i, j, k, 2, 0)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
     """In place: ``iterations`` pseudo-time steps on the nodes with ``|phi_0| < band``
     (the others are left alone, as in the reference); ``h``: spacing per axis (3,).

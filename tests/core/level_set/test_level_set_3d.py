@@ -476,3 +476,78 @@ def test_reinit_3d_is_the_numpy_reinitialisation(band) -> None:
         np.testing.assert_array_equal(out[far], phi[far])
     near = (np.abs(r - 1.0) < 0.2) & (np.abs(phi) < band)     # restored where it runs
     assert np.max(np.abs(out - (r - 1.0))[near]) < 0.5 * np.max(np.abs(phi - (r - 1.0))[near])
+
+
+@pytest.mark.parametrize("flip, threads", [(False, 1), (True, 1), (False, 2), (True, 2)])
+def test_band_after_a_reinitialisation_is_the_whole_grid_search(flip, threads,
+                                                                 monkeypatch) -> None:
+    """After a re-initialisation (which writes nodes off the band too) the next band is
+    found from the last band when no node off it changed sign, else by a whole-grid
+    search. Every step's band must be the brute-force dilation of the signs of the field
+    it steps (an independent method), and fields and bands must equal bit for bit those
+    of the old path (a search after every re-initialisation, forced here). ``flip``: a
+    re-initialiser that also turns a far corner node negative (a sign change off the band
+    that a re-initialiser moving the zero level would make). ``threads=2`` runs the
+    per-front work (clip, CFL rate, re-initialisation, the sign check) two fronts at a
+    time; the reference is always the one-thread searching run. Catches continuing from the
+    last band after such a change (the new interface off the band is never found: the
+    corner is missing from the band) and a resumed band whose recycled arrays or scratch
+    are stale after the re-initialisation (fields differ from the searching run), and
+    per-front work that mixes up fronts or races in the threads."""
+    from pe_ros.core.level_set import front_propagator, narrow_band_3d
+
+    def run(force_search: bool, threads: int) -> tuple[list, list, int]:
+        searches = [0]
+        build = narrow_band_3d.build_band_3d
+
+        def counting(*args):
+            searches[0] += 1
+            return build(*args)
+
+        monkeypatch.setattr(narrow_band_3d, "build_band_3d", counting)
+        if force_search:
+            monkeypatch.setattr(front_propagator, "sign_changes_off_band", lambda *a: 1)
+        s = LevelSetSettings(grid_shape=25, band_cells=5.0, rk_order=2, reinit_every=3,
+                             threads=threads)
+        g = Grid.from_box(D128, 25)
+        prop = FrontPropagator(g, HURRICANE, s)
+        if flip:
+            reinit = prop.reinitialize
+
+            def flipping(phi, iterations=None):
+                out = reinit(phi, iterations)
+                out[0, 0, 0] = -abs(out[0, 0, 0])
+                return out
+
+            monkeypatch.setattr(prop, "reinitialize", flipping)
+        phis = [prop.initial(np.array([60.0, 20.0, 30.0]), 9.0),
+                prop.initial(np.array([50.0, 50.0, 40.0]), 7.0)]
+        speeds = [prop.speed_field(30.0), prop.speed_field(20.0)]
+        fields, bands, t = [], [], 0.1
+        for _ in range(13):
+            before = [p.copy() for p in phis]
+            phis, dt = prop.step(phis, speeds, t, 2.0)
+            t += dt
+            for p, b in zip(before, prop._bands3):
+                np.testing.assert_array_equal(b.idx, np.flatnonzero(brute_force_band(p, 5)))
+            fields.append([p.copy() for p in phis])
+            bands.append([(b.idx.copy(), b.box.copy()) for b in prop._bands3])
+        monkeypatch.undo()
+        return fields, bands, searches[0]
+
+    fields, bands, searches = run(False, threads)
+    ref_fields, ref_bands, ref_searches = run(True, 1)
+    # 2 fronts: the first step, then 4 re-initialisations (steps 3, 6, 9, 12)
+    assert ref_searches == 2 * 5
+    # with ``flip`` only the first re-initialisation changes the corner's sign (it stays
+    # negative after), so each front searches once more
+    assert searches == (4 if flip else 2)
+    if flip:
+        assert bands[-1][0][0][0] == 0        # the corner's new interface is in the band
+    for a, b in zip(fields, ref_fields):
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+    for a, b in zip(bands, ref_bands):
+        for (i, bx), (j, by) in zip(a, b):
+            np.testing.assert_array_equal(i, j)
+            np.testing.assert_array_equal(bx, by)
