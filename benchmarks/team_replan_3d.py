@@ -39,19 +39,24 @@ replan"), each in one run against the settings the live planner had before (``en
   assignment, before the clock runs) apart from the in-run replans (count, median, 90 %,
   max, front steps), and the captures; each decision's median over ``--loops`` loops (the
   same decisions: the solves are deterministic).
+* ``--whole-start``: each variant's replan also with the players' start fields computed on
+  the whole grid (before 2026-12-18's second round: now on each player's box, the same
+  results bit for bit; docs/chapter5.md, "2026-12-18, second round: the live replan").
 """
 
 from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import replace
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from pe_ros.core.capture_game import propagation
 from pe_ros.core.capture_game.reachability_planner import (
     FAST_3D,
     ReachabilityPlannerSettings,
@@ -76,7 +81,21 @@ VARIANTS: dict[str, dict[str, object]] = {
     "eno2_rk2_t1": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0,
                     "threads": 1},
     "weno5_rk2_t1": {**FAST_3D, "threads": 1},
+    # the same without re-initialisation during the steps (second round, item 2)
+    "weno5_rk2_t1_r0": {**FAST_3D, "threads": 1, "reinit_every": 0},
 }
+
+
+@contextmanager
+def _whole_start() -> Iterator[None]:
+    """The start fields on the whole grid, as before 2026-12-18's second round (the
+    baseline of ``--whole-start``: results equal bit for bit, only the time differs)."""
+    saved = propagation._far_level
+    propagation._far_level = lambda *a, **k: None
+    try:
+        yield
+    finally:
+        propagation._far_level = saved
 
 
 def _problem(name: str) -> TeamGameProblem:
@@ -139,6 +158,42 @@ def _accuracy(n: int, settings: dict[str, LevelSetSettings]) -> None:
                        f"{', '.join(p.id for p in active)}; active "
                        f"{', '.join(p for p, r in res.roles.items() if r == Role.ACTIVE)})")
         print(f"  {name:<10} " + "; ".join(row))
+
+
+def _start_fields(problem: TeamGameProblem, teams: dict[str, tuple[str, ...]],
+                  settings: LevelSetSettings, repeats: int) -> None:
+    """The players' start fields of each team game (``run_fronts``' t_init of the
+    first replan's 2.25 cells), on the whole grid against on each player's box."""
+    from pe_ros.core.level_set.front_propagator import FrontPropagator
+    from pe_ros.core.level_set.grid import Grid
+
+    for ev, team in teams.items():
+        sub = problem.subgame(ev, team)
+        grid = Grid.from_box(sub.domain, settings.grid_shape)
+        prop = FrontPropagator(grid, sub.flow, settings,
+                               sub.domain.obstacle_distance(grid.points))
+        agents = (*sub.pursuers, sub.evader)
+        t_init = sub.t0 + propagation.PLAYER_MIN_RADIUS_CELLS * grid.min_spacing / min(
+            a.max_speed for a in agents)
+        far = propagation._far_level(sub, settings, prop, t_init)
+
+        def fields(f: float | None, sub: Any = sub, prop: Any = prop, agents: Any = agents,
+                   t_init: float = t_init) -> None:
+            for a in agents:
+                propagation.small_time_front(prop, sub.flow, np.array(a.position),
+                                             a.max_speed, sub.t0, t_init, far=f)
+        walls: dict[str, list[float]] = {"whole": [], "box": []}
+        fields(None), fields(far)
+        for _ in range(repeats):
+            for k, f in (("whole", None), ("box", far)):
+                tic = time.perf_counter()
+                fields(f)
+                walls[k].append(time.perf_counter() - tic)
+        whole, box = (float(np.median(walls[k])) for k in ("whole", "box"))
+        far_cells = np.nan if far is None else far / grid.min_spacing
+        print(f"  start fields of {ev}'s game ({len(agents)}): whole grid "
+              f"{whole * 1e3:.1f} ms, on the boxes {box * 1e3:.1f} ms ({box / whole:.2f}x; "
+              f"far {far_cells:.1f} cells)")
 
 
 class _Loop(NamedTuple):
@@ -233,6 +288,11 @@ def _levers(args: argparse.Namespace, problem: TeamGameProblem,
         runs: dict[str, Callable[[], dict[str, float]]] = {}
         for v, s in variants.items():
             runs[v] = lambda s=s, teams=teams: _replan(problem, teams, s)
+            if args.whole_start:
+                def whole(s: LevelSetSettings = s, teams: dict = teams) -> dict[str, float]:
+                    with _whole_start():
+                        return _replan(problem, teams, s)
+                runs[f"{v} whole start"] = whole
             if args.concurrent:
                 one = replace(s, threads=1)
                 runs[f"{v} concurrent"] = lambda s=one, teams=teams, pool=pool: \
@@ -251,6 +311,8 @@ def _levers(args: argparse.Namespace, problem: TeamGameProblem,
                   f"{np.median(w) / base:>6.2f}  "
                   + ", ".join(f"{e} {t:.4f}" for e, t in T[k].items()))
         pool.shutdown()
+        if args.whole_start:
+            _start_fields(problem, teams, variants[args.variants[0]], args.repeats)
         if args.accuracy:
             _accuracy(n, variants)
         if args.closed_loop:
@@ -275,6 +337,8 @@ def main() -> None:
                         help="time these settings against each other (module docstring)")
     parser.add_argument("--concurrent", action="store_true",
                         help="with --variants: also the team games at once, 1 thread each")
+    parser.add_argument("--whole-start", action="store_true",
+                        help="with --variants: also with the start fields on the whole grid")
     parser.add_argument("--accuracy", action="store_true",
                         help="with --variants: T_j against the extremals (point capture)")
     parser.add_argument("--closed-loop", action="store_true",
