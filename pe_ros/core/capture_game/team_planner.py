@@ -21,7 +21,8 @@ one-evader problems).
 
 Solver settings: the planner settings' preset (``ReachabilityPlannerSettings.level_set``;
 ``fast`` in 3D is WENO5 + TVD-RK2 at CFL 0.75 on the 5-cell band without
-re-initialisation during the steps, :data:`~.reachability_planner.FAST_3D`) on :data:`DEFAULT_GRID_3D` nodes unless the
+re-initialisation during the steps,
+:data:`~.reachability_planner.FAST_3D`) on :data:`DEFAULT_GRID_3D` nodes unless the
 settings name a grid. What a live
 replan costs (docs/chapter5.md, "2026-12-18: the live replan"): after the first decision
 only the team whose evader left its predicted path, or whose period ran out, replans, and
