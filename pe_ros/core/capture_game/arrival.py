@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _update_arrival(arrival, prev, cur, t, dt):  # pragma: no cover - compiled
     """First time ``cur <= 0``, linear in time between ``prev`` and ``cur`` (2D arrays,
     possibly views of a box of the grid)."""

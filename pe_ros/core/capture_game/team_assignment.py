@@ -517,8 +517,7 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         val = new_val
         if checkpoints:
             checkpoint_games(phis, prev, t, prop.steps - 1)
-            for idx, k in enumerate(live):
-                arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(idx))
+            _arrival_steps(prop, arrival, prev, phis, live, t, dt)
         c0 = _time.perf_counter()
         for s, j in zip(*np.nonzero(todo)):
             mm = margin(phis, s, j)
@@ -565,3 +564,13 @@ def _small_time_entry(problem: TeamGameProblem, p: Player, x: NDArray[np.float64
     if level(t_init) > 0.0:      # the lattice saw it inside, the ellipse not: at t_init
         return t_init
     return float(brentq(level, t0, t_init, xtol=1e-12))
+
+
+def _arrival_steps(prop: FrontPropagator, arrival: dict, prev: dict, phis: dict,
+                   live: list, t: float, dt: float) -> None:
+    """:func:`.arrival_step` of every live front, the fronts in the propagator's threads
+    (each front has its own arrays; the kernel releases the GIL)."""
+    def arrive(idx: int) -> None:
+        k = live[idx]
+        arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(idx))
+    prop.for_each_front(arrive, len(live))

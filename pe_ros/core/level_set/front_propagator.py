@@ -300,7 +300,7 @@ class FrontPropagator:
                     phis[i] = p
                     if resumed:   # the band is found from the last band (exact)
                         b.last, b.resumed = p, True
-            self._per_front(resync, len(phis))
+            self.for_each_front(resync, len(phis))
             rebuild_bands(bands, phis, self._threads())
             for p, b in zip(phis, bands):
                 b.last = p
@@ -324,7 +324,7 @@ class FrontPropagator:
         def rate(f: int) -> None:
             idx, n = runs[f]
             rates[f] = rate_3d(speeds[f], w0, h, idx) if n else 0.0
-        self._per_front(rate, len(speeds))
+        self.for_each_front(rate, len(speeds))
         max_rate = max(rates)
         dt = cfl_time_step(max_rate, s.cfl, remaining=t_end - t)
         ws = [w0] + [flow_at(tt) for tt in stage_times(t, dt, s.rk_order)[1:]]
@@ -404,13 +404,14 @@ class FrontPropagator:
                     b.resumed = True
                 else:
                     b.last = None
-            self._per_front(finish, len(out))
+            self.for_each_front(finish, len(out))
         return out, dt
 
-    def _per_front(self, job: Callable[[int], None], count: int) -> None:
+    def for_each_front(self, job: Callable[[int], None], count: int) -> None:
         """``job(f)`` for every front ``f < count``, the fronts dealt round-robin to the
         main thread and the pool's (each front's work is independent and its kernels
-        release the GIL), so the result is that of the loop in order."""
+        release the GIL), so the result is that of the loop in order. ``job`` must touch
+        only front ``f``'s data."""
         pool = self._threads()
         parts = min(self.settings.threads, count)
         if pool is None or parts < 2:
