@@ -81,7 +81,9 @@ VARIANTS: dict[str, dict[str, object]] = {
     "eno2_rk2_t1": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0,
                     "threads": 1},
     "weno5_rk2_t1": {**FAST_3D, "threads": 1},
-    # the same without re-initialisation during the steps (second round, item 2)
+    # the live planner's solver before 2026-12-18's second round (re-initialised every 10
+    # steps, the preset's) and without re-initialisation during the steps (FAST_3D's now)
+    "weno5_rk2_t1_r10": {**FAST_3D, "threads": 1, "reinit_every": 10},
     "weno5_rk2_t1_r0": {**FAST_3D, "threads": 1, "reinit_every": 0},
 }
 
@@ -317,9 +319,15 @@ def _levers(args: argparse.Namespace, problem: TeamGameProblem,
             _accuracy(n, variants)
         if args.closed_loop:
             loops: dict[str, list[_Loop]] = {v: [] for v in variants}
+            if args.whole_start:
+                loops.update({f"{v} whole start": [] for v in variants})
             for _ in range(args.loops):                     # interleaved: same load
                 for v, s in variants.items():
                     loops[v].append(_closed_loop(args.scenario, n, s))
+                    if args.whole_start:
+                        with _whole_start():
+                            loops[f"{v} whole start"].append(
+                                _closed_loop(args.scenario, n, s))
             for v, runs_v in loops.items():
                 _report_loops(n, v, runs_v)
 

@@ -4,9 +4,8 @@
 # The evaders hold u = 0 and drift with the hurricane (suboptimal play: the game's T_j is an
 # upper bound of their capture times). The capture radius (3 m) is resolved by the game's
 # 33^3 grid (4 m cells; the solver refuses r < half a cell), so game and simulator agree.
-# level_set_preset fast is, in 3D, WENO5 + TVD-RK2 at CFL 0.75 on the 5-cell band, without
-# re-initialisation during the steps (reachability_planner.FAST_3D; docs/chapter5.md,
-# "2026-12-18: the live replan" and its second round). The
+# level_set_preset fast is, in 3D, WENO5 + TVD-RK2 at CFL 0.75 on the 5-cell band
+# (reachability_planner.FAST_3D; docs/chapter5.md, "2026-12-18: the live replan"). The
 # deviation tolerance (2 m), not replan_period, sets how often a team replans here: the
 # evaders hold u = 0 and leave their predicted (optimal) paths, so a replan comes every
 # ~0.12 s of sim time, one team at a time.

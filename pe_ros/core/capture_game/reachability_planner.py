@@ -66,14 +66,14 @@ if TYPE_CHECKING:
 #: the time (one stage thread; 0.78x with two), the closed loop's in-run replans a median
 #: 0.52 s against 0.62 s, and T_1 was nearer the Zermelo extremals (+0.0018 s against
 #: +0.0049 s, point capture; docs/chapter5.md, "2026-12-18: the live replan",
-#: benchmarks/team_replan_3d.py). No re-initialisation during the steps (``reinit_every``
-#: 0; the fields at T are still re-initialised for the paths): the band is rebuilt every
-#: step and a replan's fronts run at most a few hundred steps, and without it T_j was nearer
-#: the extremals at 64^3 (-0.0006 / -0.0003 s against +0.0018 / +0.0006 s) and at 33^3
-#: (-0.0012 / +0.0010 against +0.0014 / +0.0010; docs/chapter5.md, "2026-12-18, second
-#: round: the live replan"). 2D keeps the preset as it is (chapter 4's pinned decisions).
+#: benchmarks/team_replan_3d.py). The preset's re-initialisation every 10 steps is kept:
+#: without it T_j was nearer the extremals (64^3: -0.0006 / -0.0003 s against +0.0018 /
+#: +0.0006 s) but the closed form in 3D farther (0.0022 / 0.0029 s against 0.0012 /
+#: 0.0020 s), and no gain in time was measured (the closed loop's in-run replans 0.45 s
+#: median either way; one replan more; docs/chapter5.md, "2026-12-18, second round: the
+#: live replan"). 2D keeps the preset as it is (chapter 4's pinned decisions).
 FAST_3D: Mapping[str, object] = MappingProxyType(
-    {"scheme": "weno5", "rk_order": 2, "cfl": 0.75, "band_cells": 5.0, "reinit_every": 0})
+    {"scheme": "weno5", "rk_order": 2, "cfl": 0.75, "band_cells": 5.0})
 
 
 @dataclass(frozen=True)

@@ -34,12 +34,10 @@ def test_fast_in_3d_is_weno5_rk2_and_every_other_case_is_the_preset() -> None:
         assert ReachabilityPlannerSettings(preset=name).level_set(BOX3) == build()
     s3 = ReachabilityPlannerSettings(grid=41).level_set(BOX3)
     assert (s3.scheme, s3.rk_order, s3.cfl, s3.band_cells) == ("weno5", 2, 0.75, 5.0)
-    assert s3.reinit_every == 0
     assert s3.grid_shape == (41, 31, 31)
-    # the rest of the preset is kept (re-initialisation's sweeps, history for the paths)
+    # the rest of the preset is kept (re-initialisation, history for the paths)
     fast = LevelSetSettings.fast()
-    assert ((s3.reinit_iterations, s3.history_interval)
-            == (fast.reinit_iterations, fast.history_interval))
+    assert (s3.reinit_every, s3.history_interval) == (fast.reinit_every, fast.history_interval)
     team = TeamPlanner(BOX3, 0.25, ReachabilityPlannerSettings())
     assert team.level_set.grid_shape == (DEFAULT_GRID_3D, 25, 25)
     assert {k: getattr(team.level_set, k) for k in FAST_3D} == dict(FAST_3D)
@@ -52,13 +50,11 @@ def test_fast_3d_capture_time_is_distance_minus_radius_over_speed_difference(w) 
     Catches a WENO5 + RK2 pair at CFL 0.75 that is unstable or biased on the band (RK2 is
     not the TVD-RK3 WENO5 is usually paired with), and a 3D setting less accurate than the
     ENO2 + RK2 one it replaced (the choice was time at equal or better accuracy): T within
-    a twentieth of a cell of relative motion (seen: 0.0022 / 0.0029 s without
-    re-initialisation during the steps, FAST_3D's since the second round; 0.0012 / 0.0020 s
-    with it every 10 steps), X_f within a tenth of a cell, and T's error no larger than
-    ENO2's on the same problem (0.0023 / 0.0077, re-initialised every 10 steps)."""
+    a twentieth of a cell of relative motion (seen: 0.0012 / 0.0020 s), X_f within a tenth
+    of a cell, and T's error no larger than ENO2's on the same problem (0.0023 / 0.0077)."""
     flow = build_flow("uniform", {"velocity": list(w)})
     settings = ReachabilityPlannerSettings(grid=41).level_set(BOX3)
-    old = replace(settings, scheme="eno2", cfl=0.6, band_cells=6.0, reinit_every=10)
+    old = replace(settings, scheme="eno2", cfl=0.6, band_cells=6.0)
     prob = problem_from_arrays(flow, BOX3, [(0.8, 1.5, 1.5)], 2.0, (1.8, 1.5, 1.5), 1.0,
                                horizon=3.0, capture_radius=0.25)
     res, ref = (solve_capture_game(prob, s, paths=False) for s in (settings, old))
