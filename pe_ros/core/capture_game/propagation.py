@@ -46,7 +46,12 @@ from .problem import (
     FlowFasterThanVehicleWarning,
     Progress,
 )
-from .usable_set import POLISH_WINDOW_CELLS, usable_margin, usable_margin_subcell
+from .usable_set import (
+    POLISH_WINDOW_CELLS,
+    MarginScratch,
+    usable_margin,
+    usable_margin_subcell,
+)
 
 EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node in 2D;
 #                                  scaled by sqrt(d / 2) in d dimensions (0.92 > sqrt(3) / 2)
@@ -383,8 +388,11 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
         if not subcell:
             return usable_margin(grid, ph[ev.id], [ph[i] for i in pids], r)
         m, x, _ = usable_margin_subcell(grid, ph[ev.id], [ph[i] for i in pids], r,
-                                        window=window)
+                                        window=window, scratch=scratch)
         return m, x
+
+    # 3D: the capture test's buffers kept across the steps (the same values)
+    scratch = MarginScratch() if grid.dimension == 3 else None
 
     start_d = np.linalg.norm(np.array([p.position for p in pursuers]) - np.array(ev.position),
                              axis=-1)

@@ -164,9 +164,35 @@ POLISH_WINDOW_CELLS = 1.0
 PATCH_CELLS = 8
 
 
+class MarginScratch:
+    """Buffers one caller reuses across :func:`usable_margin_subcell` calls on fields of one
+    size (the pursuers' fields as rows, the usable field ``psi``): a game's capture test
+    after every step then writes into the same pages instead of new multi-MB arrays (at
+    64^3, 3 pursuers: 6 MB and 2 MB per test). Not shared between threads."""
+
+    def __init__(self) -> None:
+        self.fps: NDArray[np.float64] | None = None
+        self.psi: NDArray[np.float64] | None = None
+
+    def stacked(self, phi_ps: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+        """:func:`_stacked` into the kept rows (the same values)."""
+        size = int(np.asarray(phi_ps[0]).size)
+        if self.fps is None or self.fps.shape != (len(phi_ps), size):
+            self.fps = np.empty((len(phi_ps), size))
+        for k, p in enumerate(phi_ps):
+            np.copyto(self.fps[k], np.asarray(p, dtype=float).reshape(-1))
+        return self.fps
+
+    def usable(self, size: int) -> NDArray[np.float64]:
+        """The kept ``psi`` buffer of ``size`` values (contents undefined)."""
+        if self.psi is None or self.psi.size != size:
+            self.psi = np.empty(size)
+        return self.psi
+
+
 def usable_margin_subcell(grid: Grid, phi_e: NDArray[np.float64],
                           phi_ps: list[NDArray[np.float64]], r: float, *,
-                          window: float | None = None
+                          window: float | None = None, scratch: MarginScratch | None = None
                           ) -> tuple[float, NDArray[np.float64], bool]:
     """``min_X max(phi_E, r - min_i phi_P^i)`` below the grid scale, where it is attained,
     and whether it was polished.
@@ -180,12 +206,16 @@ def usable_margin_subcell(grid: Grid, phi_e: NDArray[np.float64],
     a vertex where three meet). The lattice alone samples that V-shaped minimum and
     over-estimates it by up to ~h/8 per unit slope: a pocket thinner than that counted as
     captured. Returns the polished value (not the lattice's: the two interpolants differ by
-    O(h^2 kappa)); dimensions above 3 return the lattice value unpolished.
+    O(h^2 kappa)); dimensions above 3 return the lattice value unpolished. ``scratch``:
+    buffers kept by the caller (:class:`MarginScratch`; the same result bit for bit).
     """
     h = grid.min_spacing
     win = POLISH_WINDOW_CELLS * h if window is None else float(window)
-    fe, fps = _flat(phi_e), _stacked(phi_ps)
-    psi = np.empty(fe.size)
+    fe = _flat(phi_e)
+    if scratch is None:
+        fps, psi = _stacked(phi_ps), np.empty(fe.size)
+    else:
+        fps, psi = scratch.stacked(phi_ps), scratch.usable(fe.size)
     _usable_field(fe, fps, float(r), psi)
     cand = np.argpartition(psi, 4)[:5]
     shape, lower, spacing = grid.kernel_args
