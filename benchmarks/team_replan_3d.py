@@ -192,6 +192,24 @@ def _start_fields(problem: TeamGameProblem, teams: dict[str, tuple[str, ...]],
                 fields(f)
                 walls[k].append(time.perf_counter() - tic)
         whole, box = (float(np.median(walls[k])) for k in ("whole", "box"))
+        # the capture test on these fields with fresh arrays against the kept buffers
+        from pe_ros.core.capture_game.usable_set import MarginScratch, usable_margin_subcell
+
+        phis = [propagation.small_time_front(prop, sub.flow, np.array(a.position),
+                                             a.max_speed, sub.t0, t_init, far=far)
+                for a in agents]
+        scratch = MarginScratch()
+        tests: dict[str, list[float]] = {"fresh": [], "kept": []}
+        for _ in range(repeats):
+            for k, sc in (("fresh", None), ("kept", scratch)):
+                tic = time.perf_counter()
+                for _ in range(10):
+                    usable_margin_subcell(grid, phis[-1], phis[:-1], sub.capture_radius,
+                                          scratch=sc)
+                tests[k].append((time.perf_counter() - tic) / 10)
+        fresh, kept = (float(np.median(tests[k])) for k in ("fresh", "kept"))
+        print(f"  capture test of {ev}'s game: fresh arrays {fresh * 1e3:.2f} ms, kept "
+              f"buffers {kept * 1e3:.2f} ms ({kept / fresh:.2f}x)")
         far_cells = np.nan if far is None else far / grid.min_spacing
         print(f"  start fields of {ev}'s game ({len(agents)}): whole grid "
               f"{whole * 1e3:.1f} ms, on the boxes {box * 1e3:.1f} ms ({box / whole:.2f}x; "
