@@ -6,9 +6,14 @@ arrival-time method where one applies.
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Mapping, Sequence
+from typing import Any, TypeVar
+
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
+
+K = TypeVar("K", bound=Hashable)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -36,3 +41,16 @@ def arrival_step(arrival: NDArray[np.float64], prev: NDArray[np.float64],
     n0 = arrival.shape[0]
     _update_arrival(arrival.reshape(n0, -1), prev.reshape(n0, -1), cur.reshape(n0, -1),
                     t, dt)
+
+
+def arrival_steps(prop: Any, arrival: Mapping[K, NDArray[Any]],
+                  prev: Mapping[K, NDArray[Any]], phis: Mapping[K, NDArray[Any]],
+                  order: Sequence[K], t: float, dt: float) -> None:
+    """:func:`arrival_step` of the fronts ``order`` (front ``f`` of the last step of
+    ``prop``, a :class:`.FrontPropagator`, is ``order[f]``), in the propagator's threads:
+    each front has its own arrays and the kernel releases the GIL, so the result is the
+    loop's in order."""
+    def arrive(f: int) -> None:
+        k = order[f]
+        arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(f))
+    prop.for_each_front(arrive, len(order))

@@ -35,7 +35,7 @@ from ..level_set.grid import Grid
 from ..level_set.initial_front import drift
 from ..level_set.obstacles import apply_obstacles
 from ..level_set.settings import LevelSetSettings
-from .arrival import arrival_step
+from .arrival import arrival_steps
 from .optimal_paths import FieldHistory
 from .problem import (
     CANCELLED,
@@ -431,8 +431,7 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
         c1 = tick()
         prev, phis = phis, dict(zip(order, new))
         t_new = t + dt
-        for idx, k in enumerate(order):
-            arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(idx))
+        arrival_steps(prop, arrival, prev, phis, order, t, dt)   # in the stage threads
         c2 = tick()
         tested = not _uncaught_at(witness, phis[ev.id], [phis[i] for i in pids], r,
                                   grid.min_spacing)

@@ -51,7 +51,7 @@ from ..flow.flow_field import FlowField
 from ..level_set.front_propagator import FrontPropagator
 from ..level_set.grid import Grid
 from ..level_set.settings import LevelSetSettings
-from .arrival import arrival_step
+from .arrival import arrival_steps
 from .optimal_paths import FieldHistory
 from .problem import Cancel, CaptureGameProblem, Player, Progress, _as_domain, _player
 from .propagation import (
@@ -517,7 +517,7 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         val = new_val
         if checkpoints:
             checkpoint_games(phis, prev, t, prop.steps - 1)
-            _arrival_steps(prop, arrival, prev, phis, live, t, dt)
+            arrival_steps(prop, arrival, prev, phis, live, t, dt)
         c0 = _time.perf_counter()
         for s, j in zip(*np.nonzero(todo)):
             mm = margin(phis, s, j)
@@ -566,11 +566,3 @@ def _small_time_entry(problem: TeamGameProblem, p: Player, x: NDArray[np.float64
     return float(brentq(level, t0, t_init, xtol=1e-12))
 
 
-def _arrival_steps(prop: FrontPropagator, arrival: dict, prev: dict, phis: dict,
-                   live: list, t: float, dt: float) -> None:
-    """:func:`.arrival_step` of every live front, the fronts in the propagator's threads
-    (each front has its own arrays; the kernel releases the GIL)."""
-    def arrive(idx: int) -> None:
-        k = live[idx]
-        arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(idx))
-    prop.for_each_front(arrive, len(live))
