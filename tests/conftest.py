@@ -74,9 +74,22 @@ class RosHarness:
         with self._lock:
             self.nodes.remove(node)
             self.executor.remove_node(node)
+            self._settle()
             if close:
                 node.close()
             node.destroy_node()
+
+    def _settle(self, budget: float = 5.0) -> None:
+        """Wait (at most ``budget`` s) for the callbacks the multi-threaded executor has
+        already handed to its pool: the spin lock covers dispatch, not the pool's threads,
+        so a timer callback of a node being removed could still run and publish on a
+        destroyed handle (CI: fleet_sim's tick raised InvalidHandle in
+        test_a_stop_signal_loses_nothing_sent_before_it). Called under the spin lock, so
+        nothing new is dispatched meanwhile."""
+        end = time.monotonic() + budget
+        while time.monotonic() < end and any(
+                not f.done() for f in getattr(self.executor, "_futures", ())):
+            time.sleep(0.002)
 
     def node(self, name: str):  # type: ignore[no-untyped-def]
         from rclpy.node import Node
@@ -126,6 +139,7 @@ class RosHarness:
 
         self._stop = True
         self._thread.join(timeout=5)
+        self._settle()
         for n in self.nodes:
             close = getattr(n, "close", None)
             if close is not None:
