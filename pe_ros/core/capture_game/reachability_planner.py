@@ -60,18 +60,11 @@ if TYPE_CHECKING:
 
 
 #: the ``fast`` preset's overrides in 3D (the live replan of chapter 5's games): WENO5 +
-#: TVD-RK2 at CFL 0.75 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells.
-#: WENO5 takes the 3D kernels' chunked SIMD path (ENO2 the per-line one) and the larger
-#: Courant number a fifth fewer steps; at 64^3 the hurricane's replan from t0 took 0.83x
-#: the time (one stage thread; 0.78x with two), the closed loop's in-run replans a median
-#: 0.52 s against 0.62 s, and T_1 was nearer the Zermelo extremals (+0.0018 s against
-#: +0.0049 s, point capture; docs/chapter5.md, "2026-12-18: the live replan",
-#: benchmarks/team_replan_3d.py). The preset's re-initialisation every 10 steps is kept:
-#: without it T_j was nearer the extremals (64^3: -0.0006 / -0.0003 s against +0.0018 /
-#: +0.0006 s) but the closed form in 3D farther (0.0022 / 0.0029 s against 0.0012 /
-#: 0.0020 s), and no gain in time was measured (the closed loop's in-run replans 0.45 s
-#: median either way; one replan more; docs/chapter5.md, "2026-12-18, second round: the
-#: live replan"). 2D keeps the preset as it is (chapter 4's pinned decisions).
+#: TVD-RK2 at CFL 0.75 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells -
+#: the 3D kernels' chunked SIMD path and a fifth fewer steps: faster at 64^3 and nearer
+#: the Zermelo extremals; the re-initialisation every 10 steps is kept (without it the 3D
+#: closed form was farther and no time was won). The measurements: docs/chapter5.md,
+#: "2026-12-18: the live replan" and its second round. 2D keeps the preset as it is.
 FAST_3D: Mapping[str, object] = MappingProxyType(
     {"scheme": "weno5", "rk_order": 2, "cfl": 0.75, "band_cells": 5.0})
 

@@ -564,5 +564,3 @@ def _small_time_entry(problem: TeamGameProblem, p: Player, x: NDArray[np.float64
     if level(t_init) > 0.0:      # the lattice saw it inside, the ellipse not: at t_init
         return t_init
     return float(brentq(level, t0, t_init, xtol=1e-12))
-
-
