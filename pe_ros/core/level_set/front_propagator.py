@@ -29,7 +29,7 @@ from .hamiltonian import HAMILTONIAN_CODE, numerical_hamiltonian, rhs_2d
 from .initial_front import disk_sdf
 from .kernels_3d import UNCLAMPED, rate_3d, stage_3d
 from .narrow_band import Band, band_rate, band_stage, copy_band, copy_clamp
-from .narrow_band_3d import Band3D, clip_copy, rebuild_bands, sign_changes_off_band
+from .narrow_band_3d import Band3D, clip_copy, sign_changes_off_band
 from .obstacles import apply_obstacles
 from .reinitialization import reinit_2d, reinitialize
 from .reinitialization_3d import reinit_3d
@@ -275,36 +275,56 @@ class FrontPropagator:
         """:meth:`step` on the compiled 3D path (:mod:`.kernels_3d`): the stages of
         :func:`.tvd_rk_step` fused per node, on every node or, with a finite
         ``band_cells``, on each front's band (:mod:`.narrow_band_3d`), whose CFL step is
-        taken over the bands only."""
+        taken over the bands only.
+
+        With ``threads > 1`` the step runs in phases, each shared by the threads: (1) per
+        front (dealt by its band's size, :meth:`for_each_front`) the clip of a
+        resynchronised field, the band's rebuild, its CFL rate and the output array; (2)
+        each RK stage of every front at once, the fronts' nodes laid end to end and cut
+        into equal shares (one wait per stage, not one per front); (3) per front the
+        band's copy into the scratch, the re-initialisation and its sign check. Every
+        node's value is computed by the same code whatever the split, so the result is
+        the one-thread result bit for bit."""
         s = self.settings
         shape = self.grid.shape
         h = self.grid.kernel_args[2]
         scheme, ham, bc = self._codes
         phis = [np.ascontiguousarray(p, dtype=float) for p in phis]
         speeds = [np.ascontiguousarray(u, dtype=float) for u in speeds]
+        count = len(phis)
         bands: list[Band3D] | None = None
         flow_at: Callable[[float], NDArray[np.float64]] = self.flow_on_grid
+        rates = [0.0] * count
+        # the flow at t is known before the bands unless it is evaluated on them only
+        w_now = (self.flow_on_grid(t) if not self._narrow3 or self.flow.is_steady
+                 or not s.flow_on_band else None)
+        outs: list[NDArray[np.float64]] = [phis[0]] * count
         if self._narrow3:
             k = int(np.ceil(s.band_cells))
             beta = k * self.grid.min_spacing
-            while len(self._bands3) < len(phis):
+            while len(self._bands3) < count:
                 self._bands3.append(Band3D(shape, k))
-            bands = self._bands3[:len(phis)]
-            def resync(i: int) -> None:
-                p, b = phis[i], bands[i]
+            bands = self._bands3[:count]
+
+            def prepare(f: int) -> None:
+                p, b = phis[f], bands[f]
                 # a re-initialised last array: changed off the band, but no sign there
                 resumed = b.resumed and p is b.last
                 b.resumed = False
                 if p is not b.last or resumed:   # scratch is stale
                     p = clip_copy(p, beta, b.scratch)   # np.clip(p, -beta, beta), scratch
-                    phis[i] = p
+                    phis[f] = p
                     if resumed:   # the band is found from the last band (exact)
                         b.last, b.resumed = p, True
-            self.for_each_front(resync, len(phis))
-            rebuild_bands(bands, phis, self._threads())
-            for p, b in zip(phis, bands):
+                b.rebuild(p)
                 b.last = p
-            if not self.flow.is_steady and s.flow_on_band:
+                if w_now is not None:
+                    rates[f] = rate_3d(speeds[f], w_now, h, b.idx) if b.n else 0.0
+                outs[f] = b.output(p)      # = p off the band (recycled, or a copy)
+            # a rebuild costs about its last band's size (a first search: the grid's)
+            self.for_each_front(prepare, count,
+                                [b.n if b.n else b.flags.size for b in bands])
+            if w_now is None:            # unsteady, flow on the bands only
                 union = np.zeros(int(np.prod(shape)), bool)
                 for b in bands:
                     union[b.idx] = True
@@ -312,74 +332,53 @@ class FrontPropagator:
 
                 def flow_at(tt: float) -> NDArray[np.float64]:
                     return self._flow_on_nodes(nodes, tt)
+                w_band = flow_at(t)
+
+                def rate(f: int) -> None:
+                    b = bands[f]
+                    rates[f] = rate_3d(speeds[f], w_band, h, b.idx) if b.n else 0.0
+                self.for_each_front(rate, count, [b.n for b in bands])
             runs = [(b.idx, b.n) for b in bands]
         else:
             beta = UNCLAMPED
-            while len(self._dense3) < 2:
+            runs = [(self._no_nodes, int(np.prod(shape)))] * count
+            assert w_now is not None
+
+            def rate_dense(f: int) -> None:
+                rates[f] = rate_3d(speeds[f], w_now, h, self._no_nodes)
+            self.for_each_front(rate_dense, count)
+            outs = [np.empty(shape) for _ in range(count)]
+        dt = cfl_time_step(max(rates), s.cfl, remaining=t_end - t)
+        ws = [flow_at(t)] + [flow_at(tt) for tt in stage_times(t, dt, s.rk_order)[1:]]
+        # per front: the arrays of its stages (cur, base, a, dst), as tvd_rk_step's
+        if bands is None:
+            while len(self._dense3) < 2 * count:
                 self._dense3.append(np.empty(shape))
-            runs = [(self._no_nodes, int(np.prod(shape)))] * len(phis)
-        w0 = flow_at(t)
-        rates = [0.0] * len(speeds)
-
-        def rate(f: int) -> None:
-            idx, n = runs[f]
-            rates[f] = rate_3d(speeds[f], w0, h, idx) if n else 0.0
-        self.for_each_front(rate, len(speeds))
-        max_rate = max(rates)
-        dt = cfl_time_step(max_rate, s.cfl, remaining=t_end - t)
-        ws = [w0] + [flow_at(tt) for tt in stage_times(t, dt, s.rk_order)[1:]]
-
-        def stage(cur: NDArray[np.float64], base: NDArray[np.float64], a: float,
-                  w: NDArray[np.float64], u: NDArray[np.float64],
-                  run: tuple[NDArray[np.int64], int], dst: NDArray[np.float64]) -> None:
-            idx, n = run
-            parts = min(s.threads, max(1, n // MIN_NODES_PER_THREAD))
-            if parts == 1:
-                stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, idx, 0, n, dst)
-                return
-            # the kernel releases the GIL: equal parts of the nodes in threads at once
-            cuts = [n * q // parts for q in range(parts + 1)]
-            pool = self._threads()
-            assert pool is not None
-            jobs = [pool.submit(stage_3d, cur, base, a, dt, u, w, h, scheme, ham, bc,
-                                      beta, idx, cuts[q], cuts[q + 1], dst)
-                    for q in range(1, parts)]
-            stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, idx, 0, cuts[1], dst)
-            for job in jobs:
-                job.result()
-
-        out = []
-        for f, (p, u, run) in enumerate(zip(phis, speeds, runs)):
-            if bands is None:
-                s1, s2 = self._dense3
-                new = np.empty(shape)
-                if s.rk_order == 1:
-                    stage(p, p, 0.0, ws[0], u, run, new)
-                elif s.rk_order == 2:
-                    stage(p, p, 0.0, ws[0], u, run, s1)
-                    stage(s1, p, 0.5, ws[1], u, run, new)
-                else:
-                    stage(p, p, 0.0, ws[0], u, run, s1)
-                    stage(s1, p, 0.75, ws[1], u, run, s2)
-                    stage(s2, p, 1.0 / 3.0, ws[2], u, run, new)
-            else:
+            tmp = [(self._dense3[2 * f], self._dense3[2 * f + 1]) for f in range(count)]
+        else:
+            tmp = [(b.scratch, outs[f]) for f, b in enumerate(bands)]
+        plan: list[list[tuple[NDArray[np.float64], NDArray[np.float64], float,
+                              NDArray[np.float64]]]] = []
+        for f, p in enumerate(phis):
+            s1, s2 = tmp[f]
+            new = outs[f]
+            if s.rk_order == 1:
+                plan.append([(p, p, 0.0, new)])
+            elif s.rk_order == 2:
+                plan.append([(p, p, 0.0, s1), (s1, p, 0.5, new)])
+            elif bands is None:
+                plan.append([(p, p, 0.0, s1), (s1, p, 0.75, s2), (s2, p, 1.0 / 3.0, new)])
+            else:     # the band's third stage goes to the scratch, which becomes the output
+                plan.append([(p, p, 0.0, s1), (s1, p, 0.75, new), (new, p, 1.0 / 3.0, s1)])
+        for q in range(s.rk_order):
+            self._stage_all([(*plan[f][q], speeds[f], runs[f]) for f in range(count)],
+                            dt, ws[q], beta)
+        out: list[NDArray[np.float64]] = []
+        for f in range(count):
+            if bands is not None and s.rk_order == 3:   # the scratch holds the output
                 b = bands[f]
-                new = b.output(p)      # = p off the band (a recycled array, not a copy)
-                if s.rk_order == 1:
-                    stage(p, p, 0.0, ws[0], u, run, new)
-                elif s.rk_order == 2:
-                    stage(p, p, 0.0, ws[0], u, run, b.scratch)
-                    stage(b.scratch, p, 0.5, ws[1], u, run, new)
-                    b.copy_to(new, b.scratch)
-                else:
-                    stage(p, p, 0.0, ws[0], u, run, b.scratch)
-                    stage(b.scratch, p, 0.75, ws[1], u, run, new)
-                    stage(new, p, 1.0 / 3.0, ws[2], u, run, b.scratch)
-                    new, b.scratch = b.scratch, new
-                    b.copy_to(new, b.scratch)
-                b.last = new
-                b.returned(new)
-            out.append(new)
+                outs[f], b.scratch = b.scratch, outs[f]
+            out.append(outs[f])
         self.steps += 1
         do_reinit = s.reinit_every > 0 and self.steps % s.reinit_every == 0
         # a band front changes sign only inside its band's box; the box is widened to whole
@@ -388,39 +387,97 @@ class FrontPropagator:
         self._sign_boxes = ([None] * len(out) if bands is None or do_reinit else
                             [(slice(int(b.box[0]), int(b.box[1])), slice(None), slice(None))
                              for b in bands])
-        if self.obstacle is not None or do_reinit:
-            def finish(f: int) -> None:
-                p = apply_obstacles(out[f], self.obstacle)
-                out[f] = self.reinitialize(p) if do_reinit else p
-                if bands is None:
-                    return
+        if bands is None and self.obstacle is None and not do_reinit:
+            return out, dt
+
+        def finish(f: int) -> None:
+            if bands is not None:
                 b = bands[f]
-                # changed off the band too: the next step resynchronises (clip, scratch);
-                # its band is still found from this one if no node off it changed sign
-                # (b.scratch holds the step's output off the band), else by a search
-                if (self.obstacle is None and out[f] is b.last
-                        and sign_changes_off_band(b.scratch.reshape(-1), out[f].reshape(-1),
-                                                  b.idx) == 0):
-                    b.resumed = True
-                else:
-                    b.last = None
-            self.for_each_front(finish, len(out))
+                if s.rk_order > 1:              # the scratch equals the output again
+                    b.copy_to(out[f], b.scratch)
+                b.last = out[f]
+                b.returned(out[f])
+            if self.obstacle is None and not do_reinit:
+                return
+            p = apply_obstacles(out[f], self.obstacle)
+            out[f] = self.reinitialize(p) if do_reinit else p
+            if bands is None:
+                return
+            b = bands[f]
+            # changed off the band too: the next step resynchronises (clip, scratch);
+            # its band is still found from this one if no node off it changed sign
+            # (b.scratch holds the step's output off the band), else by a search
+            if (self.obstacle is None and out[f] is b.last
+                    and sign_changes_off_band(b.scratch.reshape(-1), out[f].reshape(-1),
+                                              b.idx) == 0):
+                b.resumed = True
+            else:
+                b.last = None
+        self.for_each_front(finish, len(out), None if bands is None else [b.n for b in bands])
         return out, dt
 
-    def for_each_front(self, job: Callable[[int], None], count: int) -> None:
-        """``job(f)`` for every front ``f < count``, the fronts dealt round-robin to the
-        main thread and the pool's (each front's work is independent and its kernels
-        release the GIL), so the result is that of the loop in order. ``job`` must touch
-        only front ``f``'s data."""
+    def _stage_all(self, jobs: list[tuple[NDArray[np.float64], NDArray[np.float64], float,
+                                          NDArray[np.float64], NDArray[np.float64],
+                                          tuple[NDArray[np.int64], int]]],
+                   dt: float, w: NDArray[np.float64], beta: float) -> None:
+        """One TVD-RK stage of every front, ``jobs[f] = (cur, base, a, dst, speed, (idx,
+        n))`` (:func:`.kernels_3d.stage_3d` on its ``n`` nodes): the fronts' nodes laid end
+        to end and cut into ``threads`` equal shares, run at once (the kernel releases the
+        GIL; each node reads ``cur`` and writes its own ``dst``, so the split does not
+        change a value)."""
+        h = self.grid.kernel_args[2]
+        scheme, ham, bc = self._codes
+        total = sum(run[1] for *_, run in jobs)
+        parts = min(self.settings.threads, max(1, total // MIN_NODES_PER_THREAD))
+        cuts = [total * q // parts for q in range(parts + 1)]
+
+        def share(q: int) -> None:
+            lo, hi, off = cuts[q], cuts[q + 1], 0
+            for cur, base, a, dst, u, (idx, n) in jobs:
+                m0, m1 = max(lo - off, 0), min(hi - off, n)
+                if m1 > m0:
+                    stage_3d(cur, base, a, dt, u, w, h, scheme, ham, bc, beta, idx, m0, m1,
+                             dst)
+                off += n
+        if parts == 1:
+            share(0)
+            return
+        pool = self._threads()
+        assert pool is not None
+        futures = [pool.submit(share, q) for q in range(1, parts)]
+        share(0)
+        for job in futures:
+            job.result()
+
+    def for_each_front(self, job: Callable[[int], None], count: int,
+                       weights: list[int] | None = None) -> None:
+        """``job(f)`` for every front ``f < count``, the fronts dealt to the main thread
+        and the pool's (each front's work is independent and its kernels release the GIL),
+        so the result is that of the loop in order. ``job`` must touch only front ``f``'s
+        data. ``weights``: each front's cost (e.g. its band's size): the fronts go, the
+        costliest first, to the thread with the least so far; without, round-robin (or
+        by the bands' sizes of the last step, if the propagator has bands)."""
         pool = self._threads()
         parts = min(self.settings.threads, count)
         if pool is None or parts < 2:
             for f in range(count):
                 job(f)
             return
+        if weights is None and len(self._bands3) >= count:
+            weights = [b.n for b in self._bands3[:count]]
+        shares: list[list[int]] = [[] for _ in range(parts)]
+        if weights is None:
+            for f in range(count):
+                shares[f % parts].append(f)
+        else:
+            load = [0] * parts
+            for f in sorted(range(count), key=lambda g: -weights[g]):
+                q = load.index(min(load))
+                shares[q].append(f)
+                load[q] += weights[f]
 
         def part(q: int) -> None:
-            for f in range(q, count, parts):
+            for f in shares[q]:
                 job(f)
         jobs = [pool.submit(part, q) for q in range(1, parts)]
         part(0)

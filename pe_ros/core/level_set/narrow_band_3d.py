@@ -20,7 +20,6 @@ every interface pair has a node in it), not by a scan of a box.
 from __future__ import annotations
 
 import sys
-from concurrent.futures import ThreadPoolExecutor
 
 import numba as nb
 import numpy as np
@@ -351,17 +350,3 @@ def _copy_nodes(src, dst, idx):  # pragma: no cover - compiled
     for m in range(idx.shape[0]):
         q = idx[m]
         dst[q] = src[q]
-
-
-def rebuild_bands(bands: list[Band3D], phis: list[NDArray[np.float64]],
-                  pool: ThreadPoolExecutor | None) -> None:
-    """:meth:`Band3D.rebuild` of every front, in ``pool``'s threads if one is given (the
-    compiled build releases the GIL; each front has its own band and scratch)."""
-    if pool is None or len(bands) < 2:
-        for b, p in zip(bands, phis):
-            b.rebuild(p)
-        return
-    jobs = [pool.submit(b.rebuild, p) for b, p in zip(bands[1:], phis[1:])]
-    bands[0].rebuild(phis[0])
-    for job in jobs:
-        job.result()

@@ -415,6 +415,44 @@ def test_threads_split_the_nodes_without_changing_a_bit(monkeypatch) -> None:
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.parametrize("rk, band", [(1, 6.0), (2, 6.0), (3, 6.0), (2, float("inf")),
+                                       (3, float("inf"))])
+def test_stages_of_all_fronts_shared_by_the_threads_equal_one_thread(monkeypatch, rk,
+                                                                     band) -> None:
+    """Several fronts of very different sizes in one propagator: each RK stage lays every
+    front's nodes end to end and cuts them into equal shares (a share starts and ends
+    inside fronts), and the per-front work (clip, band rebuild, CFL rate, output array,
+    re-initialisation every 3 steps) is dealt by the bands' sizes. With 2 and 3 threads
+    the fields and time steps equal the one-thread run bit for bit at every step. Catches
+    a share that skips or repeats nodes at a front's boundary, a stage that reads another
+    front's scratch, and per-front work mixed up between fronts."""
+    from pe_ros.core.level_set import front_propagator
+
+    monkeypatch.setattr(front_propagator, "MIN_NODES_PER_THREAD", 200)
+    g = Grid.from_box(D128, 21)
+    starts = [([60.0, 20.0, 30.0], 18.0), ([70.0, 60.0, 50.0], 6.0), ([25.0, 70.0, 45.0], 30.0)]
+
+    def run(threads: int) -> list:
+        s = LevelSetSettings(grid_shape=21, rk_order=rk, band_cells=band, reinit_every=3,
+                             threads=threads)
+        prop = FrontPropagator(g, HURRICANE, s)
+        phis = [prop.initial(np.array(x), r) for x, r in starts]
+        speeds = [prop.speed_field(u) for u in (30.0, 15.0, 40.0)]
+        out, t = [], 0.0
+        for _ in range(8):
+            phis, dt = prop.step(phis, speeds, t, 1.0)
+            t += dt
+            out.append((dt, [p.copy() for p in phis]))
+        return out
+
+    one = run(1)
+    for threads in (2, 3):
+        for (dt1, f1), (dt2, f2) in zip(one, run(threads)):
+            assert dt1 == dt2
+            for a, b in zip(f1, f2):
+                np.testing.assert_array_equal(a, b)
+
+
 def test_one_compiled_specialisation_serves_every_configuration() -> None:
     """Dense and band, RK1/2/3, ENO2/WENO5, upwind/LF, a steady and an unsteady flow, an
     obstacle, eq. (117)'s speed field per node and the re-initialisation all run the same
