@@ -27,13 +27,30 @@ def _update_arrival(arrival, prev, cur, t, dt):  # pragma: no cover - compiled
                 arrival[i, j] = t + dt * min(max(a, 0.0), 1.0)
 
 
+@nb.njit(cache=True, nogil=True)
+def _update_arrival_nodes(arrival, prev, cur, idx, t, dt):  # pragma: no cover - compiled
+    """:func:`_update_arrival` at the flat indices ``idx`` of flat arrays."""
+    for m in range(idx.shape[0]):
+        q = idx[m]
+        if arrival[q] == np.inf and cur[q] <= 0.0:
+            a = prev[q] / max(prev[q] - cur[q], 1e-300)
+            arrival[q] = t + dt * min(max(a, 0.0), 1.0)
+
+
 def arrival_step(arrival: NDArray[np.float64], prev: NDArray[np.float64],
                   cur: NDArray[np.float64], t: float, dt: float,
-                  box: tuple[slice, ...] | None) -> None:
+                  box: tuple[slice, ...] | None,
+                  nodes: NDArray[np.int64] | None = None) -> None:
     """Record first-arrival times ``arrival`` (inf: not reached yet) of the step from
     ``(t, prev)`` to ``(t + dt, cur)``. Only nodes with ``cur <= 0`` and no arrival yet
     change, i.e. nodes that were outside before; those lie in ``box``
-    (:meth:`.FrontPropagator.sign_change_box`) - elsewhere ``phi <= 0`` already held."""
+    (:meth:`.FrontPropagator.sign_change_box`) - elsewhere ``phi <= 0`` already held - or,
+    if given, among the flat indices ``nodes`` (:meth:`.FrontPropagator.sign_change_nodes`:
+    the band's nodes, a fraction of its box). The same times either way."""
+    if nodes is not None and arrival.flags.c_contiguous:
+        _update_arrival_nodes(arrival.reshape(-1), np.ascontiguousarray(prev).reshape(-1),
+                              np.ascontiguousarray(cur).reshape(-1), nodes, t, dt)
+        return
     if box is not None:
         arrival, prev, cur = arrival[box], prev[box], cur[box]
     if arrival.size == 0:
@@ -52,5 +69,6 @@ def arrival_steps(prop: Any, arrival: Mapping[K, NDArray[Any]],
     loop's in order."""
     def arrive(f: int) -> None:
         k = order[f]
-        arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(f))
+        arrival_step(arrival[k], prev[k], phis[k], t, dt, prop.sign_change_box(f),
+                     prop.sign_change_nodes(f))
     prop.for_each_front(arrive, len(order))

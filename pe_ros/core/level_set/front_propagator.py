@@ -92,6 +92,9 @@ class FrontPropagator:
         #: per front of the last :meth:`step`: a box ``(slice, ...)`` outside which no node
         #: changed sign, or ``None`` (anywhere); see :meth:`sign_change_box`
         self._sign_boxes: list[tuple[slice, ...] | None] = []
+        #: per front of the last 3D band step: the flat indices of the only nodes that can
+        #: have changed sign, or ``None``; see :meth:`sign_change_nodes`
+        self._sign_nodes: list[NDArray[np.int64] | None] = []
 
     # --- flow on the grid -------------------------------------------------------------
     def flow_on_grid(self, t: float) -> NDArray[np.float64]:
@@ -387,6 +390,7 @@ class FrontPropagator:
         self._sign_boxes = ([None] * len(out) if bands is None or do_reinit else
                             [(slice(int(b.box[0]), int(b.box[1])), slice(None), slice(None))
                              for b in bands])
+        self._sign_nodes = [None] * len(out)
         if bands is None and self.obstacle is None and not do_reinit:
             return out, dt
 
@@ -414,6 +418,11 @@ class FrontPropagator:
             else:
                 b.last = None
         self.for_each_front(finish, len(out), None if bands is None else [b.n for b in bands])
+        if bands is not None:
+            # the step wrote the band's nodes only; a re-initialisation may write others,
+            # but a front it left resumable (finish) changed no sign off the band
+            self._sign_nodes = [b.idx if not do_reinit or b.resumed else None
+                                for b in bands]
         return out, dt
 
     def _stage_all(self, jobs: list[tuple[NDArray[np.float64], NDArray[np.float64], float,
@@ -498,6 +507,14 @@ class FrontPropagator:
         lie in this box of index slices (``None``: anywhere). Lets a caller that tracks
         first-arrival times scan only the band's bounding box."""
         return self._sign_boxes[k] if k < len(self._sign_boxes) else None
+
+    def sign_change_nodes(self, k: int) -> NDArray[np.int64] | None:
+        """The flat (C-order) indices of the only nodes of front ``k`` that can have
+        changed sign in the last :meth:`step` - its band's, on the 3D band path - or
+        ``None`` (use :meth:`sign_change_box`). A step writes only the band; a
+        re-initialisation writes more, and then the indices are given only if it changed
+        no sign off the band (:func:`.narrow_band_3d.sign_changes_off_band`)."""
+        return self._sign_nodes[k] if k < len(self._sign_nodes) else None
 
     def _band_stage(self, b: Band, u: NDArray[np.float64], cur: NDArray[np.float64],
                     base: NDArray[np.float64], a: float,

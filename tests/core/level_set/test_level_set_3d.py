@@ -365,27 +365,35 @@ def test_band_outputs_a_caller_holds_are_never_reused() -> None:
 
 def test_sign_change_box_keeps_arrival_times_exact() -> None:
     """The capture game records first-arrival times only inside
-    :meth:`~FrontPropagator.sign_change_box`: in 3D they must equal the times recorded on
-    the whole grid (a box that missed a node, or a box view that ``arrival_step`` cannot
-    write through, would lose arrivals)."""
+    :meth:`~FrontPropagator.sign_change_box`, or at the band's nodes
+    (:meth:`~FrontPropagator.sign_change_nodes`): in 3D both must equal the times recorded
+    on the whole grid (a box or node list that missed a node, or a box view that
+    ``arrival_step`` cannot write through, would lose arrivals). The re-initialisation
+    steps (every 4th) keep the node list when they change no sign off the band."""
     g = Grid.from_box(D128, 29)
     prop = FrontPropagator(g, HURRICANE, LevelSetSettings(grid_shape=29, band_cells=6.0,
                                                           reinit_every=4))
     phi = prop.initial(np.array([60.0, 20.0, 30.0]), 8.0)
     u = prop.speed_field(30.0)
     boxed = np.where(phi <= 0, 0.0, np.inf)
-    whole = boxed.copy()
-    t, boxes = 0.1, 0
+    whole, noded = boxed.copy(), boxed.copy()
+    t, boxes, lists, reinit_lists = 0.1, 0, 0, 0
     while t < 0.9:
         (new,), dt = prop.step([phi], [u], t, 0.9)
-        box = prop.sign_change_box(0)
+        box, nodes = prop.sign_change_box(0), prop.sign_change_nodes(0)
         boxes += box is not None
+        lists += nodes is not None
+        reinit_lists += nodes is not None and prop.steps % 4 == 0
+        if nodes is not None:
+            assert len(nodes) < 0.8 * g.points[..., 0].size
         arrival_step(boxed, phi, new, t, dt, box)
+        arrival_step(noded, phi, new, t, dt, box, nodes)
         arrival_step(whole, phi, new, t, dt, None)
         phi, t = new, t + dt
-    assert boxes > 5
+    assert boxes > 5 and lists > boxes and reinit_lists >= 2
     assert np.isfinite(whole).sum() > 200
     np.testing.assert_array_equal(boxed, whole)
+    np.testing.assert_array_equal(noded, whole)
 
 
 def test_unsteady_flow_sampled_on_the_band_only_gives_the_same_fronts() -> None:
