@@ -20,11 +20,74 @@ import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
 from ..flow.flow_field import FlowField
 from ..level_set.grid import Grid
+
+# one stored snapshot: the box, its float32 values, the float32 value everywhere outside it
+_Stored = tuple[tuple[slice, ...], NDArray[np.float32], np.float32]
+
+@nb.njit(cache=True, nogil=True)
+def _scan_box(v, lim):  # pragma: no cover - compiled
+    """Maximum ``top`` of ``float32(v)`` (``v``: 3D, C order) and the half-open box
+    ``lim = [i0, j0, k0, i1, j1, k1]`` of its nodes below ``top``, in one pass.
+
+    ``top`` may rise during the pass; every node seen before a rise is below the new
+    maximum, so the box is then reset to the box of that C-order prefix. A NaN ends the
+    pass and is returned (the caller falls back to numpy); an infinite ``top`` gives the
+    whole grid (as numpy: ``not isfinite(top)``), a constant field the empty box at 0.
+    """
+    n0, n1, n2 = v.shape
+    top = np.float32(v[0, 0, 0])
+    if top != top:
+        return top
+    i0, j0, k0, i1, j1, k1 = n0, n1, n2, -1, -1, -1
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                x = np.float32(v[i, j, k])
+                if x == top:
+                    continue
+                if x < top:
+                    i0 = min(i0, i)
+                    i1 = max(i1, i)
+                    j0 = min(j0, j)
+                    j1 = max(j1, j)
+                    k0 = min(k0, k)
+                    k1 = max(k1, k)
+                elif x > top:
+                    top = x
+                    p = (i * n1 + j) * n2 + k - 1       # the last node before this one
+                    pi, pj, pk = p // (n1 * n2), (p // n2) % n1, p % n2
+                    i0, i1, j0, k0 = 0, pi, 0, 0
+                    if pi > 0:
+                        j1, k1 = n1 - 1, n2 - 1
+                    elif pj > 0:
+                        j1, k1 = pj, n2 - 1
+                    else:
+                        j1, k1 = 0, pk
+                else:
+                    return x                            # NaN
+    if not np.isfinite(top):
+        i0, j0, k0, i1, j1, k1 = 0, 0, 0, n0 - 1, n1 - 1, n2 - 1
+    elif i1 < 0:
+        i0, j0, k0, i1, j1, k1 = 0, 0, 0, -1, -1, -1
+    lim[0], lim[1], lim[2] = i0, j0, k0
+    lim[3], lim[4], lim[5] = i1 + 1, j1 + 1, k1 + 1
+    return top
+
+
+@nb.njit(cache=True, nogil=True)
+def _copy_box(v, lim, out):  # pragma: no cover - compiled
+    """``out = float32(v[i0:i1, j0:j1, k0:k1])`` (``lim`` as :func:`_scan_box` sets it)."""
+    i0, j0, k0 = lim[0], lim[1], lim[2]
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            for k in range(out.shape[2]):
+                out[i, j, k] = np.float32(v[i0 + i, j0 + j, k0 + k])
 
 
 class Snapshots(Sequence[NDArray[np.float32]]):
@@ -42,11 +105,56 @@ class Snapshots(Sequence[NDArray[np.float32]]):
 
     def __init__(self, shape: tuple[int, ...]) -> None:
         self._shape = shape
-        self._boxes: list[tuple[tuple[slice, ...], NDArray[np.float32], np.float32]] = []
+        self._boxes: list[_Stored] = []
         self._cache: dict[int, NDArray[np.float32]] = {}
 
-    def append(self, values: NDArray[np.float64]) -> None:
-        """Store one snapshot (float32) of a field of the grid's shape."""
+    def append(self, values: NDArray[np.floating],
+               shared: dict[int, tuple[object, _Stored]] | None = None) -> None:
+        """Store one snapshot (float32) of a field of the grid's shape.
+
+        A float32 or float64 C-contiguous field of 1 to 3 dimensions is scanned and cropped
+        by :func:`_scan_box` / :func:`_copy_box` (compiled, the GIL released: one pass for
+        the maximum and the box, then a copy of the box alone; the numpy version took a
+        cast, a max and a whole-grid ``nonzero``, ~5x the time at 129^3); any other field,
+        one with a NaN or one whose maximum is zero (``max`` of ``-0.0`` and ``0.0`` may
+        be either) takes :meth:`_crop`, the reference. Both store the same box, part and
+        top, bit for bit (tests/core/capture_game/test_snapshot_store.py).
+
+        ``shared`` (see :meth:`FieldHistory.append`): a memo of the fields stored in this
+        round, by array identity; a field already in it is not scanned again and its stored
+        box is shared (a box is never written after it is stored; :attr:`nbytes` counts it
+        in every history that holds it).
+        """
+        if shared is not None:
+            hit = shared.get(id(values))
+            if hit is not None and hit[0] is values:
+                self._boxes.append(hit[1])
+                return
+        self._boxes.append(self._store(values))
+        if shared is not None:
+            shared[id(values)] = (values, self._boxes[-1])
+
+    @classmethod
+    def _store(cls, values: NDArray[np.floating]) -> _Stored:
+        """What :meth:`append` stores for ``values``."""
+        v = np.asarray(values)
+        if (v.size and 1 <= v.ndim <= 3 and v.flags.c_contiguous
+                and v.dtype in (np.float64, np.float32)):
+            v3 = v.reshape((1,) * (3 - v.ndim) + v.shape)
+            lim = np.empty(6, dtype=np.int64)
+            top = np.float32(_scan_box(v3, lim))
+            if not np.isnan(top) and top != 0.0:
+                lo, hi = lim[:3], lim[3:]
+                part = np.empty(tuple(int(n) for n in (hi - lo)[3 - v.ndim:]), np.float32)
+                _copy_box(v3, lim, part.reshape(tuple(int(n) for n in hi - lo)))
+                box = tuple(slice(int(a), int(b)) for a, b in zip(lo, hi))[3 - v.ndim:]
+                return box, part, top
+        return cls._crop(v)
+
+    @staticmethod
+    def _crop(values: NDArray[np.floating]) -> _Stored:
+        """The box of the nodes below the float32 field's maximum, the box's values and
+        that maximum, by numpy (the reference of the compiled path)."""
         v = np.asarray(values).astype(np.float32)
         top = v.max() if v.size else np.float32(0.0)
         below = np.nonzero(v < top)
@@ -57,7 +165,7 @@ class Snapshots(Sequence[NDArray[np.float32]]):
             box = tuple(slice(0, 0) for _ in v.shape)
         else:
             box = tuple(slice(int(ix.min()), int(ix.max()) + 1) for ix in below)
-        self._boxes.append((box, np.ascontiguousarray(v[box]), top))
+        return box, np.ascontiguousarray(v[box]), top
 
     def __len__(self) -> int:
         return len(self._boxes)
@@ -95,12 +203,21 @@ class FieldHistory:
     times: list[float] = field(default_factory=list)
     fields: dict[str, Snapshots] = field(default_factory=dict)
 
-    def append(self, t: float, phis: dict[str, NDArray[np.float64]]) -> None:
+    def append(self, t: float, phis: dict[str, NDArray[np.float64]],
+               shared: dict[int, tuple[object, _Stored]] | None = None) -> None:
+        """Snapshots of ``phis`` at ``t`` (ignored unless ``t`` is later than the last).
+
+        ``shared``: one dict (start it empty) passed to the appends of one round, to
+        several histories of the same fields at the same time (the team sweep's, one per
+        evader, each holding every undecided pursuer): a field array met again is not
+        scanned again and its stored box is shared. Only for one round, with no step in
+        between: the memo goes by array identity, and the propagator recycles its arrays.
+        """
         if self.times and t <= self.times[-1]:
             return
         self.times.append(float(t))
         for k, v in phis.items():
-            self.fields.setdefault(k, Snapshots(tuple(self.grid.shape))).append(v)
+            self.fields.setdefault(k, Snapshots(tuple(self.grid.shape))).append(v, shared)
 
     @property
     def nbytes(self) -> int:
