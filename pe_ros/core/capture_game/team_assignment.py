@@ -57,6 +57,7 @@ from .problem import Cancel, CaptureGameProblem, Player, Progress, _as_domain, _
 from .propagation import (
     EVADER_MIN_RADIUS_CELLS,
     PLAYER_MIN_RADIUS_CELLS,
+    _far_level,
     _nearest_node,
     _uncaught_at,
     ellipse_level,
@@ -350,6 +351,10 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     (:func:`~.propagation.advance_fronts`). A pursuer's front runs until it has its entry
     and its team's checkpoint is taken; ``store_history``: the snapshots of each game's
     possible members until its checkpoint.
+
+    On the 3D narrow band the start fields are computed on each player's box only
+    (:func:`_sweep_far_level`; issue 13): every result is the whole-grid start's, bit for
+    bit.
     """
     tic = _time.perf_counter()
     grid = Grid.from_box(problem.domain, settings.grid_shape)
@@ -373,8 +378,13 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     t_init = t0 + cells * h
     if t_init >= t_stop:
         t_init = t0 + 0.5 * (t_stop - t0)
-    phis = {k: small_time_front(prop, problem.flow, np.array(a.position, float), a.max_speed,
-                                t0, t_init) for k, a in enumerate(agents)}
+    far = _sweep_far_level(problem, settings, prop, t_init)
+
+    def start_field(a: Player, far: float | None) -> NDArray[np.float64]:
+        return small_time_front(prop, problem.flow, np.array(a.position, float), a.max_speed,
+                                t0, t_init, far=far)
+
+    phis = {k: start_field(a, far) for k, a in enumerate(agents)}
     speed_fields = {k: prop.speed_field(a.max_speed) for k, a in enumerate(agents)}
     X = np.array([e.position for e in E], float)
     times = np.full((n, m), np.inf)
@@ -382,6 +392,18 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     bracket = np.full((n, m, 2), np.nan)
     values = np.full((n, m, 2), np.nan)
     val = np.array([grid.sample(phis[i], X) for i in range(n)]) - r
+    # where a pursuer's boxed start field is not its whole-grid field around an evader's
+    # start, val is only a lower bound there (the box's fill: the section's docstring);
+    # the whole-grid value is computed when it is needed - a start inside (below)
+    # or an entry in the first step (the sign change's interpolation)
+    unsure = _unsure_samples(grid, [phis[i] for i in range(n)], X, far)
+
+    def make_sure(i: int) -> None:
+        val[i] = grid.sample(start_field(P[i], None), X) - r
+        unsure[i] = False
+
+    for i in sorted({int(i) for i in np.nonzero(unsure & (val <= 0.0))[0]}):
+        make_sure(i)
     for i, k in zip(*np.nonzero(val <= 0.0)):
         times[i, k] = _small_time_entry(problem, P[i], X[k], t_init)
         how[i][k] = SMALL_TIME
@@ -509,12 +531,15 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         for i, k in zip(*np.nonzero((new_val <= 0.0) & np.isinf(times))):
             if i not in rows or (checkpoints and not (table or full_matrix) and rows_done[i]):
                 continue      # the sweep's fronts run on for their team, Prop. 5.1 stopped
+            if unsure[i, k]:
+                make_sure(i)
             a = val[i, k] / (val[i, k] - new_val[i, k]) if val[i, k] > 0 else 0.0
             times[i, k] = t + min(max(a, 0.0), 1.0) * dt
             how[i][k] = INTERPOLATED
             bracket[i, k] = (t, t + dt)
             values[i, k] = (val[i, k], new_val[i, k])
         val = new_val
+        unsure[rows] = False
         if checkpoints:
             checkpoint_games(phis, prev, t, prop.steps - 1)
             arrival_steps(prop, arrival, prev, phis, live, t, dt)
@@ -544,6 +569,47 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     return AssignmentRun(entry, tab, steps, grid, t_init,
                          {"fronts_secs": total - t_table, "table_secs": t_table},
                          prop if checkpoints else None, games)
+
+
+def _sweep_far_level(problem: TeamGameProblem, settings: LevelSetSettings,
+                     prop: FrontPropagator, t_init: float) -> float | None:
+    """The level above which the sweep's start fields need not be known (3D narrow band;
+    ``None`` elsewhere: the whole grid): :func:`~.propagation._far_level` of every evader's
+    game, the largest. Each field is then its whole-grid field wherever that is below it
+    and at least it elsewhere (:func:`~.propagation.small_time_front`), so the steps (the
+    band's first clamps at ``beta``), the arrival times and every capture test at
+    ``t_init`` of the sweep, of its checkpoints and of the games resumed from them see the
+    whole-grid start (``far`` is above what each of them compares, whichever evader's
+    test it is: a larger ``far`` only widens where the fields are exact). The samples at
+    the evaders' starts are made exact apart (:func:`_unsure_samples`)."""
+    levels = [_far_level(problem.subgame(e.id), settings, prop, t_init)
+              for e in problem.evaders]
+    return None if any(v is None for v in levels) else max(float(v) for v in levels
+                                                            if v is not None)
+
+
+def _unsure_samples(grid: Grid, fields: list[NDArray[np.float64]], X: NDArray[np.float64],
+                    far: float | None) -> NDArray[np.bool_]:
+    """``out[i, k]``: the multilinear sample of ``fields[i]`` at ``X[k]`` may read a node
+    the box left at ``far`` or more (``False`` everywhere for ``far`` ``None``). Elsewhere
+    every node it reads is below ``far``, hence the whole-grid field's, and so is the
+    sample, bit for bit; where ``True`` the sample is at most the whole-grid one (the
+    fill is at most the field, the weights are non-negative and the sum rounds
+    monotonically). The nodes checked are the interpolation cell's and one more layer
+    around it (shape ``(4,) * d``, clipped to the grid: a superset of what
+    :meth:`~.Grid.sample` reads, whatever the rounding of its cell index)."""
+    out = np.zeros((len(fields), len(X)), bool)
+    if far is None:
+        return out
+    shape = np.array(grid.shape)
+    s = (X - np.asarray(grid.lower, float)) / np.asarray(grid.spacing, float)
+    base = np.floor(np.clip(s, 0.0, shape - 1.0)).astype(np.int64)
+    for k in range(len(X)):
+        axes = [np.clip(np.arange(b - 1, b + 3), 0, n - 1) for b, n in zip(base[k], shape)]
+        nodes = np.ravel_multi_index(tuple(np.meshgrid(*axes, indexing="ij")), grid.shape)
+        for i, f in enumerate(fields):
+            out[i, k] = bool(np.any(f.reshape(-1)[nodes.reshape(-1)] >= far))
+    return out
 
 
 def _small_time_entry(problem: TeamGameProblem, p: Player, x: NDArray[np.float64],
