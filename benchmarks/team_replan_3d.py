@@ -39,6 +39,9 @@ replan"), each in one run against the settings the live planner had before (``en
   assignment, before the clock runs) apart from the in-run replans (count, median, 90 %,
   max, front steps), and the captures; each decision's median over ``--loops`` loops (the
   same decisions: the solves are deterministic).
+* ``--tolerances 2 4``: the closed loop with these deviation tolerances [m] instead of the
+  scenario's (how often a team replans: the evaders hold u = 0 and leave their predicted
+  paths, so the tolerance, not ``replan_period``, sets the replans' times and lengths).
 * ``--whole-start``: each variant's replan also with the players' start fields computed on
   the whole grid (before 2026-12-18's second round: now on each player's box, the same
   results bit for bit; docs/chapter5.md, "2026-12-18, second round: the live replan").
@@ -73,7 +76,7 @@ BUDGET_S = 0.5
 #: solver settings tried for the live 3D replan, as overrides (after --band): ``eno2_rk2``
 #: is the ``fast`` preset as it stands (the live 3D planner's until 2026-12-18);
 #: ``weno5_rk2`` is the planner's ``fast`` in 3D now (``FAST_3D``: the kernels' chunked SIMD
-#: path, ``kernels_3d.stage_3d``, on the 5-cell band at CFL 0.75, fewer steps)
+#: path, ``kernels_3d.stage_3d``, on the 5-cell band at CFL 0.9, fewer steps)
 VARIANTS: dict[str, dict[str, object]] = {
     "eno2_rk2": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0},
     "weno5_rk2": dict(FAST_3D),
@@ -85,6 +88,9 @@ VARIANTS: dict[str, dict[str, object]] = {
     # steps, the preset's) and without re-initialisation during the steps (FAST_3D's now)
     "weno5_rk2_t1_r10": {**FAST_3D, "threads": 1, "reinit_every": 10},
     "weno5_rk2_t1_r0": {**FAST_3D, "threads": 1, "reinit_every": 0},
+    # FAST_3D's CFL before 2026-12-18's third round (0.75; now 0.9) and a larger one
+    "weno5_rk2_t1_cfl075": {**FAST_3D, "threads": 1, "cfl": 0.75},
+    "weno5_rk2_t1_cfl1": {**FAST_3D, "threads": 1, "cfl": 1.0},
 }
 
 
@@ -155,8 +161,8 @@ def _accuracy(n: int, settings: dict[str, LevelSetSettings]) -> None:
             players = [(np.asarray(p.position, float), p.max_speed) for p in active]
             players.append((np.asarray(sub.evader.position, float), sub.evader.max_speed))
             meet = fronts_meet(problem.flow, players, res.capture_point, res.capture_time)
-            row.append(f"{ev} {res.capture_time:.4f} (extremals {meet.time:.4f}, "
-                       f"{res.capture_time - meet.time:+.4f}; "
+            row.append(f"{ev} {res.capture_time:.5f} (extremals {meet.time:.5f}, "
+                       f"{res.capture_time - meet.time:+.5f}; "
                        f"{', '.join(p.id for p in active)}; active "
                        f"{', '.join(p for p, r in res.roles.items() if r == Role.ACTIVE)})")
         print(f"  {name:<10} " + "; ".join(row))
@@ -219,25 +225,32 @@ def _start_fields(problem: TeamGameProblem, teams: dict[str, tuple[str, ...]],
 class _Loop(NamedTuple):
     """One offline closed loop: ``made`` (sim time, wall s of the decision, evader ->
     front steps) for every decision that made a plan, the in-run replans' summed
-    ``phases`` [s], the loop's ``result`` and its ``wall`` time [s]."""
+    ``phases`` [s] and each one's (``each``), the loop's ``result`` and its ``wall`` time
+    [s]."""
 
     made: list[tuple[float, float, dict[str, int]]]
     phases: dict[str, float]
+    each: list[dict[str, float]]
     result: Any
     wall: float
 
 
-def _closed_loop(scenario_name: str, n: int, settings: LevelSetSettings) -> _Loop:
-    """Every plan-making decision of the offline closed loop, timed (module docstring)."""
+def _closed_loop(scenario_name: str, n: int, settings: LevelSetSettings,
+                 tolerance: float | None = None) -> _Loop:
+    """Every plan-making decision of the offline closed loop, timed (module docstring);
+    ``tolerance``: the deviation tolerance [m] instead of the scenario's."""
     from pe_ros.core.capture_game.team_planner import TeamPlanner
     from pe_ros.core.planners import reachability_settings
     from pe_ros.core.sim.closed_loop import simulate
 
     sc = load(scenario_name)
-    planner = TeamPlanner(sc.domain, sc.simulation.capture_radius,
-                          replace(reachability_settings(sc), grid=n), level_set=settings)
+    rs = replace(reachability_settings(sc), grid=n)
+    if tolerance is not None:
+        rs = replace(rs, deviation_tolerance=tolerance)
+    planner = TeamPlanner(sc.domain, sc.simulation.capture_radius, rs, level_set=settings)
     made: list[tuple[float, float, dict[str, int]]] = []
     phases: dict[str, float] = {}
+    each: list[dict[str, float]] = []
 
     class Timed:
         def plan(self, snap, flow, *, upstream=None):  # type: ignore[no-untyped-def]
@@ -247,15 +260,18 @@ def _closed_loop(scenario_name: str, n: int, settings: LevelSetSettings) -> _Loo
             if dec.new_plan:
                 made.append((snap.time, wall, {e: dec.plan.plans[e].result.steps
                                                for e in dec.plan.fresh}))
+                if len(made) > 1:
+                    each.append({})
                 for e in dec.plan.fresh if len(made) > 1 else ():
                     for k in PHASES:
-                        phases[k] = phases.get(k, 0.0) + dec.plan.plans[e].result.timings.get(
-                            k, 0.0)
+                        v = dec.plan.plans[e].result.timings.get(k, 0.0)
+                        phases[k] = phases.get(k, 0.0) + v
+                        each[-1][k] = each[-1].get(k, 0.0) + v
             return dec
 
     tic = time.perf_counter()
     res = simulate(sc, planner=Timed())
-    return _Loop(made, phases, res, time.perf_counter() - tic)
+    return _Loop(made, phases, each, res, time.perf_counter() - tic)
 
 
 def _report_loops(n: int, name: str, loops: list[_Loop]) -> None:
@@ -274,13 +290,19 @@ def _report_loops(n: int, name: str, loops: list[_Loop]) -> None:
     if len(rest):
         print(f"  {len(rest)} in-run replans: median {np.median(rest):.2f} s, "
               f"90 % {np.quantile(rest, 0.9):.2f}, max {rest.max():.2f}, min "
-              f"{rest.min():.2f}, {np.mean(rest <= BUDGET_S):.0%} within {BUDGET_S:g} s; "
+              f"{rest.min():.2f}, {int(np.sum(rest <= BUDGET_S))} of {len(rest)} within "
+              f"{BUDGET_S:g} s; summed {rest.sum():.2f} s; "
               f"teams per replan {max(len(m) for _, _, m in made[1:])} at most; sim times "
               f"between plans {np.round(np.diff([t for t, _, _ in made]), 2).tolist()}")
         phases = {k: float(np.median([lp.phases.get(k, 0.0) for lp in loops]))
                   for k in PHASES}
         print("  in-run replans summed: " + ", ".join(
             f"{k.removesuffix('_secs')} {v:.2f}" for k, v in phases.items()) + " s")
+        worst = int(np.argmax(rest))
+        print(f"  the worst in-run replan (t = {made[1 + worst][0]:.2f} s): " + ", ".join(
+            f"{k.removesuffix('_secs')} "
+            f"{float(np.median([lp.each[worst].get(k, 0.0) for lp in loops])):.2f}"
+            for k in PHASES) + " s")
         print("  (t s, wall s, steps): " + ", ".join(
             f"({t:.2f}, {w:.2f}, {sum(m.values())})"
             for (t, _, m), w in zip(made[1:], rest)))
@@ -336,13 +358,16 @@ def _levers(args: argparse.Namespace, problem: TeamGameProblem,
         if args.accuracy:
             _accuracy(n, variants)
         if args.closed_loop:
-            loops: dict[str, list[_Loop]] = {v: [] for v in variants}
-            if args.whole_start:
-                loops.update({f"{v} whole start": [] for v in variants})
+            tols = args.tolerances or [None]
+            loops: dict[str, list[_Loop]] = {}
             for _ in range(args.loops):                     # interleaved: same load
                 for v, s in variants.items():
-                    loops[v].append(_closed_loop(args.scenario, n, s))
+                    for tol in tols:
+                        name = v if tol is None else f"{v} tolerance {tol:g} m"
+                        loops.setdefault(name, []).append(
+                            _closed_loop(args.scenario, n, s, tol))
                     if args.whole_start:
+                        loops.setdefault(f"{v} whole start", [])
                         with _whole_start():
                             loops[f"{v} whole start"].append(
                                 _closed_loop(args.scenario, n, s))
@@ -369,6 +394,9 @@ def main() -> None:
                         help="with --variants: T_j against the extremals (point capture)")
     parser.add_argument("--closed-loop", action="store_true",
                         help="with --variants: the replans of the offline closed loop")
+    parser.add_argument("--tolerances", type=float, nargs="+", default=None,
+                        help="with --closed-loop: deviation tolerances [m] to play (default: "
+                        "the scenario's)")
     parser.add_argument("--loops", type=int, default=3,
                         help="closed loops per variant (per-decision medians)")
     args = parser.parse_args()

@@ -60,13 +60,17 @@ if TYPE_CHECKING:
 
 
 #: the ``fast`` preset's overrides in 3D (the live replan of chapter 5's games): WENO5 +
-#: TVD-RK2 at CFL 0.75 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells -
-#: the 3D kernels' chunked SIMD path and a fifth fewer steps: faster at 64^3 and nearer
-#: the Zermelo extremals; the re-initialisation every 10 steps is kept (without it the 3D
-#: closed form was farther and no time was won). The measurements: docs/chapter5.md,
-#: "2026-12-18: the live replan" and its second round. 2D keeps the preset as it is.
+#: TVD-RK2 at CFL 0.9 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells -
+#: the 3D kernels' chunked SIMD path and a third fewer steps: faster at 64^3 and nearer
+#: the Zermelo extremals; CFL 0.9 rather than 0.75 because it was as near or nearer both
+#: the extremals and the 3D closed form while taking a sixth fewer steps (1.0 was farther
+#: from the closed form in a drifting flow). The CFL number is on the sum over the axes
+#: (``rate_3d``), so a 1D front sees at most 0.9. The re-initialisation every 10 steps is
+#: kept (without it the 3D closed form was farther and no time was won). The
+#: measurements: docs/chapter5.md, "2026-12-18: the live replan" and the later rounds. 2D
+#: keeps the preset as it is.
 FAST_3D: Mapping[str, object] = MappingProxyType(
-    {"scheme": "weno5", "rk_order": 2, "cfl": 0.75, "band_cells": 5.0})
+    {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_cells": 5.0})
 
 
 @dataclass(frozen=True)
