@@ -41,6 +41,7 @@ import itertools
 import math
 import time as _time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -511,9 +512,12 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
                                                          first[i] not in cps)]
             live += [n + j for j in range(m) if j not in cps and n + j not in live]
             if hists and t >= next_snap - 1e-12:
+                # an undecided pursuer is in every evader's history: stored once this round
+                shared: dict[int, Any] = {}
                 for j, hist in hists.items():
                     hist.append(t, {ids[k]: phis[k] for k in
-                                    [i for i in range(n) if first[i] in (-1, j)] + [n + j]})
+                                    [i for i in range(n) if first[i] in (-1, j)] + [n + j]},
+                                shared)
                 next_snap = t + (settings.history_interval or np.inf)
         if not live:
             break

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from pe_ros.core.capture_game import team_assignment
+from pe_ros.core.capture_game.optimal_paths import FieldHistory, Snapshots
 from pe_ros.core.capture_game.problem import Player
 from pe_ros.core.capture_game.propagation import small_time_front
 from pe_ros.core.capture_game.team_assignment import (
@@ -177,3 +178,37 @@ def test_every_sample_redone_on_the_whole_grid_changes_nothing(monkeypatch) -> N
         assert np.array_equal(getattr(got.entry, name), getattr(ref.entry, name),
                               equal_nan=True)
     assert got.entry.how == ref.entry.how and got.steps == ref.steps
+
+
+def test_sweep_histories_share_a_round_s_snapshots_and_keep_the_paths(monkeypatch) -> None:
+    """The sweep's per-evader histories (each holding every undecided pursuer) store a
+    round's field once (``FieldHistory.append(shared=...)``): fewer snapshots are
+    stored than with the histories apart, and the team game's paths (and all else) equal
+    theirs bit for bit. Catches a memo kept across a step (the propagator recycles its
+    arrays: a later field would be taken for an earlier one) and a memo keyed by name
+    instead of by array."""
+    # both games checkpointed after 14 steps, every pursuer undecided in both histories
+    # until then
+    prob = TeamGameProblem(FLOW, Domain.of(BOX3),
+                           (Player("P1", (0.5, 0.6, 1.5), 2.0),
+                            Player("P2", (3.5, 2.4, 1.5), 2.0),
+                            Player("P3", (2.0, 2.7, 0.5), 1.5)),
+                           (Player("E1", (1.5, 1.5, 1.5), 0.5),
+                            Player("E2", (2.5, 1.5, 1.5), 0.5)), horizon=2.0)
+    stores: list[int] = []
+    real_store = Snapshots._store
+
+    def counted(cls: type, v: np.ndarray) -> object:
+        stores.append(1)
+        return real_store(v)
+    monkeypatch.setattr(Snapshots, "_store", classmethod(counted))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        shared = solve_team_game(prob, BAND, classify=False)
+        n_shared = len(stores)
+        real = FieldHistory.append
+        monkeypatch.setattr(FieldHistory, "append",
+                            lambda self, t, phis, shared=None: real(self, t, phis))
+        apart = solve_team_game(prob, BAND, classify=False)
+    assert 0 < n_shared < len(stores) - n_shared
+    _same_game(shared, apart)
