@@ -115,7 +115,7 @@ class Snapshots(Sequence[NDArray[np.float32]]):
         A float32 or float64 C-contiguous field of 1 to 3 dimensions is scanned and cropped
         by :func:`_scan_box` / :func:`_copy_box` (compiled, the GIL released: one pass for
         the maximum and the box, then a copy of the box alone; the numpy version took a
-        cast, a max and a whole-grid ``nonzero``, ~5x the time at 129^3); any other field,
+        cast, a max and a whole-grid ``nonzero``, ~4x the time at 129^3); any other field,
         one with a NaN or one whose maximum is zero (``max`` of ``-0.0`` and ``0.0`` may
         be either) takes :meth:`_crop`, the reference. Both store the same box, part and
         top, bit for bit (tests/core/capture_game/test_snapshot_store.py).
