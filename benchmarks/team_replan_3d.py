@@ -76,7 +76,8 @@ BUDGET_S = 0.5
 #: solver settings tried for the live 3D replan, as overrides (after --band): ``eno2_rk2``
 #: is the ``fast`` preset as it stands (the live 3D planner's until 2026-12-18);
 #: ``weno5_rk2`` is the planner's ``fast`` in 3D now (``FAST_3D``: the kernels' chunked SIMD
-#: path, ``kernels_3d.stage_3d``, on the 5-cell band at CFL 0.9, fewer steps)
+#: path, ``kernels_3d.stage_3d``, on the 5-cell band at CFL 0.9, fewer steps; 2 stage
+#: threads whatever ``--threads`` says); ``weno5_rk2_t1`` the same on one stage thread
 VARIANTS: dict[str, dict[str, object]] = {
     "eno2_rk2": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0},
     "weno5_rk2": dict(FAST_3D),

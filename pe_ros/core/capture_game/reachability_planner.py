@@ -66,11 +66,15 @@ if TYPE_CHECKING:
 #: the extremals and the 3D closed form while taking a sixth fewer steps (1.0 was farther
 #: from the closed form in a drifting flow). The CFL number is on the sum over the axes
 #: (``rate_3d``), so a 1D front sees at most 0.9. The re-initialisation every 10 steps is
-#: kept (without it the 3D closed form was farther and no time was won). The
-#: measurements: docs/chapter5.md, "2026-12-18: the live replan" and the later rounds. 2D
-#: keeps the preset as it is.
+#: kept (without it the 3D closed form was farther and no time was won). Two stage
+#: threads (the preset has one): since the 3D step deals its phases and RK stages to the
+#: threads in balanced shares they cut the live replan by a third, and the results are
+#: the one thread's bit for bit; in lockstep the other nodes wait for the decision, so the
+#: second thread takes nothing from them (at a real-time factor they share the two cores
+#: with it). The measurements: docs/chapter5.md, "2026-12-18: the live replan" and the
+#: later rounds. 2D keeps the preset as it is.
 FAST_3D: Mapping[str, object] = MappingProxyType(
-    {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_cells": 5.0})
+    {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_cells": 5.0, "threads": 2})
 
 
 @dataclass(frozen=True)
