@@ -159,6 +159,16 @@ def _dilate_interface(kc, box, flags, fi0, fi1, fj0, fj1, fk0, fk1):  # pragma: 
     return idx
 
 
+@nb.njit(inline="always")
+def _mark_pair(ff, bb, q, qq, i, j, k, ii, jj, kk):  # pragma: no cover - compiled
+    """Flag the interface pair ``q``, ``qq`` (flat; (i, j, k), (ii, jj, kk)) and return
+    the bounding box ``bb`` grown to hold both."""
+    ff[q] = 8
+    ff[qq] = 8
+    return (min(bb[0], i, ii), max(bb[1], i, ii), min(bb[2], j, jj), max(bb[3], j, jj),
+            min(bb[4], k, kk), max(bb[5], k, kk))
+
+
 @nb.njit(cache=True, nogil=True)
 def build_band_3d_next(phi, kc, prev, box, flags):  # pragma: no cover - compiled
     """:func:`build_band_3d` of ``phi`` when ``phi`` differs from the field whose band
@@ -184,36 +194,37 @@ def build_band_3d_next(phi, kc, prev, box, flags):  # pragma: no cover - compile
         for j in range(j0, j1):
             for k in range(k0, k1):
                 flags[i, j, k] = 0
-    fi0, fi1, fj0, fj1, fk0, fk1 = nx, -1, ny, -1, nz, -1
+    pf = phi.reshape(-1)
+    ff = flags.reshape(-1)
+    bb = (nx, -1, ny, -1, nz, -1)      # the interface nodes' bounding box (inclusive)
+    i = j = k = 0
+    q_prev = -2
     for m in range(prev.shape[0]):
         q = prev[m]
-        i = q // nyz
-        r = q - i * nyz
-        j = r // nz
-        k = r - j * nz
-        f = phi[i, j, k] > 0.0
-        for a in range(6):
-            ii, jj, kk = i, j, k
-            if a == 0:
-                ii -= 1
-            elif a == 1:
-                ii += 1
-            elif a == 2:
-                jj -= 1
-            elif a == 3:
-                jj += 1
-            elif a == 4:
-                kk -= 1
-            else:
-                kk += 1
-            if not (0 <= ii < nx and 0 <= jj < ny and 0 <= kk < nz):
-                continue
-            if (phi[ii, jj, kk] > 0.0) != f:
-                flags[i, j, k] = 8
-                flags[ii, jj, kk] = 8
-                fi0, fi1 = min(fi0, i, ii), max(fi1, i, ii)
-                fj0, fj1 = min(fj0, j, jj), max(fj1, j, jj)
-                fk0, fk1 = min(fk0, k, kk), max(fk1, k, kk)
+        # (i, j, k) of q: the next node of the same z line, or by division (as stage_3d)
+        if q == q_prev + 1 and k + 1 < nz:
+            k += 1
+        else:
+            i = q // nyz
+            r = q - i * nyz
+            j = r // nz
+            k = r - j * nz
+        q_prev = q
+        f = pf[q] > 0.0
+        # the six neighbours, unrolled (flat offsets); a pair of opposite signs marks both
+        if i > 0 and (pf[q - nyz] > 0.0) != f:
+            bb = _mark_pair(ff, bb, q, q - nyz, i, j, k, i - 1, j, k)
+        if i < nx - 1 and (pf[q + nyz] > 0.0) != f:
+            bb = _mark_pair(ff, bb, q, q + nyz, i, j, k, i + 1, j, k)
+        if j > 0 and (pf[q - nz] > 0.0) != f:
+            bb = _mark_pair(ff, bb, q, q - nz, i, j, k, i, j - 1, k)
+        if j < ny - 1 and (pf[q + nz] > 0.0) != f:
+            bb = _mark_pair(ff, bb, q, q + nz, i, j, k, i, j + 1, k)
+        if k > 0 and (pf[q - 1] > 0.0) != f:
+            bb = _mark_pair(ff, bb, q, q - 1, i, j, k, i, j, k - 1)
+        if k < nz - 1 and (pf[q + 1] > 0.0) != f:
+            bb = _mark_pair(ff, bb, q, q + 1, i, j, k, i, j, k + 1)
+    fi0, fi1, fj0, fj1, fk0, fk1 = bb
     if fi1 < 0:
         for q in range(6):
             box[q] = 0

@@ -179,8 +179,9 @@ def test_band_is_the_chebyshev_dilation_of_the_interface(k) -> None:
     assert len(empty) == 0 and not box.any()
 
 
-@pytest.mark.parametrize("k", [2, 5])
-def test_band_found_from_the_last_band_is_the_box_scans_band(k) -> None:
+@pytest.mark.parametrize("k, centre", [(2, (15.0, 13.0, 16.0)), (5, (15.0, 13.0, 16.0)),
+                                       (5, (1.5, 28.5, 0.5))])
+def test_band_found_from_the_last_band_is_the_box_scans_band(k, centre) -> None:
     """:func:`build_band_3d_next` (the interface found from the last band's nodes, after a
     step that wrote only them) against the brute-force dilation and the box scan of
     :func:`build_band_3d`: the same nodes and box, from stale flags. The written nodes
@@ -188,13 +189,15 @@ def test_band_found_from_the_last_band_is_the_box_scans_band(k) -> None:
     makes in one step but the proof of the search covers - and a second front appears
     inside the last band. Catches interface nodes missed off the last band (the
     6-neighbour of an edge node that changed sign), stale interface bits read in the
-    passes, and a candidate box that is not grown by the neighbours."""
+    passes, and a candidate box that is not grown by the neighbours; the front at a corner
+    of the grid catches a neighbour test across a wall (the interface found from flat
+    offsets)."""
     from pe_ros.core.level_set.narrow_band_3d import build_band_3d_next
 
     rng = np.random.default_rng(3 + k)
     shape = (34, 30, 31)
     g = np.stack(np.meshgrid(*[np.arange(n) for n in shape], indexing="ij"), -1)
-    phi = np.linalg.norm(g - [15.0, 13.0, 16.0], axis=-1) - 8.3
+    phi = np.linalg.norm(g - list(centre), axis=-1) - 8.3
     phi += 0.8 * ndimage.gaussian_filter(rng.normal(size=shape), 2.0)
     flags = np.full(shape, 0xFF, np.uint8)
     box = np.array([0, shape[0], 0, shape[1], 0, shape[2]], np.int64)
