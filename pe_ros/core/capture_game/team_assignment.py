@@ -66,7 +66,7 @@ from .propagation import (
     small_time_front,
     validate,
 )
-from .usable_set import usable_margin_subcell
+from .usable_set import MarginScratch, usable_margin_subcell
 
 #: the assignment rules, by name (the one list: solvers and planners import it)
 RULES = ("prop_5_1", "min_max")
@@ -386,7 +386,15 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
                                 t0, t_init, far=far)
 
     phis = {k: start_field(a, far) for k, a in enumerate(agents)}
-    speed_fields = {k: prop.speed_field(a.max_speed) for k, a in enumerate(agents)}
+    # the speed fields, one per distinct speed (read only, shared by the fronts of that
+    # speed), made in the propagator's threads (each its own array: the loop's result)
+    distinct = sorted({a.max_speed for a in agents})
+    by_speed: dict[float, NDArray[np.float64]] = {}
+
+    def speed_job(q: int) -> None:
+        by_speed[distinct[q]] = prop.speed_field(distinct[q])
+    prop.for_each_front(speed_job, len(distinct))
+    speed_fields = {k: by_speed[a.max_speed] for k, a in enumerate(agents)}
     X = np.array([e.position for e in E], float)
     times = np.full((n, m), np.inf)
     how = [[NOT_REACHED] * m for _ in range(n)]
@@ -447,8 +455,16 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     hists = {j: FieldHistory(grid) for j in range(m)} if checkpoints and store_history \
         else {}
     next_snap = t_init
-    arrival = {k: np.where(phis[k] <= 0, t_init, np.inf) for k in range(n + m)} \
-        if checkpoints else {}
+    arrival: dict[int, NDArray[np.float64]] = {}
+    if checkpoints:                  # in the threads too, a front each
+        first_in = [np.empty(0)] * (n + m)
+
+        def arrive(k: int) -> None:
+            first_in[k] = np.where(phis[k] <= 0, t_init, np.inf)
+        prop.for_each_front(arrive, n + m)
+        arrival = dict(enumerate(first_in))
+    # 3D: the checkpoint tests' buffers kept across the steps (the same values)
+    scratch = MarginScratch() if grid.dimension == 3 else None
     ids = [a.id for a in agents]
 
     def decisions() -> list[int]:
@@ -465,7 +481,7 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         fe, fps = ph[n + j], [ph[i] for i in mem]
         if _uncaught_at(witness[j], fe, fps, r, h):
             return True
-        mm, x, _ = usable_margin_subcell(grid, fe, fps, r)
+        mm, x, _ = usable_margin_subcell(grid, fe, fps, r, scratch=scratch)
         witness[j] = _nearest_node(grid, x)
         return bool(mm < 0.0) and _uncaught_at(witness[j], fe, fps, r, h)
 
