@@ -66,7 +66,7 @@ from .propagation import (
     small_time_front,
     validate,
 )
-from .usable_set import MarginScratch, usable_margin_subcell
+from .usable_set import usable_margin_subcell
 
 #: the assignment rules, by name (the one list: solvers and planners import it)
 RULES = ("prop_5_1", "min_max")
@@ -463,8 +463,6 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
             first_in[k] = np.where(phis[k] <= 0, t_init, np.inf)
         prop.for_each_front(arrive, n + m)
         arrival = dict(enumerate(first_in))
-    # 3D: the checkpoint tests' buffers kept across the steps (the same values)
-    scratch = MarginScratch() if grid.dimension == 3 else None
     ids = [a.id for a in agents]
 
     def decisions() -> list[int]:
@@ -481,7 +479,7 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
         fe, fps = ph[n + j], [ph[i] for i in mem]
         if _uncaught_at(witness[j], fe, fps, r, h):
             return True
-        mm, x, _ = usable_margin_subcell(grid, fe, fps, r, scratch=scratch)
+        mm, x, _ = usable_margin_subcell(grid, fe, fps, r)
         witness[j] = _nearest_node(grid, x)
         return bool(mm < 0.0) and _uncaught_at(witness[j], fe, fps, r, h)
 

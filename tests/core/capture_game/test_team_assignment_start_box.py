@@ -213,37 +213,3 @@ def test_sweep_histories_share_a_round_s_snapshots_and_keep_the_paths(monkeypatc
     assert 0 < n_shared < len(stores) - n_shared
     _same_game(shared, apart)
 
-
-def test_checkpoint_tests_with_kept_buffers_are_the_fresh_ones(monkeypatch) -> None:
-    """The sweep's checkpoint tests (eq. 113's coverage test against every team an evader
-    can still get, 3D) reuse one set of buffers (:class:`~.usable_set.MarginScratch`)
-    across the steps and the evaders, whose teams differ in size: the checkpoints (time,
-    steps, fields, arrival times) and the entry matrix equal those of fresh buffers per
-    test bit for bit. Catches a buffer kept at the shape of another team (a pursuer's
-    rows left over from a larger team would cover the evader)."""
-    prob = _problem(0.0)
-    settings = replace(BAND, history_interval=None)
-    sizes: list[int] = []
-    real = team_assignment.usable_margin_subcell
-
-    def counted(grid, fe, fps, r, **k):
-        if k.get("scratch") is not None:
-            sizes.append(len(fps))
-        return real(grid, fe, fps, r, **k)
-    monkeypatch.setattr(team_assignment, "usable_margin_subcell", counted)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        kept = run_assignment_fronts(prob, settings, table=False, checkpoints=True)
-        monkeypatch.setattr(team_assignment, "MarginScratch", lambda: None)
-        fresh = run_assignment_fronts(prob, settings, table=False, checkpoints=True)
-    assert len(sizes) >= 2 and len(set(sizes)) >= 2         # reused, at two team sizes
-    assert np.array_equal(kept.entry.times, fresh.entry.times) and kept.steps == fresh.steps
-    assert kept.checkpoints is not None and fresh.checkpoints is not None
-    for e, cp in kept.checkpoints.items():
-        other = fresh.checkpoints[e]
-        assert cp is not None and other is not None
-        assert (cp.t, cp.steps) == (other.t, other.steps)
-        assert cp.phis.keys() == other.phis.keys()
-        for k in cp.phis:
-            assert np.array_equal(cp.phis[k], other.phis[k])
-            assert np.array_equal(cp.arrival[k], other.arrival[k])
