@@ -386,14 +386,8 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
                                 t0, t_init, far=far)
 
     phis = {k: start_field(a, far) for k, a in enumerate(agents)}
-    # the speed fields, one per distinct speed (read only, shared by the fronts of that
-    # speed), made in the propagator's threads (each its own array: the loop's result)
-    distinct = sorted({a.max_speed for a in agents})
-    by_speed: dict[float, NDArray[np.float64]] = {}
-
-    def speed_job(q: int) -> None:
-        by_speed[distinct[q]] = prop.speed_field(distinct[q])
-    prop.for_each_front(speed_job, len(distinct))
+    # the speed fields, one per distinct speed (read only: shared by its fronts)
+    by_speed = {u: prop.speed_field(u) for u in dict.fromkeys(a.max_speed for a in agents)}
     speed_fields = {k: by_speed[a.max_speed] for k, a in enumerate(agents)}
     X = np.array([e.position for e in E], float)
     times = np.full((n, m), np.inf)
@@ -455,14 +449,8 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     hists = {j: FieldHistory(grid) for j in range(m)} if checkpoints and store_history \
         else {}
     next_snap = t_init
-    arrival: dict[int, NDArray[np.float64]] = {}
-    if checkpoints:                  # in the threads too, a front each
-        first_in = [np.empty(0)] * (n + m)
-
-        def arrive(k: int) -> None:
-            first_in[k] = np.where(phis[k] <= 0, t_init, np.inf)
-        prop.for_each_front(arrive, n + m)
-        arrival = dict(enumerate(first_in))
+    arrival = {k: np.where(phis[k] <= 0, t_init, np.inf) for k in range(n + m)} \
+        if checkpoints else {}
     ids = [a.id for a in agents]
 
     def decisions() -> list[int]:
