@@ -395,10 +395,10 @@ def run_assignment_fronts(problem: TeamGameProblem, settings: LevelSetSettings, 
     bracket = np.full((n, m, 2), np.nan)
     values = np.full((n, m, 2), np.nan)
     val = np.array([grid.sample(phis[i], X) for i in range(n)]) - r
-    # where a pursuer's boxed start field is not its whole-grid field around an evader's
-    # start, val is only a lower bound there (the box's fill: the section's docstring);
-    # the whole-grid value is computed when it is needed - a start inside (below)
-    # or an entry in the first step (the sign change's interpolation)
+    # where a sample may read the fill of a pursuer's boxed start field (unsure), val is
+    # only a lower bound (_unsure_samples); the whole-grid value is computed where it
+    # decides something - a start inside (below) or an entry in the first step (the sign
+    # change's interpolation reads it)
     unsure = _unsure_samples(grid, [phis[i] for i in range(n)], X, far)
 
     def make_sure(i: int) -> None:
