@@ -117,7 +117,13 @@ def finish_capture_game(problem: CaptureGameProblem, settings: LevelSetSettings,
     # the HJ solution is flat inside a set (not a distance); the magnitude-based tests
     # below (redundancy margin, fronts through X_f) need signed distances (eq. 93)
     tic1 = _time.perf_counter()
-    run.fields_T = {k: run.prop.reinitialize(v.copy(), 30) for k, v in run.fields_T.items()}
+    keys = list(run.fields_T)
+    done: dict[str, NDArray[np.float64]] = {}
+
+    def reinit_at_T(f: int) -> None:   # each field its own copy: in the propagator's threads
+        done[keys[f]] = run.prop.reinitialize(run.fields_T[keys[f]].copy(), 30)
+    run.prop.for_each_front(reinit_at_T, len(keys))
+    run.fields_T = {k: done[k] for k in keys}
     timings["reinit_secs"] = _time.perf_counter() - tic1
     front = {i: float(grid.interpolate(run.fields_T[i], X_f)) - r for i in pids}
     front[problem.evader.id] = float(grid.interpolate(run.fields_T[problem.evader.id], X_f))
