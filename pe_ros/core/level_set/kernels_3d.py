@@ -25,6 +25,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .narrow_band_3d import ijk_after
 from .upwind import derivs_1d, weno5
 
 #: ``beta`` for an unclamped (dense) stage: finite, since the kernels use fastmath
@@ -218,13 +219,7 @@ def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, m0, m1
     wi = wj = wk0 = wk1 = 0            # a pending run of wall nodes (i, j, k0 .. k1 - 1)
     for m in range(m0, m1):
         q = m if dense else idx[m]
-        if q == q_prev + 1 and k + 1 < nz:    # the next node of the same z line
-            k += 1
-        else:
-            i = q // nyz
-            r = q - i * nyz
-            j = r // nz
-            k = r - j * nz
+        i, j, k = ijk_after(q, q_prev, i, j, k, nyz, nz)
         q_prev = q
         if not (chunked and 3 <= i < nx - 3 and 3 <= j < ny - 3 and 3 <= k < nz - 3):
             if wk1 > wk0 and (wi != i or wj != j or wk1 != k):

@@ -160,6 +160,19 @@ def _dilate_interface(kc, box, flags, fi0, fi1, fj0, fj1, fk0, fk1):  # pragma: 
 
 
 @nb.njit(inline="always")
+def ijk_after(q, q_prev, i, j, k, nyz, nz):  # pragma: no cover - compiled
+    """(i, j, k) of the flat C-order index ``q``, given those of ``q_prev`` (the index
+    before it in an ascending walk): the next node of the same z line without the two
+    64-bit divisions, which cost most of a walk over a band's nodes."""
+    if q == q_prev + 1 and k + 1 < nz:
+        return i, j, k + 1
+    i = q // nyz
+    r = q - i * nyz
+    j = r // nz
+    return i, j, r - j * nz
+
+
+@nb.njit(inline="always")
 def _mark_pair(ff, bb, q, qq, i, j, k, ii, jj, kk):  # pragma: no cover - compiled
     """Flag the interface pair ``q``, ``qq`` (flat; (i, j, k), (ii, jj, kk)) and return
     the bounding box ``bb`` grown to hold both."""
@@ -201,14 +214,7 @@ def build_band_3d_next(phi, kc, prev, box, flags):  # pragma: no cover - compile
     q_prev = -2
     for m in range(prev.shape[0]):
         q = prev[m]
-        # (i, j, k) of q: the next node of the same z line, or by division (as stage_3d)
-        if q == q_prev + 1 and k + 1 < nz:
-            k += 1
-        else:
-            i = q // nyz
-            r = q - i * nyz
-            j = r // nz
-            k = r - j * nz
+        i, j, k = ijk_after(q, q_prev, i, j, k, nyz, nz)
         q_prev = q
         f = pf[q] > 0.0
         # the six neighbours, unrolled (flat offsets); a pair of opposite signs marks both
