@@ -60,20 +60,12 @@ if TYPE_CHECKING:
 
 
 #: the ``fast`` preset's overrides in 3D (the live replan of chapter 5's games): WENO5 +
-#: TVD-RK2 at CFL 0.9 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells -
-#: the 3D kernels' chunked SIMD path and a third fewer steps: faster at 64^3 and nearer
-#: the Zermelo extremals; CFL 0.9 rather than 0.75 because it was nearer the extremals at
-#: 64^3 (within 5e-5 s of 0.75's at 33^3) and nearer the 3D closed form while taking a
-#: sixth fewer steps (1.0 was farther from the closed form in a drifting flow). The CFL
-#: number is on the sum over the axes (``rate_3d``), so a 1D front sees at most 0.9. The
-#: re-initialisation every 10 steps is kept (without it the 3D closed form was farther
-#: and no time was won). Two stage
-#: threads (the preset has one): since the 3D step deals its phases and RK stages to the
-#: threads in balanced shares they cut the live replan by 0.66-0.84x, and the results are
-#: the one thread's bit for bit; in lockstep the other nodes wait for the decision, so the
-#: second thread takes nothing from them (at a real-time factor they share the two cores
-#: with it). The measurements: docs/chapter5.md, "2026-12-18: the live replan" and the
-#: later rounds. 2D keeps the preset as it is.
+#: TVD-RK2 at CFL 0.9 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells - the
+#: 3D kernels' chunked SIMD path and fewer steps, nearer the Zermelo extremals at 64^3 and
+#: the 3D closed form (1.0 was farther from it); the re-initialisation every 10 steps kept.
+#: Two stage threads: the results are the one thread's bit for bit, and in lockstep the
+#: other nodes wait for the decision anyway. Measurements: docs/chapter5.md ("2026-12-18"
+#: sections). 2D keeps the preset as it is.
 FAST_3D: Mapping[str, object] = MappingProxyType(
     {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_cells": 5.0, "threads": 2})
 
