@@ -112,7 +112,7 @@ EXACT_LANES = {"nnan", "ninf", "nsz", "arcp"}
 _weno5 = nb.njit(inline="always", fastmath=EXACT_LANES, error_model="numpy")(weno5.py_func)
 
 
-#: interior nodes gathered per chunk (rows of :func:`_chunk_stage`'s ``S``; 128 x 24
+#: nodes gathered per chunk (rows of :func:`_chunk_stage`'s ``S``; 128 x 24
 #: doubles stay in L1)
 CHUNK = 128
 
@@ -149,6 +149,35 @@ def _chunk_stage(S, n, a, dt, h, beta, D, R):  # pragma: no cover - compiled
         # a = 0 leaves v as it is (0 * base = +-0), without a branch in the loop
         v = a * S[23, t] + (1.0 - a) * v
         R[t] = min(max(v, -beta), beta)
+
+
+@nb.njit(inline="always")
+def _gather_ghosts(cur, c, q, i, j, k, mode, S, n):  # pragma: no cover - compiled
+    """Rows 0-17 of ``S[:, n]`` for a node within 3 nodes of a wall: its stencil along each
+    axis directly or, along an axis where it leaves the grid, through the ghost rule
+    (:func:`ghost_3d`, the values :func:`wall_derivs_3d` reads), so that
+    :func:`_chunk_stage` updates it like an interior node."""
+    nx, ny, nz = cur.shape
+    nyz = ny * nz
+    for s in range(3):
+        if 3 <= i < nx - 3:
+            S[s, n] = c[q - (3 - s) * nyz]
+            S[3 + s, n] = c[q + (s + 1) * nyz]
+        else:
+            S[s, n] = ghost_3d(cur, i - 3 + s, j, k, 0, mode)
+            S[3 + s, n] = ghost_3d(cur, i + 1 + s, j, k, 0, mode)
+        if 3 <= j < ny - 3:
+            S[6 + s, n] = c[q - (3 - s) * nz]
+            S[9 + s, n] = c[q + (s + 1) * nz]
+        else:
+            S[6 + s, n] = ghost_3d(cur, i, j - 3 + s, k, 1, mode)
+            S[9 + s, n] = ghost_3d(cur, i, j + 1 + s, k, 1, mode)
+        if 3 <= k < nz - 3:
+            S[12 + s, n] = c[q - (3 - s)]
+            S[15 + s, n] = c[q + (s + 1)]
+        else:
+            S[12 + s, n] = ghost_3d(cur, i, j, k - 3 + s, 2, mode)
+            S[15 + s, n] = ghost_3d(cur, i, j, k + 1 + s, 2, mode)
 
 
 @nb.njit(cache=True, fastmath=True, nogil=True)
@@ -195,10 +224,11 @@ def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, m0, m1
     ``m0 .. m1 - 1``. Other nodes of ``out`` are not touched. ``cur``, ``base``,
     ``speed``, ``out``: grid-shaped; ``w``: ``grid + (3,)``; ``h``: spacing per axis (3,).
 
-    With WENO5 and the upwind flux, nodes at least 3 nodes from every wall are gathered in
-    chunks of :data:`CHUNK` and updated by :func:`_chunk_stage`; the others (and every
-    node of the other schemes) in runs of a z line by :func:`_wall_stage` (the same
-    arithmetic, with the ghost rule where a stencil leaves the grid).
+    With WENO5 and the upwind flux, every node is gathered in chunks of :data:`CHUNK` and
+    updated by :func:`_chunk_stage`, a node within 3 nodes of a wall with its stencil
+    through the ghost rule (:func:`_gather_ghosts`); the nodes of the other schemes go in
+    runs of a z line to :func:`_wall_stage` (the same arithmetic, with the ghost rule where
+    a stencil leaves the grid).
     """
     nx, ny, nz = cur.shape
     nyz = ny * nz
@@ -221,7 +251,7 @@ def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, m0, m1
         q = m if dense else idx[m]
         i, j, k = ijk_after(q, q_prev, i, j, k, nyz, nz)
         q_prev = q
-        if not (chunked and 3 <= i < nx - 3 and 3 <= j < ny - 3 and 3 <= k < nz - 3):
+        if not chunked:
             if wk1 > wk0 and (wi != i or wj != j or wk1 != k):
                 _wall_stage(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, wi, wj,
                             wk0, wk1, out)
@@ -230,13 +260,17 @@ def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, m0, m1
                 wi, wj, wk0, wk1 = i, j, k, k
             wk1 += 1
             continue
+        if 3 <= i < nx - 3 and 3 <= j < ny - 3 and 3 <= k < nz - 3:
+            for s in range(3):
+                S[s, n] = c[q - (3 - s) * nyz]
+                S[3 + s, n] = c[q + (s + 1) * nyz]
+                S[6 + s, n] = c[q - (3 - s) * nz]
+                S[9 + s, n] = c[q + (s + 1) * nz]
+                S[12 + s, n] = c[q - (3 - s)]
+                S[15 + s, n] = c[q + (s + 1)]
+        else:
+            _gather_ghosts(cur, c, q, i, j, k, mode, S, n)
         for s in range(3):
-            S[s, n] = c[q - (3 - s) * nyz]
-            S[3 + s, n] = c[q + (s + 1) * nyz]
-            S[6 + s, n] = c[q - (3 - s) * nz]
-            S[9 + s, n] = c[q + (s + 1) * nz]
-            S[12 + s, n] = c[q - (3 - s)]
-            S[15 + s, n] = c[q + (s + 1)]
             S[19 + s, n] = wf[q, s]
         S[18, n] = c[q]
         S[22, n] = uf[q]

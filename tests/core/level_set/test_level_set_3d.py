@@ -150,6 +150,55 @@ def test_compiled_stage_clamps_to_the_band_level() -> None:
     assert out.max() == 1.5 and out.min() == -1.5
 
 
+@pytest.mark.parametrize("bc", BOUNDARY_CONDITIONS)
+def test_wall_nodes_take_the_chunk_on_their_ghost_filled_stencils(bc) -> None:
+    """WENO5 + upwind: a node within 3 of a wall is updated by the SIMD chunk on its
+    stencil through the ghost rule, bit for bit what :func:`._chunk_stage` gives on the
+    stencil read by :func:`.ghost_3d`; and within 1e-12 of the field's scale of the scalar
+    wall path it took before (that one's fastmath contracts to FMA, the chunk does not)."""
+    from pe_ros.core.level_set.kernels_3d import CHUNK, _chunk_stage, _wall_stage, ghost_3d
+
+    rng = np.random.default_rng(5)
+    shape = (11, 9, 10)
+    nx, ny, nz = shape
+    phi = rng.normal(size=shape).cumsum(axis=0)
+    base = rng.normal(size=shape)
+    w = rng.normal(size=shape + (3,))
+    speed = rng.uniform(0.2, 2.0, size=shape)
+    h = np.array([0.3, 0.2, 0.25])
+    mode, dt, a = BC_CODE[bc], 0.07, 0.75
+    out = np.empty(shape)
+    stage_3d(phi, base, a, dt, speed, w, h, 2, 0, mode, UNCLAMPED, np.empty(0, np.int64), 0,
+             phi.size, out)
+    ii, jj, kk = np.indices(shape)
+    wall = ((np.minimum(ii, nx - 1 - ii) < 3) | (np.minimum(jj, ny - 1 - jj) < 3)
+            | (np.minimum(kk, nz - 1 - kk) < 3))
+    nodes = np.argwhere(wall)
+    S = np.empty((24, len(nodes)))
+    for t, (i, j, k) in enumerate(nodes):
+        for s in range(3):
+            S[s, t] = ghost_3d(phi, i - 3 + s, j, k, 0, mode)
+            S[3 + s, t] = ghost_3d(phi, i + 1 + s, j, k, 0, mode)
+            S[6 + s, t] = ghost_3d(phi, i, j - 3 + s, k, 1, mode)
+            S[9 + s, t] = ghost_3d(phi, i, j + 1 + s, k, 1, mode)
+            S[12 + s, t] = ghost_3d(phi, i, j, k - 3 + s, 2, mode)
+            S[15 + s, t] = ghost_3d(phi, i, j, k + 1 + s, 2, mode)
+        S[18:24, t] = phi[i, j, k], *w[i, j, k], speed[i, j, k], base[i, j, k]
+    direct = np.empty(len(nodes))
+    for t0 in range(0, len(nodes), CHUNK):
+        n = min(CHUNK, len(nodes) - t0)
+        R = np.empty(CHUNK)
+        _chunk_stage(np.ascontiguousarray(S[:, t0:t0 + n]), n, a, dt, h, UNCLAMPED,
+                     np.empty((6, CHUNK)), R)
+        direct[t0:t0 + n] = R[:n]
+    np.testing.assert_array_equal(out[wall], direct)
+    old = np.empty(shape)
+    for i in range(nx):
+        for j in range(ny):
+            _wall_stage(phi, base, a, dt, speed, w, h, 2, 0, mode, UNCLAMPED, i, j, 0, nz, old)
+    assert np.max(np.abs(out - old)[wall]) <= 1e-12 * np.max(np.abs(old))
+
+
 # --- the band ------------------------------------------------------------------------------
 @pytest.mark.parametrize("k", [5, 6, 8])
 def test_band_is_the_chebyshev_dilation_of_the_interface(k) -> None:
