@@ -26,6 +26,7 @@ import time as _time
 import warnings
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
@@ -226,17 +227,43 @@ def validate(problem: CaptureGameProblem, grid: Grid, prop: FrontPropagator) -> 
     """
     check_resolution(np.array([p.position for p in problem.pursuers]),
                      np.array(problem.evader.position), problem.capture_radius, grid.spacing)
-    w_norm = np.linalg.norm(prop.flow_on_grid(problem.t0), axis=-1)
-    wmax = float(np.max(w_norm))
-    slow = [p.id for p in (*problem.pursuers, problem.evader) if p.max_speed <= wmax]
+    players = (*problem.pursuers, problem.evader)
+    w = prop.flow_on_grid(problem.t0)
+    nodes = int(w.size // w.shape[-1])
+    speeds = np.array([p.max_speed for p in players], dtype=float)
+    counts = np.zeros(len(players), np.int64)
+    wmax = float(_flow_speed_stats(np.ascontiguousarray(w, dtype=float).reshape(nodes, -1),
+                                   speeds, counts))
+    slow = [p.id for p in players if p.max_speed <= wmax]
     if slow:
-        frac = {p.id: float(np.mean(w_norm >= p.max_speed))
-                for p in (*problem.pursuers, problem.evader) if p.id in slow}
+        frac = {p.id: float(counts[k] / nodes)
+                for k, p in enumerate(players) if p.id in slow}
         everywhere = [k for k, f in frac.items() if f >= 0.999]
         if everywhere:
             warnings.warn(f"the flow is faster than {', '.join(everywhere)} everywhere in "
                           "the domain: their reachable sets drift away from their starts",
                           FlowFasterThanVehicleWarning, stacklevel=3)
+
+
+@nb.njit(cache=True, nogil=True)
+def _flow_speed_stats(w, speeds, counts):  # pragma: no cover - compiled
+    """``max_X |w(X)|`` over the rows of ``w`` ``(nodes, d)``, and into ``counts[k]`` the
+    number of nodes with ``|w| >= speeds[k]``, in one pass without the grid-sized
+    temporaries. ``|w|`` is ``np.linalg.norm(w, axis=-1)`` bit for bit: the squares summed
+    left to right (numpy's order for a reduction of fewer than 8 terms), then the correctly
+    rounded sqrt; the max propagates a NaN as ``np.max`` does."""
+    wmax = 0.0
+    for i in range(w.shape[0]):
+        s = w[i, 0] * w[i, 0]
+        for c in range(1, w.shape[1]):
+            s += w[i, c] * w[i, c]
+        v = np.sqrt(s)
+        if i == 0 or v > wmax or v != v:   # a NaN stays: nothing compares above it
+            wmax = v
+        for k in range(speeds.size):
+            if v >= speeds[k]:
+                counts[k] += 1
+    return wmax
 
 
 def _nearest_node(grid: Grid, x: NDArray[np.float64]) -> int:

@@ -49,7 +49,7 @@ def polish_patch(fields: NDArray[np.float64], shape: NDArray[np.int64],
     return float(v), x
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _axis_weights(x, lower, spacing, n, w, dw, ii):  # pragma: no cover - compiled
     """Catmull-Rom weights ``w`` and their x-derivatives ``dw`` on the 4 nodes ``ii``
     around ``x`` on one axis; a stencil node beyond the patch is the linear extrapolation
@@ -87,7 +87,7 @@ def _axis_weights(x, lower, spacing, n, w, dw, ii):  # pragma: no cover - compil
         dw[3] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _values_grads(F, r, x, shape, lower, spacing, stride, W, DW, II, fv,
                   gv):  # pragma: no cover - compiled
     """``fv[0] = F[0](x)``, ``fv[m] = r - F[m](x)`` on the Catmull-Rom interpolant and
@@ -127,7 +127,7 @@ def _values_grads(F, r, x, shape, lower, spacing, stride, W, DW, II, fv,
             gv[m, k] = -gv[m, k]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _solve_small(A, b, d, out):  # pragma: no cover - compiled
     """Solve the d x d system ``A out = b`` by Gaussian elimination with partial
     pivoting; False if (nearly) singular."""
@@ -158,7 +158,7 @@ def _solve_small(A, b, d, out):  # pragma: no cover - compiled
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _lp_step(fv, gv, act, n_act, delta, d, s_out):  # pragma: no cover - compiled
     """``min max_j fv[j] + gv[j] . s`` over ``|s|_inf <= delta`` (the ``act`` functions):
     every d-subset of the box faces and break planes is solved, the best feasible vertex
@@ -222,7 +222,7 @@ def _lp_step(fv, gv, act, n_act, delta, d, s_out):  # pragma: no cover - compile
     return best
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _polish(F, r, x, shape, lower, upper, spacing, h, max_iter):  # pragma: no cover
     """Trust-region SLP for ``min_X max_j f_j(X)`` from ``x`` (updated in place, kept in
     the patch); returns the value at the final ``x``."""
@@ -273,7 +273,7 @@ def _polish(F, r, x, shape, lower, upper, spacing, h, max_iter):  # pragma: no c
     return F_x
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _polish_from_node(F, r, node, shape, lower, upper, spacing, offs, h,
                       x_out):  # pragma: no cover - compiled
     """Best multilinear point of ``node + offs`` inside the patch, then :func:`_polish`

@@ -10,6 +10,8 @@ phi_P^i)``, negative while the set is not empty, and where that minimum is attai
 from __future__ import annotations
 
 import functools
+import itertools
+from concurrent.futures import ThreadPoolExecutor
 
 import numba as nb
 import numpy as np
@@ -227,27 +229,64 @@ def usable_margin_subcell(grid: Grid, phi_e: NDArray[np.float64],
     if val <= -win or d > 3:
         return float(val), x, False
     fields = [np.asarray(phi_e), *(np.asarray(p) for p in phi_ps)]
+
+    results: list[tuple[float, NDArray[np.float64]] | None] = [None] * len(cand)
+    order = itertools.count()            # next() is atomic under the GIL
+
+    def polish() -> None:
+        # each thread takes the next unpolished candidate (their costs differ up to ~5x)
+        while (k := next(order)) < len(cand):
+            results[k] = _polish_candidate(grid, fields, int(cand[k]), float(r), offs, h)
+
+    # the candidates' polishes are independent (the kernels release the GIL): here and in
+    # the worker thread at once, then reduced in the original order as before
+    if len(cand) >= 2:
+        other = _POLISH_POOL.submit(polish)
+        polish()
+        if not other.cancel():          # not started (the worker busy elsewhere): not needed
+            other.result()
+    else:
+        polish()
     best_v, best_x = np.inf, x
-    for c in cand:
-        centre = np.array(np.unravel_index(int(c), grid.shape))
-        node, seeds = lower + centre * spacing, offs
-        for _ in range(4):
-            lo_i = np.maximum(centre - PATCH_CELLS, 0)
-            hi_i = np.minimum(centre + PATCH_CELLS + 1, shape)
-            box = tuple(slice(int(a), int(b)) for a, b in zip(lo_i, hi_i))
-            F = np.ascontiguousarray(np.stack([f[box].reshape(-1) for f in fields]),
-                                     dtype=float)
-            p_lower = lower + lo_i * spacing
-            v, xp = polish_patch(F, (hi_i - lo_i).astype(np.int64), p_lower, spacing,
-                                 float(r), node, seeds, h)
-            # near a patch edge that is not the grid's the cubic stencil is extrapolated:
-            # move the patch there and polish on from the point found
-            cells = (xp - p_lower) / spacing
-            edge = ((cells < 2) & (lo_i > 0)) | ((cells > hi_i - lo_i - 3) & (hi_i < shape))
-            if not np.any(edge):
-                break
-            centre = np.rint((xp - lower) / spacing).astype(np.int64)
-            node, seeds = xp, np.zeros((1, d))
+    for res in results:
+        assert res is not None
+        v, xp = res
         if v < best_v:
             best_v, best_x = v, xp
     return float(best_v), best_x, True
+
+
+#: the one worker thread of :func:`usable_margin_subcell`'s polishes (used when there are
+#: at least two candidates; a job never submits another, so concurrent callers only queue,
+#: and a caller whose job has not started polishes every candidate itself)
+_POLISH_POOL = ThreadPoolExecutor(1, thread_name_prefix="polish")
+
+
+def _polish_candidate(grid: Grid, fields: list[NDArray[np.float64]], c: int, r: float,
+                      offs: NDArray[np.float64], h: float
+                      ) -> tuple[float, NDArray[np.float64]]:
+    """:func:`~.subcell_minimax.polish_patch` from node ``c`` (flat index) on the patch
+    around it, moved while the optimum sits near an edge that is not the grid's; the value
+    and the point."""
+    shape, lower, spacing = grid.kernel_args
+    d = grid.dimension
+    centre = np.array(np.unravel_index(c, grid.shape))
+    node, seeds = lower + centre * spacing, offs
+    for _ in range(4):
+        lo_i = np.maximum(centre - PATCH_CELLS, 0)
+        hi_i = np.minimum(centre + PATCH_CELLS + 1, shape)
+        box = tuple(slice(int(a), int(b)) for a, b in zip(lo_i, hi_i))
+        F = np.ascontiguousarray(np.stack([f[box].reshape(-1) for f in fields]),
+                                 dtype=float)
+        p_lower = lower + lo_i * spacing
+        v, xp = polish_patch(F, (hi_i - lo_i).astype(np.int64), p_lower, spacing,
+                             r, node, seeds, h)
+        # near a patch edge that is not the grid's the cubic stencil is extrapolated:
+        # move the patch there and polish on from the point found
+        cells = (xp - p_lower) / spacing
+        edge = ((cells < 2) & (lo_i > 0)) | ((cells > hi_i - lo_i - 3) & (hi_i < shape))
+        if not np.any(edge):
+            break
+        centre = np.rint((xp - lower) / spacing).astype(np.int64)
+        node, seeds = xp, np.zeros((1, d))
+    return v, xp
