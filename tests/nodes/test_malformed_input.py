@@ -282,15 +282,25 @@ sys.exit(common.run_node(Fragile, []))
 def test_run_node_survives_a_callback_that_raises(ros, tmp_path) -> None:
     """Bug caught: any exception a check missed ended the node's process (and under
     ``pe-ros launch`` the run). A node run by ``common.run_node`` in its own process whose
-    callback raises on "bad" must answer the "good" sent after it, and log the traceback."""
+    callback raises on "bad" must answer the "good" sent after it, and log the traceback.
+    The node's two executor threads may answer "good" before the failed "bad" callback's
+    exception reaches the spin loop that logs it, so the test waits for the log line too
+    (its stderr read as it comes) before it stops the node."""
     import subprocess
     import sys
+    import threading
     import time
 
     from std_msgs.msg import String
 
     proc = subprocess.Popen([sys.executable, "-c", _FRAGILE], stderr=subprocess.PIPE,
                             text=True)
+    lines: list[str] = []
+    pipe = proc.stderr
+    assert pipe is not None
+    reader = threading.Thread(target=lambda: lines.extend(iter(pipe.readline, "")),
+                              daemon=True)
+    reader.start()
     try:
         node = ros.node("fragile_client")
         got: list[str] = []
@@ -305,9 +315,15 @@ def test_run_node_survives_a_callback_that_raises(ros, tmp_path) -> None:
         pub.publish(String(data="good"))
         ros.wait_for(lambda: "ok good" in got or proc.poll() is not None, what="ok good")
         assert proc.poll() is None and "ok good" in got
+        ros.wait_for(lambda: "RuntimeError: boom" in "".join(lines) or proc.poll() is not None,
+                     what="the callback's traceback on stderr")
+        assert proc.poll() is None       # still running after logging it
     finally:
-        proc.kill()          # the traceback is already written; SIGTERM costs a 2 s flush
-        _, err = proc.communicate(timeout=20)
+        proc.kill()          # the traceback is written; SIGTERM costs a 2 s flush
+        proc.wait(timeout=20)
+        reader.join(timeout=20)
+        pipe.close()
+    err = "".join(lines)
     assert "a callback failed, the node keeps running" in err and "RuntimeError: boom" in err
 
 
