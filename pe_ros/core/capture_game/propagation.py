@@ -52,6 +52,7 @@ from .usable_set import (
     MarginScratch,
     usable_margin,
     usable_margin_subcell,
+    usable_value_at,
 )
 
 EVADER_MIN_RADIUS_CELLS = 0.75   # > sqrt(2) / 2: a disk this large holds a node in 2D;
@@ -292,6 +293,23 @@ def _uncaught_at(node: int, phi_e: NDArray[np.float64], phi_ps: list[NDArray[np.
     return max(float(phi_e.reshape(-1)[node]), r - cover) <= -POLISH_WINDOW_CELLS * h
 
 
+def _witness_psi(grid: Grid, x_w: NDArray[np.float64], phi_e: NDArray[np.float64],
+                 phi_ps: list[NDArray[np.float64]], r: float) -> float:
+    """The witness of the sub-cell games' test in 3D (:func:`advance_fronts`): ``psi =
+    max(phi_E, r - min_i phi_P^i)`` at the last test's minimiser ``x_w`` on the fields'
+    Catmull-Rom interpolants (:func:`~.usable_set.usable_value_at`), the function the
+    sub-cell test (:func:`~.usable_set.usable_margin_subcell`) minimises.
+
+    The test of a step is the least of the two. ``psi(x_w) < 0`` puts ``x_w`` in the
+    interpolated usable set, which is then not empty (eq. 86): no capture at this step, and
+    the whole-grid test is not run. Otherwise the test runs and the witness replaces its
+    value only if it lies lower, i.e. only where the test's local search (from the
+    lattice's five best nodes) missed a point the witness proves is there; everywhere else
+    the values, the capture step and its secant (T, X_f) are the whole test's, bit for
+    bit."""
+    return usable_value_at(grid, phi_e, phi_ps, r, x_w)
+
+
 def _far_level(problem: CaptureGameProblem, settings: LevelSetSettings,
                prop: FrontPropagator, t_init: float) -> float | None:
     """The level above which :func:`run_fronts`' start fields need not be known, on the 3D
@@ -432,9 +450,12 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
                        grid, prop)
     # 3D: a node of the usable set (the last minimiser's) is a certificate that the next
     # test cannot capture - see _uncaught_at - so the whole-grid test is skipped while it
-    # holds; the 2D games test every step as before
+    # holds; so is the last minimiser itself while it stays in the interpolated usable
+    # set (sub-cell games: _witness_psi). The 2D games test every step as before
     witness = _nearest_node(grid, x_prev) if grid.dimension == 3 else -1
+    x_w = x_prev
     have_prev = True                     # m_prev, x_prev are the last step's test
+    w_prev, xw_prev = np.inf, x_prev     # the last step's psi at its witness point (inf: none)
     prev = phis
     last_report = -1.0
     while t < t_stop - 1e-12:
@@ -460,18 +481,27 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
         t_new = t + dt
         arrival_steps(prop, arrival, prev, phis, order, t, dt)   # in the stage threads
         c2 = tick()
-        tested = not _uncaught_at(witness, phis[ev.id], [phis[i] for i in pids], r,
-                                  grid.min_spacing)
+        fields_p = [phis[i] for i in pids]
+        w_val, xw_used = np.inf, x_w
+        if _uncaught_at(witness, phis[ev.id], fields_p, r, grid.min_spacing):
+            tested = False
+        else:
+            if subcell and witness >= 0:
+                w_val = _witness_psi(grid, x_w, phis[ev.id], fields_p, r)
+            tested = not w_val < 0.0     # < 0: x_w is in the usable set
         if tested:
             m, x = margin(phis)
+            if w_val < m:                # the witness point lies lower than the search's
+                m, x = w_val, x_w
             witness = _nearest_node(grid, x) if witness >= 0 else -1
+            x_w = x
         c3 = tick()
         clock["steps_secs"] += c1 - c0
         clock["arrival_secs"] += c2 - c1
         clock["capture_test_secs"] += c3 - c2
         if tested and m >= 0.0:
-            if not have_prev:            # the last step's test was skipped: the same call
-                m_prev, x_prev = margin(prev)
+            if not have_prev and not subcell:   # the last step's test was skipped: the
+                m_prev, x_prev = margin(prev)      # same call (sub-cell: polished below)
             X_f = x_prev
             if subcell:
                 # the sub-cell margin is minus the inradius of the usable set before T and
@@ -481,6 +511,8 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
                 # polished whatever its size (docs/reachability.md, "Capture time below
                 # the grid scale")
                 m_prev, x_prev = margin(prev, window=np.inf)
+                if w_prev < m_prev:      # as at every step: the lower of it and the witness
+                    m_prev, x_prev = w_prev, xw_prev
             a = -m_prev / (m - m_prev) if m > m_prev else 1.0
             T = t + a * dt
             if subcell:
@@ -493,6 +525,7 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
         if tested:
             m_prev, x_prev = m, x
         have_prev = tested
+        w_prev, xw_prev = w_val, xw_used
         t = t_new
         if progress is not None and (t - t0) / (t_stop - t0) - last_report >= 0.05:
             last_report = (t - t0) / (t_stop - t0)

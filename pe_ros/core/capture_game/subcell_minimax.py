@@ -128,6 +128,21 @@ def _values_grads(F, r, x, shape, lower, spacing, stride, W, DW, II, fv,
 
 
 @nb.njit(cache=True, nogil=True)
+def value_at(F, r, x, shape, lower, spacing):  # pragma: no cover - compiled
+    """``max(f_0, r - f_1, ..., r - f_n)`` at ``x`` on the patch's Catmull-Rom
+    interpolants (:func:`_values_grads`, the function :func:`_polish` minimises)."""
+    d = len(shape)
+    n = F.shape[0]
+    W = np.empty((d, 4))
+    DW = np.empty((d, 4))
+    II = np.empty((d, 4), np.int64)
+    fv = np.empty(n)
+    gv = np.empty((n, d))
+    _values_grads(F, r, x, shape, lower, spacing, strides(shape), W, DW, II, fv, gv)
+    return fv.max()
+
+
+@nb.njit(cache=True, nogil=True)
 def _solve_small(A, b, d, out):  # pragma: no cover - compiled
     """Solve the d x d system ``A out = b`` by Gaussian elimination with partial
     pivoting; False if (nearly) singular."""

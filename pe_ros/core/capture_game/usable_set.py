@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..level_set.grid import Grid, cell_scratch, corner_weights, strides, weighted
-from .subcell_minimax import polish_patch
+from .subcell_minimax import polish_patch, value_at
 
 
 def usable_margin(grid: Grid, phi_e: NDArray[np.float64], phi_ps: list[NDArray[np.float64]],
@@ -254,6 +254,28 @@ def usable_margin_subcell(grid: Grid, phi_e: NDArray[np.float64],
         if v < best_v:
             best_v, best_x = v, xp
     return float(best_v), best_x, True
+
+
+def usable_value_at(grid: Grid, phi_e: NDArray[np.float64],
+                    phi_ps: list[NDArray[np.float64]], r: float, x: NDArray[np.float64]
+                    ) -> float:
+    """``max(phi_E, r - min_i phi_P^i)`` at the point ``x`` on the Catmull-Rom
+    interpolants of the fields, the function :func:`usable_margin_subcell` polishes
+    (:mod:`.subcell_minimax`; beyond a wall the same linear extrapolation). Negative: ``x``
+    is in the interpolated usable set, which is then not empty (eq. 86), so the sub-cell
+    test's minimum there is negative too. Reads the 4^d nodes of ``x``'s stencil only."""
+    shape, lower, spacing = grid.kernel_args
+    s = np.clip((np.asarray(x, float) - lower) / spacing, 0.0, shape - 1.0)
+    i0 = np.minimum(np.floor(s).astype(np.int64), shape - 2)
+    lo_i = np.maximum(i0 - 1, 0)
+    hi_i = np.minimum(i0 + 3, shape)
+    box = tuple(slice(int(a), int(b)) for a, b in zip(lo_i, hi_i))
+    fields = [phi_e, *phi_ps]
+    F = np.empty((len(fields), int(np.prod(hi_i - lo_i))))
+    for m, f in enumerate(fields):
+        F[m] = np.asarray(f)[box].reshape(-1)
+    return float(value_at(F, float(r), np.asarray(x, float), hi_i - lo_i,
+                          lower + lo_i * spacing, spacing))
 
 
 #: the one worker thread of :func:`usable_margin_subcell`'s polishes (used when there are

@@ -168,13 +168,15 @@ def test_a_game_decided_before_its_fronts_start_is_flagged() -> None:
 @pytest.mark.parametrize("v_e", [1.0, 1.9])
 def test_skipped_capture_tests_leave_the_game_unchanged(v_e, monkeypatch) -> None:
     """In 3D the whole-grid capture test is skipped at the steps where a node of the
-    usable set proves it cannot capture (:func:`~.propagation._uncaught_at`): T, X_f and
-    the steps equal those of the game that tests every step, bit for bit, with most tests
-    skipped - under Prop. 4.1 (sub-cell test) and for an evader faster than a pursuer (eq.
-    97, lattice test, whose previous value the secant needs), with 40-50 % of the tests
-    skipped here (more on finer grids, where the usable set is many cells deep). Catches a
-    certificate that skips a step where the test would capture (a late T), and a secant
-    fed the value of an older test than the previous step's."""
+    usable set proves it cannot capture (:func:`~.propagation._uncaught_at`) or, in the
+    sub-cell games, where the last test's minimiser is still in the interpolated usable
+    set (:func:`~.usable_set.usable_value_at` < 0, the witness rule of
+    :func:`~.propagation.advance_fronts`): T, X_f and the steps equal those of the game
+    that tests every step without a witness, bit for bit, with most tests skipped - under
+    Prop. 4.1 (sub-cell test; the witness rule skips more) and for an evader faster than a
+    pursuer (eq. 97, lattice test, whose previous value the secant needs; node rule only).
+    Catches a certificate that skips a step where the test would capture (a late T), and
+    a secant fed the value of an older test than the previous step's."""
     from pe_ros.core.capture_game import propagation
     from pe_ros.core.capture_game.solve import solve_capture_game
 
@@ -190,17 +192,24 @@ def test_skipped_capture_tests_leave_the_game_unchanged(v_e, monkeypatch) -> Non
             return real(*a, **k)
         monkeypatch.setattr(propagation, name, counted)
     runs = []
-    for skip in (True, False):
-        if not skip:
+    for skip in ("both", "node", "none"):
+        if skip == "node":              # no witness point: psi there reads as +inf
+            monkeypatch.setattr(propagation, "_witness_psi", lambda *a: np.inf)
+        if skip == "none":
             monkeypatch.setattr(propagation, "_uncaught_at", lambda *a: False)
         calls["n"] = 0
         res = solve_capture_game(prob, COARSE, classify=False, paths=False)
         assert res.captured
         runs.append((res.capture_time, tuple(res.capture_point), res.steps, calls["n"]))
-    (T, X, steps, n_skip), (T0, X0, steps0, n_all) = runs
-    print(f"v_e={v_e}: T={T:.4f} s, {steps} steps, {n_skip} tests against {n_all}")
-    assert (T, X, steps) == (T0, X0, steps0)
-    assert n_all >= steps and n_skip <= n_all - 10     # the skip did happen
+    (T, X, steps, n_both), (T1, X1, steps1, n_node), (T0, X0, steps0, n_all) = runs
+    print(f"v_e={v_e}: T={T:.4f} s, {steps} steps, {n_both} tests (node rule only "
+          f"{n_node}) against {n_all}")
+    assert (T, X, steps) == (T1, X1, steps1) == (T0, X0, steps0)
+    assert n_all >= steps and n_node <= n_all - 10     # the skip did happen
+    if prob.prop_4_1:                   # the witness point skipped more
+        assert n_both < n_node
+    else:                               # the lattice games have no witness point
+        assert n_both == n_node
 
 
 # the evaders (0.8 m/s) are slower than the flow (1.2 m/s) on purpose: the warning says so
