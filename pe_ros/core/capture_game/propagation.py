@@ -50,6 +50,7 @@ from .problem import (
 from .usable_set import (
     POLISH_WINDOW_CELLS,
     MarginScratch,
+    polish_from_point,
     usable_margin,
     usable_margin_subcell,
     usable_value_at,
@@ -294,20 +295,28 @@ def _uncaught_at(node: int, phi_e: NDArray[np.float64], phi_ps: list[NDArray[np.
 
 
 def _witness_psi(grid: Grid, x_w: NDArray[np.float64], phi_e: NDArray[np.float64],
-                 phi_ps: list[NDArray[np.float64]], r: float) -> float:
-    """The witness of the sub-cell games' test in 3D (:func:`advance_fronts`): ``psi =
-    max(phi_E, r - min_i phi_P^i)`` at the last test's minimiser ``x_w`` on the fields'
-    Catmull-Rom interpolants (:func:`~.usable_set.usable_value_at`), the function the
-    sub-cell test (:func:`~.usable_set.usable_margin_subcell`) minimises.
+                 phi_ps: list[NDArray[np.float64]], r: float
+                 ) -> tuple[float, NDArray[np.float64]]:
+    """The witness of the sub-cell games' test in 3D (:func:`advance_fronts`) and its
+    point: ``psi = max(phi_E, r - min_i phi_P^i)`` on the fields' Catmull-Rom interpolants
+    (:func:`~.usable_set.usable_value_at`, the function the sub-cell test
+    :func:`~.usable_set.usable_margin_subcell` minimises) at the last witness ``x_w`` or,
+    if that is not below 0, at the end of a polish from it
+    (:func:`~.usable_set.polish_from_point`).
 
-    The test of a step is the least of the two. ``psi(x_w) < 0`` puts ``x_w`` in the
-    interpolated usable set, which is then not empty (eq. 86): no capture at this step, and
-    the whole-grid test is not run. Otherwise the test runs and the witness replaces its
-    value only if it lies lower, i.e. only where the test's local search (from the
-    lattice's five best nodes) missed a point the witness proves is there; everywhere else
-    the values, the capture step and its secant (T, X_f) are the whole test's, bit for
-    bit."""
-    return usable_value_at(grid, phi_e, phi_ps, r, x_w)
+    The test of a step is the least of the whole test and the witness. A witness ``< 0``
+    is a point of the interpolated usable set, which is then not empty (eq. 86): no
+    capture at this step, and the whole-grid test is not run. Otherwise the test runs and
+    the witness replaces its value only if it lies lower, i.e. only where the test's local
+    searches (from the lattice's five best nodes) missed a point the witness proves is
+    there; everywhere else the values, the capture step and its secant (T, X_f) are the
+    whole test's, bit for bit."""
+    v = usable_value_at(grid, phi_e, phi_ps, r, x_w)
+    if v < 0.0:
+        return v, x_w
+    # x_w has left the set: the deepest point moves as the pocket closes, so polish from
+    # x_w first (one local search, not five from the whole grid's lattice)
+    return polish_from_point(grid, phi_e, phi_ps, r, x_w)
 
 
 def _far_level(problem: CaptureGameProblem, settings: LevelSetSettings,
@@ -487,7 +496,8 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
             tested = False
         else:
             if subcell and witness >= 0:
-                w_val = _witness_psi(grid, x_w, phis[ev.id], fields_p, r)
+                w_val, x_w = _witness_psi(grid, x_w, phis[ev.id], fields_p, r)
+                xw_used = x_w
             tested = not w_val < 0.0     # < 0: x_w is in the usable set
         if tested:
             m, x = margin(phis)

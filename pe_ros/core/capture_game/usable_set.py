@@ -284,16 +284,34 @@ def usable_value_at(grid: Grid, phi_e: NDArray[np.float64],
 _POLISH_POOL = ThreadPoolExecutor(1, thread_name_prefix="polish")
 
 
+def polish_from_point(grid: Grid, phi_e: NDArray[np.float64],
+                      phi_ps: list[NDArray[np.float64]], r: float, x: NDArray[np.float64]
+                      ) -> tuple[float, NDArray[np.float64]]:
+    """The sub-cell test's polish (:func:`~.subcell_minimax.polish_patch`, on the patch
+    around the node nearest ``x``, moved as the test moves it) started at the point ``x``
+    itself: a local minimum of the interpolated ``psi`` whose value is at most
+    :func:`usable_value_at` there (the descent keeps only steps that lower it); the value
+    and the point."""
+    fields = [np.asarray(phi_e), *(np.asarray(p) for p in phi_ps)]
+    shape, lower, spacing = grid.kernel_args
+    centre = np.clip(np.rint((np.asarray(x, float) - lower) / spacing), 0, shape - 1)
+    c = int(np.ravel_multi_index(tuple(centre.astype(np.int64)), grid.shape))
+    return _polish_candidate(grid, fields, c, float(r), np.zeros((1, grid.dimension)),
+                             grid.min_spacing, start=np.asarray(x, float))
+
+
 def _polish_candidate(grid: Grid, fields: list[NDArray[np.float64]], c: int, r: float,
-                      offs: NDArray[np.float64], h: float
+                      offs: NDArray[np.float64], h: float,
+                      start: NDArray[np.float64] | None = None
                       ) -> tuple[float, NDArray[np.float64]]:
     """:func:`~.subcell_minimax.polish_patch` from node ``c`` (flat index) on the patch
     around it, moved while the optimum sits near an edge that is not the grid's; the value
-    and the point."""
+    and the point. ``start``: begin at this point (then ``offs`` is ``[0]``), not at the
+    node."""
     shape, lower, spacing = grid.kernel_args
     d = grid.dimension
     centre = np.array(np.unravel_index(c, grid.shape))
-    node, seeds = lower + centre * spacing, offs
+    node, seeds = (lower + centre * spacing if start is None else start), offs
     for _ in range(4):
         lo_i = np.maximum(centre - PATCH_CELLS, 0)
         hi_i = np.minimum(centre + PATCH_CELLS + 1, shape)

@@ -194,7 +194,7 @@ def test_skipped_capture_tests_leave_the_game_unchanged(v_e, monkeypatch) -> Non
     runs = []
     for skip in ("both", "node", "none"):
         if skip == "node":              # no witness point: psi there reads as +inf
-            monkeypatch.setattr(propagation, "_witness_psi", lambda *a: np.inf)
+            monkeypatch.setattr(propagation, "_witness_psi", lambda g, x, *a: (np.inf, x))
         if skip == "none":
             monkeypatch.setattr(propagation, "_uncaught_at", lambda *a: False)
         calls["n"] = 0

@@ -12,7 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from pe_ros.core.capture_game.usable_set import usable_margin_subcell, usable_value_at
+from pe_ros.core.capture_game.usable_set import (
+    polish_from_point,
+    usable_margin_subcell,
+    usable_value_at,
+)
 from pe_ros.core.domain import Box
 from pe_ros.core.level_set.grid import Grid
 
@@ -68,3 +72,25 @@ def test_the_sub_cell_minimum_is_not_above_psi_at_its_own_point() -> None:
     m, x, polished = usable_margin_subcell(GRID, phi_e, ps, 0.05)
     assert polished
     assert abs(usable_value_at(GRID, phi_e, ps, 0.05, x) - m) < 1e-12
+
+
+def test_a_polish_from_a_point_goes_down_to_the_pockets_minimum() -> None:
+    """:func:`polish_from_point` from points around a thin pocket (its minimum is a ring
+    about the x axis: no single point): never above ``psi`` at its start, ``psi`` at the
+    point it returns, inside the pocket, and from the whole test's minimiser not above the
+    test's value. Catches a polish started elsewhere than ``x`` (it could end above the
+    start) and a value that is not the returned point's."""
+    pts = GRID.points
+    phi_e = np.linalg.norm(pts - np.array([1.0, 1.5, 1.2]), axis=-1) - 0.5
+    ps = [np.linalg.norm(pts - np.array(c), axis=-1) - 0.42
+          for c in ((0.6, 1.5, 1.2), (1.4, 1.5, 1.2))]
+    r = 0.05
+    m, x_m, _ = usable_margin_subcell(GRID, phi_e, ps, r)
+    rng = np.random.default_rng(5)
+    for x0 in x_m + rng.uniform(-0.15, 0.15, (8, 3)):
+        v, x = polish_from_point(GRID, phi_e, ps, r, x0)
+        assert v <= usable_value_at(GRID, phi_e, ps, r, x0)
+        assert abs(usable_value_at(GRID, phi_e, ps, r, x) - v) < 1e-12
+        assert m - 1e-3 < v < 0.0
+    v, _ = polish_from_point(GRID, phi_e, ps, r, x_m)
+    assert v <= m
