@@ -5,6 +5,15 @@ the scheme: Godunov pseudo-time steps of ``phi_tau + sign(phi_0) (|grad phi| - 1
 with the Russo-Smereka sub-cell fix next to the front). As :func:`.reinitialization.
 reinit_2d`, only the bounding box of the nodes with ``|phi| < band`` is visited and its
 work arrays are that box's size, so a narrow band costs its own box.
+
+Within the box only the nodes with ``|phi_0| < band`` change. They are listed once (flat
+indices into the box's padded copy), split into those next to the front (the sub-cell
+fix: their sign and distance ``phi_0 / |grad phi_0|``, kept) and the others by the sign of
+``phi_0``, and each pseudo-step visits the lists only: it reads one padded copy of the box
+and writes the other (Jacobi: every node reads the previous step), the rest of the two
+copies being the same values of ``phi`` throughout. Per node the arithmetic is the one of
+the box-wide loop it replaced, in the same order, so the result is the same bit for bit
+(tests/core/level_set/test_reinitialization_3d_exact.py pins it against that loop).
 """
 
 from __future__ import annotations
@@ -13,6 +22,10 @@ import numba as nb
 import numpy as np
 
 from .kernels_3d import ghost_3d
+
+#: two flat ranges of nodes off the front closer than this are visited as one (the nodes
+#: between them are computed and discarded: cheaper than a range's start-up)
+SPAN_GAP = 16
 
 
 @nb.njit(inline="always")
@@ -29,29 +42,156 @@ def _slope(fm, f, fp):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True)
-def _fill_box(phi, i0, j0, k0, buf):  # pragma: no cover - compiled
+def _pseudo_step(cur, tmp, sg, q0, q1, sp_lo, near_p, near_s, near_d, nr_lo, na, sa, sb,
+                 hx, hy, hz, dtau, dth):  # pragma: no cover - compiled
+    """One pseudo-step of eq. (93) in place on the padded box ``cur`` (flat, strides
+    ``sa``, ``sb``, 1; uint64 indices), plane ``a = 1 .. na`` after plane: its new values
+    go to ``tmp`` (two planes, ``a`` even / odd), and plane ``a - 1``'s are copied into
+    ``cur`` once plane ``a`` is done (the last plane that reads them), so every node reads
+    the last step's values (Jacobi) with two planes of work space.
+
+    Off the front, on plane ``a``'s flat ranges ``q0[r] <= q < q1[r]`` (``sp_lo[a] <= r <
+    sp_lo[a + 1]``): where ``sg[q]`` is ``s = sign(phi_0)`` (1, -1 or 0), ``f - dtau s
+    (|grad f|_Godunov - 1)`` with the upwind side of ``s`` (``s > 0``: the outward
+    differences, else the inward ones); where it is 2 (next to the front, off the band,
+    padding), ``f`` itself. Branch-free (both sides computed, one selected: the same
+    values) and indexed by unsigned integers (no wrap-around test of a negative index),
+    so the compiler vectorises it. Next to the front (``nr_lo[a] <= n < nr_lo[a + 1]``):
+    the Russo-Smereka step ``f - dtau / h_min (s |f| - d)``, ``d = phi_0 / |grad phi_0|``."""
+    one = nb.uint64(1)
+    for a in range(1, na + 2):
+        if a <= na:
+            off = nb.uint64(a - (a & 1)) * sa     # tmp[q - off]: plane a's half
+            for r in range(sp_lo[a], sp_lo[a + 1]):
+                for q in range(q0[r], q1[r]):
+                    s = np.float64(sg[q])
+                    f = cur[q]
+                    dxm = (f - cur[q - sa]) / hx
+                    dxp = (cur[q + sa] - f) / hx
+                    dym = (f - cur[q - sb]) / hy
+                    dyp = (cur[q + sb] - f) / hy
+                    dzm = (f - cur[q - one]) / hz
+                    dzp = (cur[q + one] - f) / hz
+                    gp = (_sq2(max(dxm, 0.0), min(dxp, 0.0))
+                          + _sq2(max(dym, 0.0), min(dyp, 0.0))
+                          + _sq2(max(dzm, 0.0), min(dzp, 0.0)))
+                    gn = (_sq2(min(dxm, 0.0), max(dxp, 0.0))
+                          + _sq2(min(dym, 0.0), max(dyp, 0.0))
+                          + _sq2(min(dzm, 0.0), max(dzp, 0.0)))
+                    g2 = gp if s > 0 else gn
+                    v = f - dtau * s * (np.sqrt(g2) - 1.0)
+                    tmp[q - off] = f if s > 1.5 else v
+            for n in range(nr_lo[a], nr_lo[a + 1]):
+                q = near_p[n]
+                f = cur[q]
+                tmp[q - off] = f - dth * (near_s[n] * abs(f) - near_d[n])
+        if a > 1:                                   # plane a - 1 is read by no one now
+            off = nb.uint64(a - 1 - ((a - 1) & 1)) * sa
+            for r in range(sp_lo[a - 1], sp_lo[a]):
+                for q in range(q0[r], q1[r]):
+                    cur[q] = tmp[q - off]
+            for n in range(nr_lo[a - 1], nr_lo[a]):
+                q = near_p[n]
+                cur[q] = tmp[q - off]
+
+
+@nb.njit(cache=True, nogil=True)
+def _bounding_box(phi, band):  # pragma: no cover - compiled
+    """``(i0, i1, j0, j1, k0, k1)``: the half-open bounding box of the nodes with
+    ``|phi| < band`` (``i1 <= i0`` if there is none). Per row a branch-free count of
+    them (vectorised), and in a row that has some, its first and last one from either
+    end."""
+    nx, ny, nz = phi.shape
+    i0, i1, j0, j1, k0, k1 = nx, 0, ny, 0, nz, 0
+    for i in range(nx):
+        for j in range(ny):
+            n = 0
+            for k in range(nz):
+                n += 1 if abs(phi[i, j, k]) < band else 0
+            if n == 0:
+                continue
+            i0, i1 = min(i0, i), max(i1, i + 1)
+            j0, j1 = min(j0, j), max(j1, j + 1)
+            if k0 > 0:
+                k = 0
+                while not abs(phi[i, j, k]) < band:
+                    k += 1
+                k0 = min(k0, k)
+            if k1 < nz:
+                k = nz - 1
+                while not abs(phi[i, j, k]) < band:
+                    k -= 1
+                k1 = max(k1, k + 1)
+    return i0, i1, j0, j1, k0, k1
+
+
+@nb.njit(inline="always")
+def _fill_node(phi, i0, j0, k0, buf, a, b, c):  # pragma: no cover - compiled
     """``buf[a, b, c] = phi[i0 - 1 + a, j0 - 1 + b, k0 - 1 + c]``, the state-constraint
     ghost (:func:`.boundary.pad`, one node) where one index is beyond a wall; nodes beyond
     two walls are never read by the axis-aligned stencils and are left alone."""
     nx, ny, nz = phi.shape
+    i, j, k = i0 - 1 + a, j0 - 1 + b, k0 - 1 + c
+    oi = i < 0 or i >= nx
+    oj = j < 0 or j >= ny
+    ok = k < 0 or k >= nz
+    if not (oi or oj or ok):
+        buf[a, b, c] = phi[i, j, k]
+    elif oi and not (oj or ok):
+        buf[a, b, c] = ghost_3d(phi, i, j, k, 0, 0)
+    elif oj and not (oi or ok):
+        buf[a, b, c] = ghost_3d(phi, i, j, k, 1, 0)
+    elif ok and not (oi or oj):
+        buf[a, b, c] = ghost_3d(phi, i, j, k, 2, 0)
+
+
+@nb.njit(cache=True, nogil=True)
+def _fill_ghosts(phi, i0, j0, k0, buf):  # pragma: no cover - compiled
+    """The layers of the padded box ``buf`` beyond a wall (:func:`_fill_node` there: the
+    ghosts of the current ``phi``); nothing if the box touches no wall."""
+    nx, ny, nz = phi.shape
     ba, bb, bc = buf.shape
-    for a in range(ba):
-        i = i0 - 1 + a
-        oi = i < 0 or i >= nx
-        for b in range(bb):
-            j = j0 - 1 + b
-            oj = j < 0 or j >= ny
-            for c in range(bc):
-                k = k0 - 1 + c
-                ok = k < 0 or k >= nz
-                if not (oi or oj or ok):
-                    buf[a, b, c] = phi[i, j, k]
-                elif oi and not (oj or ok):
-                    buf[a, b, c] = ghost_3d(phi, i, j, k, 0, 0)
-                elif oj and not (oi or ok):
-                    buf[a, b, c] = ghost_3d(phi, i, j, k, 1, 0)
-                elif ok and not (oi or oj):
-                    buf[a, b, c] = ghost_3d(phi, i, j, k, 2, 0)
+    for a in (0, ba - 1):
+        if i0 - 1 + a < 0 or i0 - 1 + a >= nx:
+            for b in range(bb):
+                for c in range(bc):
+                    _fill_node(phi, i0, j0, k0, buf, a, b, c)
+    for b in (0, bb - 1):
+        if j0 - 1 + b < 0 or j0 - 1 + b >= ny:
+            for a in range(ba):
+                for c in range(bc):
+                    _fill_node(phi, i0, j0, k0, buf, a, b, c)
+    for c in (0, bc - 1):
+        if k0 - 1 + c < 0 or k0 - 1 + c >= nz:
+            for a in range(ba):
+                for b in range(bb):
+                    _fill_node(phi, i0, j0, k0, buf, a, b, c)
+
+
+@nb.njit(cache=True, nogil=True)
+def _fill_box(phi, i0, j0, k0, buf):  # pragma: no cover - compiled
+    """``buf[a, b, c] = phi[i0 - 1 + a, j0 - 1 + b, k0 - 1 + c]`` with the ghosts beyond
+    the walls (:func:`_fill_node` for every node; the nodes inside the grid copied row by
+    row without the tests)."""
+    nx, ny, nz = phi.shape
+    ba, bb, bc = buf.shape
+    ia, ib = max(i0 - 1, 0), min(i0 - 1 + ba, nx)
+    ja, jb = max(j0 - 1, 0), min(j0 - 1 + bb, ny)
+    ka, kb = max(k0 - 1, 0), min(k0 - 1 + bc, nz)
+    for i in range(ia, ib):
+        for j in range(ja, jb):
+            for k in range(ka, kb):
+                buf[i - i0 + 1, j - j0 + 1, k - k0 + 1] = phi[i, j, k]
+    _fill_ghosts(phi, i0, j0, k0, buf)
+
+
+@nb.njit(cache=True, nogil=True)
+def _write_box(src, i0, j0, k0, na, nb_, nc, phi):  # pragma: no cover - compiled
+    """``phi[i0 + a, j0 + b, k0 + c] = src[a + 1, b + 1, c + 1]`` over the box."""
+    for a in range(na):
+        for b in range(nb_):
+            for c in range(nc):
+                phi[i0 + a, j0 + b, k0 + c] = src[a + 1, b + 1, c + 1]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -63,77 +203,82 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
     hx, hy, hz = h[0], h[1], h[2]
     hmin = min(hx, hy, hz)
     dtau = 0.45 / (1.0 / hx + 1.0 / hy + 1.0 / hz)
-    i0, i1, j0, j1, k0, k1 = nx, 0, ny, 0, nz, 0
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                if abs(phi[i, j, k]) < band:
-                    i0, i1 = min(i0, i), max(i1, i + 1)
-                    j0, j1 = min(j0, j), max(j1, j + 1)
-                    k0, k1 = min(k0, k), max(k1, k + 1)
+    dth = dtau / hmin
+    i0, i1, j0, j1, k0, k1 = _bounding_box(phi, band)
     if i1 <= i0:
         return phi
-    # the box and one node around it (neighbours, or ghosts beyond a wall): index a of buf
-    # is node i0 - 1 + a
-    buf = np.zeros((i1 - i0 + 2, j1 - j0 + 2, k1 - k0 + 2))
-    _fill_box(phi, i0, j0, k0, buf)
-    phi0 = buf.copy()
+    # the box and one node around it (neighbours, or ghosts beyond a wall): index a of the
+    # padded box is node i0 - 1 + a; two copies, flat (C order), strides sa, sb, 1
     na, nb_, nc = i1 - i0, j1 - j0, k1 - k0
-    near = np.zeros((na, nb_, nc), np.bool_)
-    dist = np.zeros((na, nb_, nc))
+    ba, bb, bc = na + 2, nb_ + 2, nc + 2
+    sa, sb = bb * bc, bc
+    cur = np.zeros(ba * bb * bc)
+    cur3 = cur.reshape((ba, bb, bc))
+    _fill_box(phi, i0, j0, k0, cur3)
+    walls = i0 == 0 or i1 == nx or j0 == 0 or j1 == ny or k0 == 0 or k1 == nz
+    # the nodes that move (|phi_0| < band, NaN included as in the box-wide loop): those
+    # next to the front (a sign change to a neighbour) listed with sign and sub-cell
+    # distance; the others marked by s = sign(phi_0) in sg (2 elsewhere) and covered by
+    # flat ranges, one per row of the box from its first to its last such node, a range
+    # joined to the previous one of its plane across a gap of at most SPAN_GAP nodes
+    m = na * nb_ * nc
+    near_p = np.empty(m, np.uint64)
+    near_s = np.empty(m)
+    near_d = np.empty(m)
+    sg = np.full(ba * bb * bc, 2, np.int8)
+    q0 = np.empty(na * nb_, np.uint64)
+    q1 = np.empty(na * nb_, np.uint64)
+    sp_lo = np.zeros(na + 2, np.int64)
+    nr_lo = np.zeros(na + 2, np.int64)
+    n_near = n_span = 0
     for a in range(1, na + 1):
+        sp_lo[a], nr_lo[a] = n_span, n_near
+        end = -SPAN_GAP - 1
         for b in range(1, nb_ + 1):
+            p = a * sa + b * sb
+            first = last = -1
             for c in range(1, nc + 1):
-                f = phi0[a, b, c]
+                q = p + c
+                f = cur[q]
                 if abs(f) >= band:
                     continue
-                fxm, fxp = phi0[a - 1, b, c], phi0[a + 1, b, c]
-                fym, fyp = phi0[a, b - 1, c], phi0[a, b + 1, c]
-                fzm, fzp = phi0[a, b, c - 1], phi0[a, b, c + 1]
+                s = 1.0 if f > 0 else (-1.0 if f < 0 else 0.0)
+                fxm, fxp = cur[q - sa], cur[q + sa]
+                fym, fyp = cur[q - sb], cur[q + sb]
+                fzm, fzp = cur[q - 1], cur[q + 1]
                 if (f * fxm < 0 or f * fxp < 0 or f * fym < 0 or f * fyp < 0
                         or f * fzm < 0 or f * fzp < 0):
-                    near[a - 1, b - 1, c - 1] = True
                     dx = _slope(fxm, f, fxp) / hx
                     dy = _slope(fym, f, fyp) / hy
                     dz = _slope(fzm, f, fzp) / hz
-                    dist[a - 1, b - 1, c - 1] = f / np.sqrt(dx * dx + dy * dy + dz * dz)
-    new = np.empty((na, nb_, nc))
-    for a in range(na):
-        for b in range(nb_):
-            for c in range(nc):
-                new[a, b, c] = phi0[a + 1, b + 1, c + 1]
+                    near_p[n_near] = q
+                    near_s[n_near] = s
+                    near_d[n_near] = f / np.sqrt(dx * dx + dy * dy + dz * dz)
+                    n_near += 1
+                else:
+                    sg[q] = 1 if s > 0 else (-1 if s < 0 else 0)
+                    if first < 0:
+                        first = q
+                    last = q
+            if first < 0:
+                continue
+            if first - end <= SPAN_GAP:
+                q1[n_span - 1] = last + 1
+            else:
+                q0[n_span], q1[n_span] = first, last + 1
+                n_span += 1
+            end = last + 1
+    sp_lo[na + 1], nr_lo[na + 1] = n_span, n_near
+    tmp = np.empty(2 * sa)
+    usa, usb = nb.uint64(sa), nb.uint64(sb)
     for it in range(iterations):
-        if it > 0:
-            _fill_box(phi, i0, j0, k0, buf)
-        for a in range(1, na + 1):
-            for b in range(1, nb_ + 1):
-                for c in range(1, nc + 1):
-                    f0 = phi0[a, b, c]
-                    if abs(f0) >= band:
-                        continue
-                    f = buf[a, b, c]
-                    s = 1.0 if f0 > 0 else (-1.0 if f0 < 0 else 0.0)
-                    if near[a - 1, b - 1, c - 1]:
-                        new[a - 1, b - 1, c - 1] = f - dtau / hmin * (
-                            s * abs(f) - dist[a - 1, b - 1, c - 1])
-                        continue
-                    dxm = (f - buf[a - 1, b, c]) / hx
-                    dxp = (buf[a + 1, b, c] - f) / hx
-                    dym = (f - buf[a, b - 1, c]) / hy
-                    dyp = (buf[a, b + 1, c] - f) / hy
-                    dzm = (f - buf[a, b, c - 1]) / hz
-                    dzp = (buf[a, b, c + 1] - f) / hz
-                    if s > 0:
-                        g2 = (_sq2(max(dxm, 0.0), min(dxp, 0.0))
-                              + _sq2(max(dym, 0.0), min(dyp, 0.0))
-                              + _sq2(max(dzm, 0.0), min(dzp, 0.0)))
-                    else:
-                        g2 = (_sq2(min(dxm, 0.0), max(dxp, 0.0))
-                              + _sq2(min(dym, 0.0), max(dyp, 0.0))
-                              + _sq2(min(dzm, 0.0), max(dzp, 0.0)))
-                    new[a - 1, b - 1, c - 1] = f - dtau * s * (np.sqrt(g2) - 1.0)
-        for a in range(na):
-            for b in range(nb_):
-                for c in range(nc):
-                    phi[i0 + a, j0 + b, k0 + c] = new[a, b, c]
+        if it > 0 and walls:
+            # the ghosts of the wall layers from the last step's phi, as the box-wide loop
+            # refilled them
+            _write_box(cur3, i0, j0, k0, na, nb_, nc, phi)
+            _fill_ghosts(phi, i0, j0, k0, cur3)
+        _pseudo_step(cur, tmp, sg, q0, q1, sp_lo, near_p, near_s, near_d, nr_lo, na, usa,
+                     usb, hx, hy, hz, dtau, dth)
+    if iterations > 0:
+        _write_box(cur3, i0, j0, k0, na, nb_, nc, phi)
     return phi
