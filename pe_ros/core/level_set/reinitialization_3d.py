@@ -186,12 +186,44 @@ def _fill_box(phi, i0, j0, k0, buf):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True)
-def _write_box(src, i0, j0, k0, na, nb_, nc, phi):  # pragma: no cover - compiled
-    """``phi[i0 + a, j0 + b, k0 + c] = src[a + 1, b + 1, c + 1]`` over the box."""
-    for a in range(na):
-        for b in range(nb_):
-            for c in range(nc):
-                phi[i0 + a, j0 + b, k0 + c] = src[a + 1, b + 1, c + 1]
+def _write_rows(cur3, i0, j0, k0, nb_, rlo, rhi, phi):  # pragma: no cover - compiled
+    """``phi[i0 + a, j0 + b, k] = cur3[a + 1, b + 1, k - k0 + 1]`` for ``rlo[r] <= k <
+    rhi[r]``, ``r = a nb_ + b``: each row of the box from its first to its last moving
+    node (the others hold ``phi``'s values)."""
+    for r in range(rlo.size):
+        a, b = r // nb_, r % nb_
+        for k in range(rlo[r], rhi[r]):
+            phi[i0 + a, j0 + b, k] = cur3[a + 1, b + 1, k - k0 + 1]
+
+
+@nb.njit(cache=True, nogil=True)
+def _write_sub(cur3, i0, j0, k0, ia, ib, ja, jb, ka, kb, phi):  # pragma: no cover - compiled
+    """``phi[i, j, k] = cur3[i - i0 + 1, j - j0 + 1, k - k0 + 1]`` on ``[ia, ib) x [ja, jb)
+    x [ka, kb)`` (grid indices, inside the box)."""
+    for i in range(ia, ib):
+        for j in range(ja, jb):
+            for k in range(ka, kb):
+                phi[i, j, k] = cur3[i - i0 + 1, j - j0 + 1, k - k0 + 1]
+
+
+@nb.njit(cache=True, nogil=True)
+def _write_wall_layers(cur3, i0, i1, j0, j1, k0, k1, phi):  # pragma: no cover - compiled
+    """The box's nodes in the two layers next to each wall it touches into ``phi``: all
+    that :func:`_fill_ghosts` reads (``ghost_3d``'s ``p[0], p[1]`` / ``p[n - 1], p[n -
+    2]`` along the axis; the other nodes it reads are off the box, unchanged)."""
+    nx, ny, nz = phi.shape
+    if i0 == 0:
+        _write_sub(cur3, i0, j0, k0, 0, min(2, i1), j0, j1, k0, k1, phi)
+    if i1 == nx:
+        _write_sub(cur3, i0, j0, k0, max(nx - 2, i0), nx, j0, j1, k0, k1, phi)
+    if j0 == 0:
+        _write_sub(cur3, i0, j0, k0, i0, i1, 0, min(2, j1), k0, k1, phi)
+    if j1 == ny:
+        _write_sub(cur3, i0, j0, k0, i0, i1, max(ny - 2, j0), ny, k0, k1, phi)
+    if k0 == 0:
+        _write_sub(cur3, i0, j0, k0, i0, i1, j0, j1, 0, min(2, k1), phi)
+    if k1 == nz:
+        _write_sub(cur3, i0, j0, k0, i0, i1, j0, j1, max(nz - 2, k0), nz, phi)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -229,6 +261,8 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
     q0 = np.empty(na * nb_, np.uint64)
     q1 = np.empty(na * nb_, np.uint64)
     sp_lo = np.zeros(na + 2, np.int64)
+    rlo = np.zeros(na * nb_, np.int64)        # row a nb_ + b: its moving nodes' k range
+    rhi = np.zeros(na * nb_, np.int64)
     nr_lo = np.zeros(na + 2, np.int64)
     n_near = n_span = 0
     for a in range(1, na + 1):
@@ -237,11 +271,15 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
         for b in range(1, nb_ + 1):
             p = a * sa + b * sb
             first = last = -1
+            r = (a - 1) * nb_ + b - 1
             for c in range(1, nc + 1):
                 q = p + c
                 f = cur[q]
                 if abs(f) >= band:
                     continue
+                if rhi[r] == 0:
+                    rlo[r] = k0 - 1 + c
+                rhi[r] = k0 + c
                 s = 1.0 if f > 0 else (-1.0 if f < 0 else 0.0)
                 fxm, fxp = cur[q - sa], cur[q + sa]
                 fym, fyp = cur[q - sb], cur[q + sb]
@@ -275,10 +313,10 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
         if it > 0 and walls:
             # the ghosts of the wall layers from the last step's phi, as the box-wide loop
             # refilled them
-            _write_box(cur3, i0, j0, k0, na, nb_, nc, phi)
+            _write_wall_layers(cur3, i0, i1, j0, j1, k0, k1, phi)
             _fill_ghosts(phi, i0, j0, k0, cur3)
         _pseudo_step(cur, tmp, sg, q0, q1, sp_lo, near_p, near_s, near_d, nr_lo, na, usa,
                      usb, hx, hy, hz, dtau, dth)
     if iterations > 0:
-        _write_box(cur3, i0, j0, k0, na, nb_, nc, phi)
+        _write_rows(cur3, i0, j0, k0, nb_, rlo, rhi, phi)
     return phi
