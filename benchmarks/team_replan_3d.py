@@ -16,7 +16,8 @@ this is the rate at which the planner keeps up with a 1x real-time simulation).
 Where the time goes is printed per grid from the solver's own timings (summed over the
 teams): the front steps, the capture test, the arrival times, re-initialisation at T,
 classification and paths, with the live planner's settings for ``--preset``
-(``ReachabilityPlannerSettings.level_set``: in 3D ``fast`` is ``FAST_3D``, WENO5 + RK2);
+(``ReachabilityPlannerSettings.level_set``: in 3D ``fast`` is ``FAST_3D``, WENO5 + RK3 at
+CFL 1.0 of the directional rate);
 ``--band`` / ``--threads`` override its band and threads.
 
 Usage: ``python benchmarks/team_replan_3d.py [--grids 33 49 64] [--repeats 5] [--band 5]
@@ -25,14 +26,15 @@ Usage: ``python benchmarks/team_replan_3d.py [--grids 33 49 64] [--repeats 5] [-
 The live replan's levers (issue 13, goal b; docs/chapter5.md "2026-12-18: the live
 replan"), each in one run against the settings the live planner had before (``eno2_rk2``):
 
-* ``--variants eno2_rk2 weno5_rk2``: the replan from the initial state with other solver
+* ``--variants weno5_rk3_dir weno5_rk2``: the replan from the initial state with other solver
   settings (:data:`VARIANTS`), interleaved repeats, the ratio to the first variant;
   ``--concurrent`` adds the two team games solved at once on two Python threads of one
   stage thread each (the kernels release the GIL).
 * ``--accuracy``: each variant's T_j in the point-capture hurricane (chapter5_hurricane)
   against the Zermelo extremals' meeting of the same team's fronts
   (:func:`~pe_ros.core.capture_game.zermelo_shooting.fronts_meet`, started from the level
-  set's X_f and T: an independent method, nothing shared but the flow).
+  set's X_f and T: an independent method, nothing shared but the flow), and
+  ``--battery`` (30) capture times against the closed form in random uniform flows.
 * ``--closed-loop``: the replans a live run really makes - the offline closed loop
   (:func:`~pe_ros.core.sim.closed_loop.simulate`) of the scenario with the team planner at
   the grid, every decision that made a plan timed: the first plan (at t0, with the team
@@ -73,25 +75,36 @@ from pe_ros.solvers.reach import grid_shape
 
 BUDGET_S = 0.5
 
+#: FAST_3D until 2026-12-18's fourth round: WENO5 + TVD-RK2 at CFL 0.9 of the axis rate
+_RK2: dict[str, object] = {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_cells": 5.0,
+                           "threads": 2}
+
 #: solver settings tried for the live 3D replan, as overrides (after --band): ``eno2_rk2``
 #: is the ``fast`` preset as it stands (the live 3D planner's until 2026-12-18);
-#: ``weno5_rk2`` is the planner's ``fast`` in 3D now (``FAST_3D``: the kernels' chunked SIMD
-#: path, ``kernels_3d.stage_3d``, on the 5-cell band at CFL 0.9, fewer steps; 2 stage
-#: threads whatever ``--threads`` says); ``weno5_rk2_t1`` the same on one stage thread
+#: ``weno5_rk3_dir`` is the planner's ``fast`` in 3D now (``FAST_3D``: the kernels' chunked
+#: SIMD path, ``kernels_3d.stage_3d``, on the 5-cell band, TVD-RK3 at CFL 1.0 of the
+#: directional rate; 2 stage threads whatever ``--threads`` says); ``weno5_rk2`` the
+#: setting it replaced (RK2 at CFL 0.9 of the axis rate), ``weno5_rk2_t1`` that on one
+#: stage thread
 VARIANTS: dict[str, dict[str, object]] = {
     "eno2_rk2": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0},
-    "weno5_rk2": dict(FAST_3D),
+    "weno5_rk3_dir": dict(FAST_3D),
+    "weno5_rk2": dict(_RK2),
     # the live planner's solver before 2026-12-18 exactly (the preset's one stage thread)
     "eno2_rk2_t1": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0,
                     "threads": 1},
-    "weno5_rk2_t1": {**FAST_3D, "threads": 1},
+    "weno5_rk2_t1": {**_RK2, "threads": 1},
     # the live planner's solver before 2026-12-18's second round (re-initialised every 10
-    # steps, the preset's) and without re-initialisation during the steps (FAST_3D's now)
-    "weno5_rk2_t1_r10": {**FAST_3D, "threads": 1, "reinit_every": 10},
-    "weno5_rk2_t1_r0": {**FAST_3D, "threads": 1, "reinit_every": 0},
-    # FAST_3D's CFL before 2026-12-18's third round (0.75; now 0.9) and a larger one
-    "weno5_rk2_t1_cfl075": {**FAST_3D, "threads": 1, "cfl": 0.75},
-    "weno5_rk2_t1_cfl1": {**FAST_3D, "threads": 1, "cfl": 1.0},
+    # steps, the preset's) and without re-initialisation during the steps
+    "weno5_rk2_t1_r10": {**_RK2, "threads": 1, "reinit_every": 10},
+    "weno5_rk2_t1_r0": {**_RK2, "threads": 1, "reinit_every": 0},
+    # the RK2 CFL before 2026-12-18's third round (0.75; then 0.9) and a larger one
+    "weno5_rk2_t1_cfl075": {**_RK2, "threads": 1, "cfl": 0.75},
+    "weno5_rk2_t1_cfl1": {**_RK2, "threads": 1, "cfl": 1.0},
+    # the fourth round's two levers one at a time: the directional rate with RK2, RK3 at
+    # CFL 0.9 of it
+    "weno5_rk2_dir": {**_RK2, "cfl_rate": "directional"},
+    "weno5_rk3_dir09": {**FAST_3D, "cfl": 0.9},
 }
 
 
@@ -167,6 +180,42 @@ def _accuracy(n: int, settings: dict[str, LevelSetSettings]) -> None:
                        f"{', '.join(p.id for p in active)}; active "
                        f"{', '.join(p for p, r in res.roles.items() if r == Role.ACTIVE)})")
         print(f"  {name:<10} " + "; ".join(row))
+
+
+def _battery(cases: int, grid: int, variants: dict[str, dict[str, object]]) -> None:
+    """The capture time against the closed form T = (|d| - r) / (u - v) (one pursuer,
+    2 m/s, one evader, 1 m/s, 1 m apart, r = 0.25 m, T = 0.75 s: the balls about the
+    drifting starts) in ``cases`` uniform flows (|w_i| <= 0.3 m/s) and directions d drawn
+    at random (seed 1), on the 4 x 3 x 3 m box at ``grid`` nodes on its long axis
+    (test_team_planner.py's problem): RMS and max |T - 0.75|, the mean error, the steps."""
+    from pe_ros.core.capture_game.problem import problem_from_arrays
+    from pe_ros.core.domain import Box
+    from pe_ros.core.flow.flow_models import build_flow
+
+    box = Box((0.0, 0.0, 0.0), (4.0, 3.0, 3.0))
+    base = ReachabilityPlannerSettings(grid=grid).level_set(box)
+    rng = np.random.default_rng(1)
+    errs: dict[str, list[float]] = {v: [] for v in variants}
+    steps: dict[str, list[int]] = {v: [] for v in variants}
+    for _ in range(cases):
+        w = rng.uniform(-0.3, 0.3, 3)
+        d = rng.standard_normal(3)
+        d /= np.linalg.norm(d)
+        mid = np.array([2.0, 1.5, 1.5]) - 0.375 * w      # capture near the box's centre
+        prob = problem_from_arrays(build_flow("uniform", {"velocity": list(w)}), box,
+                                   [tuple(mid - 0.5 * d)], 2.0, tuple(mid + 0.5 * d), 1.0,
+                                   horizon=3.0, capture_radius=0.25)
+        for v, kw in variants.items():
+            res = solve_capture_game(prob, replace(base, **kw), paths=False)
+            assert res.capture_time is not None
+            errs[v].append(res.capture_time - 0.75)
+            steps[v].append(res.steps)
+    print(f"closed-form battery ({cases} uniform flows and directions, {grid} nodes on the "
+          "long axis, T = 0.75 s): T - T_exact")
+    for v in variants:
+        e = np.array(errs[v])
+        print(f"  {v:<16} RMS {np.sqrt(np.mean(e ** 2)):.5f} s, max {np.abs(e).max():.5f} s,"
+              f" mean {e.mean():+.5f} s, steps {np.mean(steps[v]):.1f}")
 
 
 def _start_fields(problem: TeamGameProblem, teams: dict[str, tuple[str, ...]],
@@ -358,6 +407,7 @@ def _levers(args: argparse.Namespace, problem: TeamGameProblem,
             _start_fields(problem, teams, variants[args.variants[0]], args.repeats)
         if args.accuracy:
             _accuracy(n, variants)
+            _battery(args.battery, 41, {v: VARIANTS[v] for v in args.variants})
         if args.closed_loop:
             tols = args.tolerances or [None]
             loops: dict[str, list[_Loop]] = {}
@@ -392,7 +442,10 @@ def main() -> None:
     parser.add_argument("--whole-start", action="store_true",
                         help="with --variants: also with the start fields on the whole grid")
     parser.add_argument("--accuracy", action="store_true",
-                        help="with --variants: T_j against the extremals (point capture)")
+                        help="with --variants: T_j against the extremals (point capture) "
+                        "and a battery of capture times against the closed form")
+    parser.add_argument("--battery", type=int, default=30,
+                        help="with --accuracy: closed-form cases (random flows, directions)")
     parser.add_argument("--closed-loop", action="store_true",
                         help="with --variants: the replans of the offline closed loop")
     parser.add_argument("--tolerances", type=float, nargs="+", default=None,

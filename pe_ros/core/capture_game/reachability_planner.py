@@ -60,14 +60,17 @@ if TYPE_CHECKING:
 
 
 #: the ``fast`` preset's overrides in 3D (the live replan of chapter 5's games): WENO5 +
-#: TVD-RK2 at CFL 0.9 on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells - the
-#: 3D kernels' chunked SIMD path and fewer steps, nearer the Zermelo extremals at 64^3 and
-#: the 3D closed form (1.0 was farther from it); the re-initialisation every 10 steps kept.
-#: Two stage threads: the results are the one thread's bit for bit, and in lockstep the
-#: other nodes wait for the decision anyway. Measurements: docs/chapter5.md ("2026-12-18"
-#: sections). 2D keeps the preset as it is.
+#: TVD-RK3 at CFL 1.0 of the directional rate (``cfl_rate``: the least CFL bound over the
+#: front's normals) on the 5-cell band instead of ENO2 + RK2 at CFL 0.6 on 6 cells - the
+#: 3D kernels' chunked SIMD path and fewer steps (0.58x of WENO5 + RK2 at CFL 0.9 of the
+#: axis rate, the setting before), at errors of the same size against the Zermelo
+#: extremals and the 3D closed form; the re-initialisation every 10 steps kept. Two stage
+#: threads: the results are the one thread's bit for bit, and in lockstep the other nodes
+#: wait for the decision anyway. Measurements: docs/chapter5.md ("2026-12-18" sections).
+#: 2D keeps the preset as it is.
 FAST_3D: Mapping[str, object] = MappingProxyType(
-    {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_cells": 5.0, "threads": 2})
+    {"scheme": "weno5", "rk_order": 3, "cfl": 1.0, "cfl_rate": "directional",
+     "band_cells": 5.0, "threads": 2})
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from .narrow_band_3d import Band3D, clip_copy, sign_changes_off_band
 from .obstacles import apply_obstacles
 from .reinitialization import reinit_2d, reinitialize
 from .reinitialization_3d import reinit_3d
-from .settings import LevelSetFallbackWarning, LevelSetSettings
+from .settings import CFL_RATES, LevelSetFallbackWarning, LevelSetSettings
 from .time_integration import Rhs, cfl_time_step, stage_times, tvd_rk_step
 from .upwind import SCHEME_CODE, one_sided
 
@@ -87,6 +87,10 @@ class FrontPropagator:
         self._h = tuple(float(v) for v in grid.spacing)
         self._codes = (SCHEME_CODE[settings.scheme], HAMILTONIAN_CODE[settings.hamiltonian],
                        BC_CODE[settings.boundary])
+        self._rate_code = CFL_RATES.index(settings.cfl_rate)
+        if self._rate_code and not self._numba3:
+            raise ValueError(f"settings: cfl_rate {settings.cfl_rate!r} exists for the "
+                             "compiled 3D kernels only (a 3D grid with use_numba=True)")
         self.steps = 0
         self.flow_evaluations = 0
         #: per front of the last :meth:`step`: a box ``(slice, ...)`` outside which no node
@@ -322,7 +326,8 @@ class FrontPropagator:
                 b.rebuild(p)
                 b.last = p
                 if w_now is not None:
-                    rates[f] = rate_3d(speeds[f], w_now, h, b.idx) if b.n else 0.0
+                    rates[f] = (rate_3d(speeds[f], w_now, h, b.idx, self._rate_code)
+                                if b.n else 0.0)
                 outs[f] = b.output(p)      # = p off the band (recycled, or a copy)
             # a rebuild costs about its last band's size (a first search: the grid's)
             self.for_each_front(prepare, count,
@@ -339,7 +344,8 @@ class FrontPropagator:
 
                 def rate(f: int) -> None:
                     b = bands[f]
-                    rates[f] = rate_3d(speeds[f], w_band, h, b.idx) if b.n else 0.0
+                    rates[f] = (rate_3d(speeds[f], w_band, h, b.idx, self._rate_code)
+                                if b.n else 0.0)
                 self.for_each_front(rate, count, [b.n for b in bands])
             runs = [(b.idx, b.n) for b in bands]
         else:
@@ -348,7 +354,7 @@ class FrontPropagator:
             assert w_now is not None
 
             def rate_dense(f: int) -> None:
-                rates[f] = rate_3d(speeds[f], w_now, h, self._no_nodes)
+                rates[f] = rate_3d(speeds[f], w_now, h, self._no_nodes, self._rate_code)
             self.for_each_front(rate_dense, count)
             outs = [np.empty(shape) for _ in range(count)]
         dt = cfl_time_step(max(rates), s.cfl, remaining=t_end - t)

@@ -292,18 +292,26 @@ def stage_3d(cur, base, a, dt, speed, w, h, scheme, ham, mode, beta, idx, m0, m1
 
 
 @nb.njit(cache=True, nogil=True)
-def rate_3d(speed, w, h, idx):  # pragma: no cover - compiled
-    """Max of the CFL rate ``sum_i (u_bar + |w_i|) / h_i`` [1/s] over the nodes ``idx``,
-    or over every node if ``idx`` is empty (the band's adaptive step, section 5.4.1)."""
+def rate_3d(speed, w, h, idx, mode):  # pragma: no cover - compiled
+    """Max of the CFL rate [1/s] over the nodes ``idx``, or over every node if ``idx`` is
+    empty (the band's adaptive step, section 5.4.1): ``mode`` 0 (``cfl_rate="axes"``)
+    ``sum_i (u_bar + |w_i|) / h_i``; 1 (``"directional"``) ``u_bar |1/h|_2 + sum_i |w_i| /
+    h_i``, the least bound of ``sum_i |u_bar n_i + w_i| / h_i`` over unit normals ``n``
+    (:attr:`.settings.LevelSetSettings.cfl_rate`)."""
     sf = speed.reshape(-1)
     wf = w.reshape(-1, 3)
     dense = idx.shape[0] == 0
     count = sf.shape[0] if dense else idx.shape[0]
+    inv = np.sqrt(1.0 / (h[0] * h[0]) + 1.0 / (h[1] * h[1]) + 1.0 / (h[2] * h[2]))
     r = 0.0
     for m in range(count):
         q = m if dense else idx[m]
         u = sf[q]
-        s = (u + abs(wf[q, 0])) / h[0] + (u + abs(wf[q, 1])) / h[1] + (u + abs(wf[q, 2])) / h[2]
+        if mode == 0:
+            s = ((u + abs(wf[q, 0])) / h[0] + (u + abs(wf[q, 1])) / h[1]
+                 + (u + abs(wf[q, 2])) / h[2])
+        else:
+            s = u * inv + abs(wf[q, 0]) / h[0] + abs(wf[q, 1]) / h[1] + abs(wf[q, 2]) / h[2]
         if s > r:
             r = s
     return r

@@ -17,6 +17,9 @@ from .hamiltonian import HAMILTONIANS
 from .time_integration import ORDERS
 from .upwind import SCHEMES
 
+#: the CFL rates of :attr:`LevelSetSettings.cfl_rate` (index = the kernels' code)
+CFL_RATES = ("axes", "directional")
+
 
 @dataclass(frozen=True)
 class LevelSetSettings:
@@ -26,6 +29,14 @@ class LevelSetSettings:
     * ``scheme``: ``"weno5"`` | ``"eno2"`` | ``"first"`` spatial derivatives.
     * ``hamiltonian``: ``"upwind"`` (closed-form monotone flux) | ``"lax_friedrichs"``.
     * ``rk_order``: TVD Runge-Kutta order 1, 2 or 3; ``cfl``: Courant number.
+    * ``cfl_rate``: the rate [1/s] the step is ``cfl`` over, the largest over the nodes
+      of a bound of the scheme's ``sum_i |dH/dp_i| / h_i`` (Osher & Fedkiw's CFL
+      condition), ``dH/dp = u_bar n + w`` for ``H = u_bar |p| + p . w`` (eq. 114, ``n``
+      the front's unit normal). ``"axes"`` (default): ``sum_i (u_bar + |w_i|) / h_i``,
+      ``u_bar`` counted on every axis. ``"directional"``: ``u_bar |1/h|_2 + sum_i |w_i| /
+      h_i``, its least bound over all normals (Cauchy-Schwarz: ``sum_i |n_i| / h_i <=
+      |1/h|_2``, attained at ``n`` along ``1/h``); a step up to ``sqrt(d)`` times longer
+      where ``u_bar`` dominates. The compiled 3D kernels only (:func:`.kernels_3d.rate_3d`).
     * ``boundary``: ghost-cell rule (:mod:`.boundary`), default state-constrained walls.
     * ``band_cells``: narrow-band half width in cells; ``inf`` (default) is dense. A
       finite band (2D and 3D numba paths) updates only the nodes within that many cells
@@ -55,6 +66,7 @@ class LevelSetSettings:
     hamiltonian: str = "upwind"
     rk_order: int = 3
     cfl: float = 0.5
+    cfl_rate: str = "axes"
     boundary: str = "state_constraint"
     band_cells: float = float("inf")
     reinit_every: int = 10
@@ -76,6 +88,8 @@ class LevelSetSettings:
             raise ValueError(f"settings: boundary {self.boundary!r} not in {BOUNDARY_CONDITIONS}")
         if not 0 < self.cfl <= 1.0:
             raise ValueError("settings: cfl must be in (0, 1]")
+        if self.cfl_rate not in CFL_RATES:
+            raise ValueError(f"settings: cfl_rate {self.cfl_rate!r} not in {CFL_RATES}")
         if not self.band_cells >= 5:
             raise ValueError("settings: band_cells must be >= 5 (WENO5 stencil + cutoff)")
         if self.initial_radius_cells <= 0:

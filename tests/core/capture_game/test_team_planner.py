@@ -1,8 +1,8 @@
 """The live 3D replan's solver settings (issue 13, goal b; docs/chapter5.md, "2026-12-18:
-the live replan"): the ``fast`` preset in 3D is WENO5 + TVD-RK2 at CFL 0.9 on the 5-cell
-band (``FAST_3D``), 2D keeps the preset, and the 3D setting is checked against a closed
-form. The team planner's decisions against the offline team game are checked by
-tests/test_team_live_3d.py (real nodes)."""
+the live replan"): the ``fast`` preset in 3D is WENO5 + TVD-RK3 at CFL 1.0 of the
+directional rate on the 5-cell band (``FAST_3D``), 2D keeps the preset, and the 3D setting
+is checked against a closed form. The team planner's decisions against the offline team
+game are checked by tests/test_team_live_3d.py (real nodes)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ BOX2 = Box((0.0, 0.0), (4.0, 3.0))
 BOX3 = Box((0.0, 0.0, 0.0), (4.0, 3.0, 3.0))
 
 
-def test_fast_in_3d_is_weno5_rk2_and_every_other_case_is_the_preset() -> None:
+def test_fast_in_3d_is_weno5_rk3_and_every_other_case_is_the_preset() -> None:
     """Catches the 3D override leaking into 2D (chapter 4's pinned decisions would move) or
     into another preset, the grid override lost when the 3D fields are applied, and a team
     planner that builds its solver past the planner settings (the per-line ENO2 path)."""
@@ -37,7 +37,9 @@ def test_fast_in_3d_is_weno5_rk2_and_every_other_case_is_the_preset() -> None:
                         ("accurate", LevelSetSettings.accurate)):
         assert ReachabilityPlannerSettings(preset=name).level_set(BOX3) == build()
     s3 = ReachabilityPlannerSettings(grid=41).level_set(BOX3)
-    assert (s3.scheme, s3.rk_order, s3.cfl, s3.band_cells) == ("weno5", 2, 0.9, 5.0)
+    assert ((s3.scheme, s3.rk_order, s3.cfl, s3.cfl_rate, s3.band_cells)
+            == ("weno5", 3, 1.0, "directional", 5.0))
+    assert ReachabilityPlannerSettings().level_set(BOX2).cfl_rate == "axes"
     assert s3.threads == 2 and ReachabilityPlannerSettings().level_set(BOX2).threads == 1
     assert s3.grid_shape == (41, 31, 31)
     # the rest of the preset is kept (re-initialisation, history for the paths)
@@ -52,30 +54,33 @@ def test_fast_in_3d_is_weno5_rk2_and_every_other_case_is_the_preset() -> None:
 def test_fast_3d_capture_time_is_distance_minus_radius_over_speed_difference(w) -> None:
     """1 pursuer (2 m/s) vs 1 evader (1 m/s) 1 m apart in a constant 3D flow, r = 0.25 m:
     T = (|d| - r) / (u - v) (the balls about the drifting start points; closed form).
-    Catches a WENO5 + RK2 pair at CFL 0.9 that is unstable or biased on the band (RK2 is
-    not the TVD-RK3 WENO5 is usually paired with), and a 3D setting less accurate than the
-    ones it replaced (each choice was time at equal or better accuracy): T within a
-    twentieth of a cell of relative motion (seen: 0.0011 / 0.0012 s), X_f within a tenth
-    of a cell, and T's error no larger than ENO2 + RK2 at CFL 0.6's (0.0023 / 0.0077) nor
-    than the same scheme at CFL 0.75's (0.0013 / 0.0020) on the same problem, with fewer
-    steps than the latter (35 / 38 against 42 / 45)."""
+    Catches a WENO5 + RK3 pair at CFL 1.0 of the directional rate that is unstable or
+    biased on the band (a step up to sqrt(3) times the axis rate's), and a 3D setting
+    less accurate than the ones before the one it replaced: T within a twentieth of a cell
+    of relative motion (seen: 0.0011 / 0.0020 s), X_f within a tenth of a cell, T's error
+    no larger than ENO2 + RK2 at CFL 0.6's (0.0023 / 0.0077) nor than WENO5 + RK2 at CFL
+    0.75's (0.0013 / 0.0020), and fewer steps than the setting it replaced (WENO5 + RK2 at
+    CFL 0.9 of the axis rate, 35 / 38 steps; seen 19 / 21). That setting is nearer the
+    closed form here (0.0011 / 0.0012 s) and farther from the Zermelo extremals on the
+    hurricane (docs/chapter5.md, "fourth round"): the trade is written down there."""
     flow = build_flow("uniform", {"velocity": list(w)})
     settings = ReachabilityPlannerSettings(grid=41).level_set(BOX3)
-    old = replace(settings, scheme="eno2", cfl=0.6, band_cells=6.0)
-    cfl075 = replace(settings, cfl=0.75)
+    rk2 = replace(settings, rk_order=2, cfl=0.9, cfl_rate="axes")
+    old = replace(rk2, scheme="eno2", cfl=0.6, band_cells=6.0)
+    cfl075 = replace(rk2, cfl=0.75)
     prob = problem_from_arrays(flow, BOX3, [(0.8, 1.5, 1.5)], 2.0, (1.8, 1.5, 1.5), 1.0,
                                horizon=3.0, capture_radius=0.25)
-    res, ref, ref075 = (solve_capture_game(prob, s, paths=False)
-                        for s in (settings, old, cfl075))
+    res, ref, ref075, ref_rk2 = (solve_capture_game(prob, s, paths=False)
+                                 for s in (settings, old, cfl075, rk2))
     T_exact, h = 0.75, 0.1
-    assert res.captured and ref.captured and ref075.captured
+    assert res.captured and ref.captured and ref075.captured and ref_rk2.captured
     assert res.capture_time is not None and res.capture_point is not None
     assert ref.capture_time is not None and ref075.capture_time is not None
     err = abs(res.capture_time - T_exact)
     assert err < 0.05 * h / (2.0 - 1.0)
     assert err <= abs(ref.capture_time - T_exact)
     assert err <= abs(ref075.capture_time - T_exact)
-    assert res.steps < ref075.steps
+    assert res.steps < 0.6 * ref_rk2.steps
     assert abs(res.capture_point[0] - (1.8 + T_exact + w[0] * T_exact)) < 0.1 * h
 
 

@@ -130,13 +130,13 @@ def test_compiled_stage_is_the_numpy_scheme_at_every_node_and_wall(scheme, ham, 
     rest = np.ones(phi.size, bool)
     rest[idx] = False
     assert np.all(sub.reshape(-1)[rest] == 7.0)
-    assert rate_3d(speed, w, h, np.empty(0, np.int64)) == pytest.approx(
+    assert rate_3d(speed, w, h, np.empty(0, np.int64), 0) == pytest.approx(
         cfl_rate(speed, w, h), rel=1e-14)
     sel = np.zeros(phi.size, bool)
     sel[idx] = True
     rate_sub = np.where(sel.reshape(shape), sum((speed + np.abs(w[..., i])) / h[i]
                                                 for i in range(3)), 0.0).max()
-    assert rate_3d(speed, w, h, idx) == pytest.approx(rate_sub, rel=1e-14)
+    assert rate_3d(speed, w, h, idx, 0) == pytest.approx(rate_sub, rel=1e-14)
 
 
 def test_compiled_stage_clamps_to_the_band_level() -> None:
