@@ -42,13 +42,50 @@ def _slope(fm, f, fp):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True)
-def _pseudo_step(cur, tmp, sg, q0, q1, sp_lo, near_p, near_s, near_d, nr_lo, na, sa, sb,
-                 hx, hy, hz, dtau, dth):  # pragma: no cover - compiled
+def _union(r0, r1, ia, ja, sha, ib, jb, shb, u0, u1, n):  # pragma: no cover - compiled
+    """Appends to ``u0, u1`` from position ``n`` the union of the flat ranges ``[r0[i] +
+    sha, r1[i] + sha)``, ``ia <= i < ja``, and ``[r0[i] + shb, r1[i] + shb)``, ``ib <= i <
+    jb`` (each list ascending and disjoint), ascending and disjoint; returns the new
+    ``n``."""
+    i, j = ia, ib
+    lo = hi = -1
+    while i < ja or j < jb:
+        if j >= jb or (i < ja and np.int64(r0[i]) + sha <= np.int64(r0[j]) + shb):
+            s, e = np.int64(r0[i]) + sha, np.int64(r1[i]) + sha
+            i += 1
+        else:
+            s, e = np.int64(r0[j]) + shb, np.int64(r1[j]) + shb
+            j += 1
+        if hi >= 0 and s <= hi:
+            hi = max(hi, e)
+        else:
+            if hi >= 0:
+                u0[n], u1[n] = lo, hi
+                n += 1
+            lo, hi = s, e
+    if hi >= 0:
+        u0[n], u1[n] = lo, hi
+        n += 1
+    return n
+
+
+@nb.njit(cache=True, nogil=True)
+def _pseudo_step(cur, tmp, ed, sg, q0, q1, sp_lo, x0, x1, x_lo, y0, y1, y_lo, near_p,
+                 near_s, near_d, nr_lo, na, sa, sb, hx, hy, hz, dtau,
+                 dth):  # pragma: no cover - compiled
     """One pseudo-step of eq. (93) in place on the padded box ``cur`` (flat, strides
     ``sa``, ``sb``, 1; uint64 indices), plane ``a = 1 .. na`` after plane: its new values
     go to ``tmp`` (two planes, ``a`` even / odd), and plane ``a - 1``'s are copied into
     ``cur`` once plane ``a`` is done (the last plane that reads them), so every node reads
     the last step's values (Jacobi) with two planes of work space.
+
+    The one-sided differences are computed once per edge of the grid and shared by its
+    two nodes (``D^+`` of a node is ``D^-`` of the next one: the same operands, the same
+    value): in ``ed`` (five planes, index ``q - a sa`` in each), ``(phi_q - phi_{q - sa})
+    / hx`` of planes ``a`` and ``a + 1`` (alternating halves) on the ranges ``x0, x1`` of
+    plane ``a + 1`` (``x_lo``: the union of plane ``a``'s ranges shifted by a plane and
+    plane ``a + 1``'s), ``(phi_q - phi_{q - sb}) / hy`` on ``y0, y1`` (plane ``a``'s ranges
+    and the same shifted by a row) and ``(phi_q - phi_{q - 1}) / hz`` per range.
 
     Off the front, on plane ``a``'s flat ranges ``q0[r] <= q < q1[r]`` (``sp_lo[a] <= r <
     sp_lo[a + 1]``): where ``sg[q]`` is ``s = sign(phi_0)`` (1, -1 or 0), ``f - dtau s
@@ -59,26 +96,40 @@ def _pseudo_step(cur, tmp, sg, q0, q1, sp_lo, near_p, near_s, near_d, nr_lo, na,
     so the compiler vectorises it. Next to the front (``nr_lo[a] <= n < nr_lo[a + 1]``):
     the Russo-Smereka step ``f - dtau / h_min (s |f| - d)``, ``d = phi_0 / |grad phi_0|``."""
     one = nb.uint64(1)
+    oy, oz = nb.uint64(2) * sa, nb.uint64(3) * sa
     for a in range(1, na + 2):
         if a <= na:
+            base = nb.uint64(a) * sa
             off = nb.uint64(a - (a & 1)) * sa     # tmp[q - off]: plane a's half
+            oc = nb.uint64(a & 1) * sa            # ed[oc + i]: D^-_x of plane a
+            on = nb.uint64((a + 1) & 1) * sa      # ed[on + i]: D^-_x of plane a + 1
+            if a == 1:
+                for r in range(x_lo[0], x_lo[1]):
+                    for q in range(x0[r], x1[r]):
+                        ed[oc + q - base] = (cur[q] - cur[q - sa]) / hx
+            for r in range(x_lo[a], x_lo[a + 1]):
+                for q in range(x0[r], x1[r]):
+                    ed[on + q - base - sa] = (cur[q] - cur[q - sa]) / hx
+            for r in range(y_lo[a], y_lo[a + 1]):
+                for q in range(y0[r], y1[r]):
+                    ed[oy + q - base] = (cur[q] - cur[q - sb]) / hy
             for r in range(sp_lo[a], sp_lo[a + 1]):
+                for q in range(q0[r], q1[r] + one):
+                    ed[oz + q - base] = (cur[q] - cur[q - one]) / hz
                 for q in range(q0[r], q1[r]):
+                    i = q - base
                     s = np.float64(sg[q])
                     f = cur[q]
-                    dxm = (f - cur[q - sa]) / hx
-                    dxp = (cur[q + sa] - f) / hx
-                    dym = (f - cur[q - sb]) / hy
-                    dyp = (cur[q + sb] - f) / hy
-                    dzm = (f - cur[q - one]) / hz
-                    dzp = (cur[q + one] - f) / hz
-                    gp = (_sq2(max(dxm, 0.0), min(dxp, 0.0))
-                          + _sq2(max(dym, 0.0), min(dyp, 0.0))
-                          + _sq2(max(dzm, 0.0), min(dzp, 0.0)))
-                    gn = (_sq2(min(dxm, 0.0), max(dxp, 0.0))
-                          + _sq2(min(dym, 0.0), max(dyp, 0.0))
-                          + _sq2(min(dzm, 0.0), max(dzp, 0.0)))
-                    g2 = gp if s > 0 else gn
+                    dxm = ed[oc + i]
+                    dxp = ed[on + i]
+                    dym = ed[oy + i]
+                    dyp = ed[oy + i + sb]
+                    dzm = ed[oz + i]
+                    dzp = ed[oz + i + one]
+                    t = 1.0 if s > 0 else -1.0
+                    g2 = (_sq2(max(t * dxm, 0.0), min(t * dxp, 0.0))
+                          + _sq2(max(t * dym, 0.0), min(t * dyp, 0.0))
+                          + _sq2(max(t * dzm, 0.0), min(t * dzp, 0.0)))
                     v = f - dtau * s * (np.sqrt(g2) - 1.0)
                     tmp[q - off] = f if s > 1.5 else v
             for n in range(nr_lo[a], nr_lo[a + 1]):
@@ -260,7 +311,7 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
     sg = np.full(ba * bb * bc, 2, np.int8)
     q0 = np.empty(na * nb_, np.uint64)
     q1 = np.empty(na * nb_, np.uint64)
-    sp_lo = np.zeros(na + 2, np.int64)
+    sp_lo = np.zeros(na + 3, np.int64)
     rlo = np.zeros(na * nb_, np.int64)        # row a nb_ + b: its moving nodes' k range
     rhi = np.zeros(na * nb_, np.int64)
     nr_lo = np.zeros(na + 2, np.int64)
@@ -307,7 +358,27 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
                 n_span += 1
             end = last + 1
     sp_lo[na + 1], nr_lo[na + 1] = n_span, n_near
+    sp_lo[na + 2] = n_span
+    # the ranges of the shared differences (_pseudo_step): along x for plane a + 1
+    # (x_lo[a] ..; x_lo[0] .. x_lo[1]: plane 1's own), along y for plane a
+    x0 = np.empty(2 * n_span + 1, np.uint64)
+    x1 = np.empty(2 * n_span + 1, np.uint64)
+    y0 = np.empty(2 * n_span + 1, np.uint64)
+    y1 = np.empty(2 * n_span + 1, np.uint64)
+    x_lo = np.zeros(na + 2, np.int64)
+    y_lo = np.zeros(na + 2, np.int64)
+    nx_ = _union(q0, q1, sp_lo[1], sp_lo[2], 0, 0, 0, 0, x0, x1, 0)
+    ny_ = 0
+    for a in range(1, na + 1):
+        x_lo[a] = nx_
+        nx_ = _union(q0, q1, sp_lo[a], sp_lo[a + 1], sa, sp_lo[a + 1], sp_lo[a + 2], 0,
+                     x0, x1, nx_)
+        y_lo[a] = ny_
+        ny_ = _union(q0, q1, sp_lo[a], sp_lo[a + 1], 0, sp_lo[a], sp_lo[a + 1], sb,
+                     y0, y1, ny_)
+    x_lo[na + 1], y_lo[na + 1] = nx_, ny_
     tmp = np.empty(2 * sa)
+    ed = np.empty(4 * sa + 1)
     usa, usb = nb.uint64(sa), nb.uint64(sb)
     for it in range(iterations):
         if it > 0 and walls:
@@ -315,8 +386,8 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
             # refilled them
             _write_wall_layers(cur3, i0, i1, j0, j1, k0, k1, phi)
             _fill_ghosts(phi, i0, j0, k0, cur3)
-        _pseudo_step(cur, tmp, sg, q0, q1, sp_lo, near_p, near_s, near_d, nr_lo, na, usa,
-                     usb, hx, hy, hz, dtau, dth)
+        _pseudo_step(cur, tmp, ed, sg, q0, q1, sp_lo, x0, x1, x_lo, y0, y1, y_lo, near_p,
+                     near_s, near_d, nr_lo, na, usa, usb, hx, hy, hz, dtau, dth)
     if iterations > 0:
         _write_rows(cur3, i0, j0, k0, nb_, rlo, rhi, phi)
     return phi
