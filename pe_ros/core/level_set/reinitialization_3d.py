@@ -316,36 +316,46 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
     rhi = np.zeros(na * nb_, np.int64)
     nr_lo = np.zeros(na + 2, np.int64)
     n_near = n_span = 0
+    usa, usb, one = nb.uint64(sa), nb.uint64(sb), nb.uint64(1)
     for a in range(1, na + 1):
         sp_lo[a], nr_lo[a] = n_span, n_near
         end = -SPAN_GAP - 1
         for b in range(1, nb_ + 1):
             p = a * sa + b * sb
+            # the row's codes, branch-free (vectorised): 2 off the band, 3 next to the
+            # front, else sign(phi_0) as 1, -1, 0
+            pu = nb.uint64(p)
+            for q in range(pu + one, pu + nb.uint64(nc) + one):
+                f = cur[q]
+                nr = ((f * cur[q - usa] < 0) | (f * cur[q + usa] < 0)
+                      | (f * cur[q - usb] < 0) | (f * cur[q + usb] < 0)
+                      | (f * cur[q - one] < 0) | (f * cur[q + one] < 0))
+                sc = 1 if f > 0 else (-1 if f < 0 else 0)
+                sg[q] = 2 if abs(f) >= band else (3 if nr else sc)
             first = last = -1
             r = (a - 1) * nb_ + b - 1
             for c in range(1, nc + 1):
                 q = p + c
-                f = cur[q]
-                if abs(f) >= band:
+                code = sg[q]
+                if code == 2:
                     continue
                 if rhi[r] == 0:
                     rlo[r] = k0 - 1 + c
                 rhi[r] = k0 + c
-                s = 1.0 if f > 0 else (-1.0 if f < 0 else 0.0)
-                fxm, fxp = cur[q - sa], cur[q + sa]
-                fym, fyp = cur[q - sb], cur[q + sb]
-                fzm, fzp = cur[q - 1], cur[q + 1]
-                if (f * fxm < 0 or f * fxp < 0 or f * fym < 0 or f * fyp < 0
-                        or f * fzm < 0 or f * fzp < 0):
+                if code == 3:
+                    f = cur[q]
+                    fxm, fxp = cur[q - sa], cur[q + sa]
+                    fym, fyp = cur[q - sb], cur[q + sb]
+                    fzm, fzp = cur[q - 1], cur[q + 1]
                     dx = _slope(fxm, f, fxp) / hx
                     dy = _slope(fym, f, fyp) / hy
                     dz = _slope(fzm, f, fzp) / hz
                     near_p[n_near] = q
-                    near_s[n_near] = s
+                    near_s[n_near] = 1.0 if f > 0 else (-1.0 if f < 0 else 0.0)
                     near_d[n_near] = f / np.sqrt(dx * dx + dy * dy + dz * dz)
                     n_near += 1
+                    sg[q] = 2
                 else:
-                    sg[q] = 1 if s > 0 else (-1 if s < 0 else 0)
                     if first < 0:
                         first = q
                     last = q
@@ -379,7 +389,6 @@ def reinit_3d(phi, h, iterations, band):  # pragma: no cover - compiled
     x_lo[na + 1], y_lo[na + 1] = nx_, ny_
     tmp = np.empty(2 * sa)
     ed = np.empty(4 * sa + 1)
-    usa, usb = nb.uint64(sa), nb.uint64(sb)
     for it in range(iterations):
         if it > 0 and walls:
             # the ghosts of the wall layers from the last step's phi, as the box-wide loop
