@@ -6,14 +6,19 @@ with the Russo-Smereka sub-cell fix next to the front). As :func:`.reinitializat
 reinit_2d`, only the bounding box of the nodes with ``|phi| < band`` is visited and its
 work arrays are that box's size, so a narrow band costs its own box.
 
-Within the box only the nodes with ``|phi_0| < band`` change. They are listed once (flat
-indices into the box's padded copy), split into those next to the front (the sub-cell
-fix: their sign and distance ``phi_0 / |grad phi_0|``, kept) and the others by the sign of
-``phi_0``, and each pseudo-step visits the lists only: it reads one padded copy of the box
-and writes the other (Jacobi: every node reads the previous step), the rest of the two
-copies being the same values of ``phi`` throughout. Per node the arithmetic is the one of
-the box-wide loop it replaced, in the same order, so the result is the same bit for bit
-(tests/core/level_set/test_reinitialization_3d_exact.py pins it against that loop).
+Within the box only the nodes with ``|phi_0| < band`` change (issue 13, goal b: the live
+3D replan re-initialises every front). They are classified once, row by row: those next to
+the front (a sign change to a neighbour) are listed with their sign and sub-cell distance
+``phi_0 / |grad phi_0|``; the others are marked by the sign of ``phi_0`` and covered by flat
+ranges of the box's padded copy. A pseudo-step (:func:`_pseudo_step`) works in place on
+that copy plane by plane with two planes of work space (Jacobi: every node reads the last
+step's values), runs branch-free and vectorised over the ranges, and computes each
+one-sided difference once per grid edge. Between steps only what the wall ghosts read goes
+back to ``phi``, and at the end only the rows' moving nodes. Per node the arithmetic is
+that of the box-wide loop it replaced, in the same order (``_pseudo_step`` says why its
+two rewritings give the same values), so the result is the same bit for bit:
+tests/core/level_set/test_reinitialization_3d_exact.py pins it against a frozen copy of
+that loop.
 """
 
 from __future__ import annotations
@@ -81,7 +86,7 @@ def _pseudo_step(cur, tmp, ed, sg, q0, q1, sp_lo, x0, x1, x_lo, y0, y1, y_lo, ne
 
     The one-sided differences are computed once per edge of the grid and shared by its
     two nodes (``D^+`` of a node is ``D^-`` of the next one: the same operands, the same
-    value): in ``ed`` (five planes, index ``q - a sa`` in each), ``(phi_q - phi_{q - sa})
+    value): in ``ed`` (four planes, index ``q - a sa`` in each), ``(phi_q - phi_{q - sa})
     / hx`` of planes ``a`` and ``a + 1`` (alternating halves) on the ranges ``x0, x1`` of
     plane ``a + 1`` (``x_lo``: the union of plane ``a``'s ranges shifted by a plane and
     plane ``a + 1``'s), ``(phi_q - phi_{q - sb}) / hy`` on ``y0, y1`` (plane ``a``'s ranges
@@ -91,10 +96,13 @@ def _pseudo_step(cur, tmp, ed, sg, q0, q1, sp_lo, x0, x1, x_lo, y0, y1, y_lo, ne
     sp_lo[a + 1]``): where ``sg[q]`` is ``s = sign(phi_0)`` (1, -1 or 0), ``f - dtau s
     (|grad f|_Godunov - 1)`` with the upwind side of ``s`` (``s > 0``: the outward
     differences, else the inward ones); where it is 2 (next to the front, off the band,
-    padding), ``f`` itself. Branch-free (both sides computed, one selected: the same
-    values) and indexed by unsigned integers (no wrap-around test of a negative index),
-    so the compiler vectorises it. Next to the front (``nr_lo[a] <= n < nr_lo[a + 1]``):
-    the Russo-Smereka step ``f - dtau / h_min (s |f| - d)``, ``d = phi_0 / |grad phi_0|``."""
+    padding), ``f`` itself. The inward differences' term ``max(min(D^-, 0)^2, max(D^+,
+    0)^2)`` is computed as the outward one of ``-D^-, -D^+`` (``t = -1``): ``max(-d, 0)^2 =
+    min(d, 0)^2`` and ``min(-d, 0)^2 = max(d, 0)^2`` bit for bit (a square drops the sign;
+    -0 and NaN included), so one formula serves both signs without a branch; indexed by
+    unsigned integers (no wrap-around test of a negative index), the loop vectorises.
+    Next to the front (``nr_lo[a] <= n < nr_lo[a + 1]``): the Russo-Smereka step
+    ``f - dtau / h_min (s |f| - d)``, ``d = phi_0 / |grad phi_0|``."""
     one = nb.uint64(1)
     oy, oz = nb.uint64(2) * sa, nb.uint64(3) * sa
     for a in range(1, na + 2):
