@@ -76,8 +76,8 @@ from pe_ros.solvers.reach import grid_shape
 BUDGET_S = 0.5
 
 #: FAST_3D until 2026-12-18's fourth round: WENO5 + TVD-RK2 at CFL 0.9 of the axis rate
-_RK2: dict[str, object] = {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_cells": 5.0,
-                           "threads": 2}
+_RK2: dict[str, object] = {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "cfl_rate": "axes",
+                           "band_cells": 5.0, "threads": 2}
 
 #: solver settings tried for the live 3D replan, as overrides (after --band): ``eno2_rk2``
 #: is the ``fast`` preset as it stands (the live 3D planner's until 2026-12-18);
@@ -87,12 +87,13 @@ _RK2: dict[str, object] = {"scheme": "weno5", "rk_order": 2, "cfl": 0.9, "band_c
 #: setting it replaced (RK2 at CFL 0.9 of the axis rate), ``weno5_rk2_t1`` that on one
 #: stage thread
 VARIANTS: dict[str, dict[str, object]] = {
-    "eno2_rk2": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0},
+    "eno2_rk2": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "cfl_rate": "axes",
+                 "band_cells": 6.0},
     "weno5_rk3_dir": dict(FAST_3D),
     "weno5_rk2": dict(_RK2),
     # the live planner's solver before 2026-12-18 exactly (the preset's one stage thread)
-    "eno2_rk2_t1": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "band_cells": 6.0,
-                    "threads": 1},
+    "eno2_rk2_t1": {"scheme": "eno2", "rk_order": 2, "cfl": 0.6, "cfl_rate": "axes",
+                    "band_cells": 6.0, "threads": 1},
     "weno5_rk2_t1": {**_RK2, "threads": 1},
     # the live planner's solver before 2026-12-18's second round (re-initialised every 10
     # steps, the preset's) and without re-initialisation during the steps
