@@ -22,9 +22,10 @@ one-evader problems).
 Solver settings: the planner settings' preset (``ReachabilityPlannerSettings.level_set``;
 ``fast`` in 3D is WENO5 + TVD-RK3 at CFL 1.0 of the directional rate on the 5-cell band,
 2 stage threads, :data:`~.reachability_planner.FAST_3D`) on :data:`DEFAULT_GRID_3D` nodes
-unless the settings name a grid. What a live replan costs (docs/chapter5.md, "2026-12-18: the live replan"): after the first decision
-only the team whose evader left its predicted path, or whose period ran out, replans, and
-its game is the remaining one (front steps about proportional to the time left).
+unless the settings name a grid. What a live replan costs (docs/chapter5.md, "2026-12-18:
+the live replan"): after the first decision only the team whose evader left its predicted
+path, or whose period ran out, replans, and its game is the remaining one (front steps
+about proportional to the time left).
 """
 
 from __future__ import annotations
