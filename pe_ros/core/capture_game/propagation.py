@@ -491,14 +491,14 @@ def advance_fronts(problem: CaptureGameProblem, settings: LevelSetSettings,
         arrival_steps(prop, arrival, prev, phis, order, t, dt)   # in the stage threads
         c2 = tick()
         fields_p = [phis[i] for i in pids]
-        w_val, xw_used = np.inf, x_w
+        w_val = np.inf
         if _uncaught_at(witness, phis[ev.id], fields_p, r, grid.min_spacing):
             tested = False
         else:
             if subcell and witness >= 0:
                 w_val, x_w = _witness_psi(grid, x_w, phis[ev.id], fields_p, r)
-                xw_used = x_w
             tested = not w_val < 0.0     # < 0: x_w is in the usable set
+        xw_used = x_w                    # this step's witness point (the test may move x_w)
         if tested:
             m, x = margin(phis)
             if w_val < m:                # the witness point lies lower than the search's
